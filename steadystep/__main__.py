@@ -1,0 +1,3 @@
+from steadystep.cli import main
+
+raise SystemExit(main())

@@ -1,0 +1,55 @@
+"""The ``steadystep`` command line: one console script, one subcommand per module in ``commands/``.
+
+Every subcommand module exposes ``add_parser(subparsers)`` and ``run(args) -> int``. A user mistake
+(any :class:`kinematics.errors.SteadystepError`, or a bad argument) prints one line on stderr and exits
+with code 2, never a traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+
+from kinematics.errors import SteadystepError
+
+# Subcommand modules under steadystep.commands, in the order `steadystep --help` lists them.
+COMMANDS = [
+    "robot",
+]
+
+EXIT_USAGE = 2
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse that reports bad arguments in one line with exit code 2 (argparse's own default)."""
+
+    def error(self, message: str) -> None:  # type: ignore[override]
+        sys.stderr.write(f"{self.prog}: error: {message}\n")
+        raise SystemExit(EXIT_USAGE)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="steadystep", description=__doc__.splitlines()[0])
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    for name in COMMANDS:
+        module = importlib.import_module(f"steadystep.commands.{name}")
+        module.add_parser(sub)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args.run(args) or 0)
+    except SteadystepError as exc:
+        sys.stderr.write(f"steadystep {args.command}: error: {exc}\n")
+        return EXIT_USAGE
+    except KeyboardInterrupt:
+        sys.stderr.write(f"steadystep {args.command}: interrupted\n")
+        return 130
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -56,3 +56,8 @@ class NotABiped(RobotModelError):
 
 class UnreachablePose(SteadystepError, ValueError):
     """An inverse-kinematics target lies outside the leg's workspace or joint limits."""
+
+
+class UnsupportedLegGeometry(RobotModelError):
+    """A leg is a 6-DoF chain but not the hip-yaw/roll/pitch, knee, ankle-pitch/roll layout with
+    intersecting hip and ankle axes that the closed-form inverse kinematics needs."""

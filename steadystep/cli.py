@@ -16,6 +16,7 @@ from kinematics.errors import SteadystepError
 # Subcommand modules under steadystep.commands, in the order `steadystep --help` lists them.
 COMMANDS = [
     "robot",
+    "view",
 ]
 
 EXIT_USAGE = 2

@@ -228,26 +228,51 @@ def leg(side: str) -> tuple[list[Link], list[str]]:
     )
     joints.append(
         joint_xml(
-            p + "hip_roll", "revolute", p + "hip_yaw_link", p + "hip_roll_link", (0, 0, 0), (1, 0, 0), lim("hip_roll")
+            p + "hip_roll",
+            "revolute",
+            p + "hip_yaw_link",
+            p + "hip_roll_link",
+            (0, 0, 0),
+            (1, 0, 0),
+            lim("hip_roll"),
         )
     )
     joints.append(
         joint_xml(
-            p + "hip_pitch", "revolute", p + "hip_roll_link", p + "thigh", (0, 0, 0), (0, 1, 0), lim("hip_pitch")
+            p + "hip_pitch",
+            "revolute",
+            p + "hip_roll_link",
+            p + "thigh",
+            (0, 0, 0),
+            (0, 1, 0),
+            lim("hip_pitch"),
         )
     )
     joints.append(
-        joint_xml(p + "knee", "revolute", p + "thigh", p + "shin", (0, 0, -THIGH_LENGTH), (0, 1, 0), lim("knee"))
+        joint_xml(
+            p + "knee", "revolute", p + "thigh", p + "shin", (0, 0, -THIGH_LENGTH), (0, 1, 0), lim("knee")
+        )
     )
     joints.append(
         joint_xml(
-            p + "ankle_pitch", "revolute", p + "shin", p + "ankle_link", (0, 0, -SHIN_LENGTH), (0, 1, 0),
+            p + "ankle_pitch",
+            "revolute",
+            p + "shin",
+            p + "ankle_link",
+            (0, 0, -SHIN_LENGTH),
+            (0, 1, 0),
             lim("ankle_pitch"),
         )
     )
     joints.append(
         joint_xml(
-            p + "ankle_roll", "revolute", p + "ankle_link", p + "foot_link", (0, 0, 0), (1, 0, 0), lim("ankle_roll")
+            p + "ankle_roll",
+            "revolute",
+            p + "ankle_link",
+            p + "foot_link",
+            (0, 0, 0),
+            (1, 0, 0),
+            lim("ankle_roll"),
         )
     )
     joints.append(joint_xml(p + "sole", "fixed", p + "foot_link", p + "foot", (0, 0, -ANKLE_HEIGHT)))

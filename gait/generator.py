@@ -1,0 +1,240 @@
+"""From a task-space plan to joint targets at the control rate, offline or step by step online.
+
+:class:`GaitGenerator` walks a :class:`~gait.plan.GaitPlan` forward in time, solving the whole-body IK at
+each control tick. Offline, :func:`plan_gait` runs it to the end and returns a :class:`JointTrajectory`.
+Online, the simulator sets step k's CoM offset just before step k starts and asks for the targets up to
+the step's end (:meth:`GaitGenerator.advance_step`): the CoM transfer into step k then starts from where
+step k-1 left it, so the targets stay continuous.
+"""
+
+from __future__ import annotations
+
+import csv
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from gait.errors import GaitError
+from gait.params import GaitParams
+from gait.plan import GaitPlan
+from gait.whole_body_ik import WholeBodyIK
+from urdf import BIPED_URDF
+
+SUPPORT_CODES = {"both": 0, "left": 1, "right": 2}
+IK_TOLERANCE = 1e-3  # m: a sole or CoM farther than this from its target means the pose is out of reach
+
+
+@dataclass
+class JointTrajectory:
+    """Joint targets and the planned task-space quantities at the control rate.
+
+    Arrays have one row per sample: ``t`` (s), ``q`` and ``qd`` (rad, rad/s; ``joint_names`` order),
+    ``com`` (planned CoM, m, world), ``left_foot``/``right_foot`` (planned sole centres, m, world),
+    ``trunk`` (IK trunk position, m, world), ``support`` (0 both, 1 left, 2 right), ``step`` (step
+    index, -1 before the first, n_steps during the final transfer), ``ik_error`` (m, worst of soles
+    and CoM).
+    """
+
+    joint_names: list[str]
+    t: np.ndarray
+    q: np.ndarray
+    qd: np.ndarray
+    com: np.ndarray
+    left_foot: np.ndarray
+    right_foot: np.ndarray
+    trunk: np.ndarray
+    support: np.ndarray
+    step: np.ndarray
+    ik_error: np.ndarray
+    footsteps: np.ndarray = field(default_factory=lambda: np.zeros((0, 4)))
+
+    def __len__(self) -> int:
+        return len(self.t)
+
+    @property
+    def max_joint_speed(self) -> float:
+        """Largest |qd| over the trajectory (rad/s)."""
+        return float(np.abs(self.qd).max()) if len(self) else 0.0
+
+    @property
+    def max_ik_error(self) -> float:
+        return float(self.ik_error.max()) if len(self) else 0.0
+
+    def sample(self, t: float) -> dict[str, np.ndarray]:
+        """Linear interpolation of every array at time t (s), clamped to the trajectory's span."""
+        i = int(np.clip(np.searchsorted(self.t, t) - 1, 0, len(self.t) - 2))
+        a = float(np.clip((t - self.t[i]) / (self.t[i + 1] - self.t[i]), 0.0, 1.0))
+        out = {}
+        for name in ("q", "qd", "com", "left_foot", "right_foot", "trunk"):
+            arr = getattr(self, name)
+            out[name] = arr[i] * (1 - a) + arr[i + 1] * a
+        j = i if a < 0.5 else i + 1
+        out["support"] = self.support[j]
+        out["step"] = self.step[j]
+        return out
+
+    def save_npz(self, path: str | os.PathLike) -> Path:
+        """Write every array to ``path`` (NPZ) atomically; return the path."""
+        path = Path(path)
+        arrays = {k: getattr(self, k) for k in self.__dataclass_fields__ if k != "joint_names"}
+        arrays["joint_names"] = np.array(self.joint_names)
+        tmp = path.with_name(path.name + ".tmp.npz")
+        np.savez_compressed(tmp, **arrays)
+        os.replace(tmp, path)
+        return path
+
+    def save_csv(self, path: str | os.PathLike) -> Path:
+        """Write ``t`` and the joint targets ``q`` (one column per joint, rad) to CSV atomically."""
+        path = Path(path)
+        tmp = path.with_name(path.name + ".tmp")
+        with open(tmp, "w", newline="") as fh:
+            writer = csv.writer(fh)
+            writer.writerow(["t_s", *[f"{n}_rad" for n in self.joint_names]])
+            for t, q in zip(self.t, self.q, strict=True):
+                writer.writerow([f"{t:.4f}", *[f"{v:.6f}" for v in q]])
+        os.replace(tmp, path)
+        return path
+
+    @staticmethod
+    def concatenate(parts: list[JointTrajectory]) -> JointTrajectory:
+        first = parts[0]
+        kwargs = {"joint_names": first.joint_names, "footsteps": first.footsteps}
+        for name in (
+            "t",
+            "q",
+            "qd",
+            "com",
+            "left_foot",
+            "right_foot",
+            "trunk",
+            "support",
+            "step",
+            "ik_error",
+        ):
+            kwargs[name] = np.concatenate([getattr(p, name) for p in parts])
+        return JointTrajectory(**kwargs)
+
+
+class GaitGenerator:
+    """Steps a gait plan forward in time through the whole-body IK.
+
+    ``urdf_path`` is the robot (default: the project biped); ``foot_size`` the sole (length, width) in
+    metres. ``ik_iterations`` solver iterations run per control tick (2 tracks to a micrometre).
+    """
+
+    def __init__(
+        self,
+        params: GaitParams | None = None,
+        urdf_path: str | os.PathLike = BIPED_URDF,
+        foot_size: tuple[float, float] = (0.10, 0.06),
+        ik_iterations: int = 2,
+    ):
+        self.params = (params or GaitParams()).validated()
+        self.plan = GaitPlan(self.params, foot_size)
+        self.dt = 1.0 / self.params.control_rate
+        self.ik = WholeBodyIK(urdf_path, self.dt)
+        self.ik_iterations = ik_iterations
+        self.joint_names = self.ik.joint_names
+        self.reset()
+
+    def reset(self) -> None:
+        """Back to the standing pose at t = 0 (keeps the CoM offsets already set)."""
+        s = self.plan.sample(0.0)
+        self.ik.reset_standing(s.left_foot, s.right_foot, s.com, self.params.trunk_pitch)
+        self.tick = 0
+        self.q_prev = self.ik.joints()
+        self._standing = self.q_prev.copy()
+
+    @property
+    def time(self) -> float:
+        """Time (s) of the next sample to produce."""
+        return self.tick * self.dt
+
+    @property
+    def n_ticks(self) -> int:
+        return round(self.plan.duration / self.dt) + 1
+
+    @property
+    def done(self) -> bool:
+        return self.tick >= self.n_ticks
+
+    def standing_joints(self) -> np.ndarray:
+        """Joint angles (rad) of the standing pose the plan starts from."""
+        return self._standing.copy()
+
+    def set_com_offset(self, step: int, offset) -> None:
+        """Shift step ``step``'s CoM target by (dx, dy) m, world frame; the step must not have started."""
+        if step < len(self.plan.steps) and self.time > self.plan.steps[step].t_start + 1e-9:
+            raise GaitError(f"step {step} already started at t={self.plan.steps[step].t_start:.2f} s")
+        self.plan.set_com_offset(step, offset)
+
+    def advance(self, t_end: float) -> JointTrajectory:
+        """Solve the IK for every tick from :attr:`time` up to and including ``t_end`` (s)."""
+        last = min(int(np.floor(t_end / self.dt + 1e-9)), self.n_ticks - 1)
+        n = max(last - self.tick + 1, 0)
+        nj = len(self.joint_names)
+        out = {
+            "t": np.empty(n),
+            "q": np.empty((n, nj)),
+            "qd": np.empty((n, nj)),
+            "com": np.empty((n, 3)),
+            "left_foot": np.empty((n, 3)),
+            "right_foot": np.empty((n, 3)),
+            "trunk": np.empty((n, 3)),
+            "support": np.empty(n, dtype=np.int8),
+            "step": np.empty(n, dtype=np.int16),
+            "ik_error": np.empty(n),
+        }
+        p = self.params
+        for i in range(n):
+            t = self.tick * self.dt
+            s = self.plan.sample(t)
+            q = self.ik.solve(s.left_foot, s.right_foot, s.com, p.trunk_pitch, self.ik_iterations)
+            err = max(self.ik.errors(s.left_foot, s.right_foot, s.com))
+            if err > IK_TOLERANCE:
+                raise GaitError(
+                    f"t={t:.2f} s (step {s.step_index}): the IK misses its targets by {err * 1000:.1f} mm; "
+                    "the step length, step height or CoM offset is beyond the leg's reach"
+                )
+            out["t"][i] = t
+            out["q"][i] = q
+            out["qd"][i] = (q - self.q_prev) / self.dt
+            out["com"][i] = s.com
+            out["left_foot"][i] = s.left_foot
+            out["right_foot"][i] = s.right_foot
+            out["trunk"][i] = self.ik.trunk_pose()[:3, 3]
+            out["support"][i] = SUPPORT_CODES[s.support]
+            out["step"][i] = s.step_index
+            out["ik_error"][i] = err
+            self.q_prev = q
+            self.tick += 1
+        return JointTrajectory(self.joint_names, footsteps=self.plan.footsteps(), **out)
+
+    def advance_step(self, step: int) -> JointTrajectory:
+        """Targets from now to the start of step ``step + 1`` (the end of the walk for the last step)."""
+        steps = self.plan.steps
+        t_end = steps[step + 1].t_start - self.dt / 2 if step + 1 < len(steps) else self.plan.duration
+        return self.advance(t_end)
+
+
+def plan_gait(
+    params: GaitParams | None = None,
+    com_offsets=None,
+    urdf_path: str | os.PathLike = BIPED_URDF,
+    foot_size: tuple[float, float] = (0.10, 0.06),
+) -> JointTrajectory:
+    """Plan a whole walk offline: joint targets at ``params.control_rate`` from standing to standing.
+
+    ``com_offsets`` is an optional (n_steps, 2) array of per-step CoM shifts (dx, dy) in metres.
+    Raises GaitError if the plan cannot be followed (offsets off the sole, targets out of reach).
+    """
+    gen = GaitGenerator(params, urdf_path, foot_size)
+    if com_offsets is not None:
+        offsets = np.asarray(com_offsets, dtype=float)
+        if offsets.shape != (gen.params.n_steps, 2):
+            raise GaitError(f"com_offsets: expected shape ({gen.params.n_steps}, 2), got {offsets.shape}")
+        for k, off in enumerate(offsets):
+            gen.set_com_offset(k, off)
+    return gen.advance(gen.plan.duration)

@@ -1,0 +1,289 @@
+"""The task-space walking plan: footprints, CoM and swing-foot trajectories, support phases.
+
+World frame: x forward, y left, z up, origin on the ground midway between the two soles at the start.
+Times in seconds, positions in metres. The plan knows nothing about joints; :mod:`gait.generator` turns
+it into joint targets with the whole-body IK.
+
+Timeline: ``start_settle`` standing, then for each step k a double support (the CoM transfers from its
+previous target to step k's target along a compound cycloid), then a single support (the swing foot
+moves along cubic polynomials while the CoM stays at its target over the support sole), then a final
+transfer of the CoM back between the feet and ``end_settle`` standing.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from gait.errors import GaitError
+from gait.params import GaitParams
+from gait.trajectories import cubic, cycloid, cycloid_accel, cycloid_rate, swing_height
+from kinematics.support import convex_hull, polygon_margin, rectangle_corners
+
+GRAVITY = 9.81
+SIDES = ("left", "right")
+
+
+@dataclass(frozen=True)
+class Footprint:
+    """A planned sole placement: sole-centre position on the ground (m, world) and its side."""
+
+    x: float
+    y: float
+    side: str
+
+
+@dataclass
+class Step:
+    """One walking step: a double support then a single support on ``support``."""
+
+    index: int
+    support: str
+    t_start: float
+    t_lift: float
+    t_end: float
+    support_foot: Footprint
+    swing_from: Footprint
+    swing_to: Footprint
+    com_offset: np.ndarray = field(default_factory=lambda: np.zeros(2))
+
+    @property
+    def swing(self) -> str:
+        return "right" if self.support == "left" else "left"
+
+
+@dataclass(frozen=True)
+class TaskSample:
+    """The plan at one instant. Positions in world frame (m); ``support`` is "both", "left" or "right"."""
+
+    t: float
+    com: np.ndarray
+    com_velocity: np.ndarray
+    left_foot: np.ndarray
+    right_foot: np.ndarray
+    support: str
+    step_index: int
+
+    def foot(self, side: str) -> np.ndarray:
+        return self.left_foot if side == "left" else self.right_foot
+
+
+class GaitPlan:
+    """The task-space plan of ``params.n_steps`` steps, with a CoM offset (dx, dy) per step.
+
+    ``foot_size`` is the sole (length, width) in metres, used for the support-polygon checks.
+    Offsets can be set step by step while the plan is being executed (:meth:`set_com_offset`), as long
+    as the step has not started: that is how the DQN acts.
+    """
+
+    def __init__(self, params: GaitParams, foot_size: tuple[float, float], com_offsets=None):
+        self.params = params.validated()
+        self.foot_size = (float(foot_size[0]), float(foot_size[1]))
+        if self.params.stance_width < self.foot_size[1] + 0.005:
+            raise GaitError(
+                f"stance_width={self.params.stance_width!r} m: soles {self.foot_size[1]} m wide would touch"
+            )
+        self.steps = self._build_steps()
+        if com_offsets is not None:
+            offsets = np.asarray(com_offsets, dtype=float)
+            if offsets.shape != (len(self.steps), 2):
+                raise GaitError(f"com_offsets: expected shape ({len(self.steps)}, 2), got {offsets.shape}")
+            for k, offset in enumerate(offsets):
+                self.set_com_offset(k, offset)
+
+    # --- construction ---------------------------------------------------------------------------
+    def _build_steps(self) -> list[Step]:
+        p = self.params
+        half = p.stance_width / 2
+        feet = {"left": Footprint(0.0, half, "left"), "right": Footprint(0.0, -half, "right")}
+        steps = []
+        t = p.start_settle
+        for k in range(p.n_steps):
+            support = SIDES[k % 2]
+            swing = SIDES[1 - k % 2]
+            last = k == p.n_steps - 1
+            target_x = feet[support].x if last else (k + 1) * p.step_length
+            swing_to = Footprint(target_x, feet[swing].y, swing)
+            steps.append(
+                Step(
+                    k,
+                    support,
+                    t,
+                    t + p.double_support,
+                    t + p.step_duration,
+                    feet[support],
+                    feet[swing],
+                    swing_to,
+                )
+            )
+            feet[swing] = swing_to
+            t += p.step_duration
+        self.final_feet = feet
+        return steps
+
+    # --- CoM targets ----------------------------------------------------------------------------
+    def nominal_com_target(self, k: int) -> np.ndarray:
+        """Step k's CoM ground-projection target without offset: over the support sole (m, world)."""
+        foot = self.steps[k].support_foot
+        return np.array([foot.x, foot.y * self.params.com_lateral_ratio])
+
+    def com_target(self, k: int) -> np.ndarray:
+        """Step k's CoM ground-projection target including its offset (m, world)."""
+        return self.nominal_com_target(k) + self.steps[k].com_offset
+
+    def set_com_offset(self, k: int, offset) -> None:
+        """Shift step k's CoM target by ``offset`` = (dx, dy) in metres (world frame).
+
+        Raises GaitError if the shifted target leaves the support sole (no margin left) or the step is
+        out of range.
+        """
+        if not 0 <= k < len(self.steps):
+            raise GaitError(f"step index {k} out of range 0..{len(self.steps) - 1}")
+        offset = np.asarray(offset, dtype=float).reshape(2)
+        if not np.all(np.isfinite(offset)):
+            raise GaitError(f"com offset for step {k}: {offset.tolist()} is not finite")
+        step = self.steps[k]
+        target = self.nominal_com_target(k) + offset
+        margin = polygon_margin(target, self.sole_polygon(step.support_foot))
+        if margin <= 0.0:
+            raise GaitError(
+                f"com offset ({offset[0] * 1000:.1f}, {offset[1] * 1000:.1f}) mm for step {k} puts the CoM "
+                f"{-margin * 1000:.1f} mm outside the {step.support} sole"
+            )
+        step.com_offset = offset
+
+    def sole_polygon(self, foot: Footprint) -> np.ndarray:
+        """The sole rectangle's corners in world xy (m), counter-clockwise."""
+        return rectangle_corners((foot.x, foot.y), self.foot_size, 0.0)
+
+    # --- timing ---------------------------------------------------------------------------------
+    @property
+    def duration(self) -> float:
+        """Total plan duration (s): settle, steps, final transfer, settle."""
+        p = self.params
+        return self.steps[-1].t_end + p.double_support + p.end_settle
+
+    def step_at(self, t: float) -> int:
+        """Index of the step running at time t (-1 before the first, n_steps after the last)."""
+        p = self.params
+        if t < self.steps[0].t_start:
+            return -1
+        k = int((t - self.steps[0].t_start) // p.step_duration)
+        return min(k, len(self.steps))
+
+    # --- sampling -------------------------------------------------------------------------------
+    def sample(self, t: float) -> TaskSample:
+        """The plan at time t (s); clamped to [0, duration]."""
+        p = self.params
+        h = p.com_height
+        k = self.step_at(t)
+        if k < 0:
+            left = self._foot_position(self._initial_feet("left"))
+            right = self._foot_position(self._initial_feet("right"))
+            com = np.array([0.0, 0.0, h])
+            return TaskSample(t, com, np.zeros(3), left, right, "both", -1)
+        if k >= len(self.steps):
+            return self._sample_final(t)
+        step = self.steps[k]
+        com_from = self.com_target(k - 1) if k > 0 else np.zeros(2)
+        com_to = self.com_target(k)
+        feet = {step.support: self._foot_position(step.support_foot)}
+        if t < step.t_lift:
+            tau = (t - step.t_start) / p.double_support
+            com_xy, com_v = _transfer(com_from, com_to, tau, p.double_support)
+            feet[step.swing] = self._foot_position(step.swing_from)
+            support = "both"
+        else:
+            tau = (t - step.t_lift) / p.single_support
+            com_xy, com_v = com_to, np.zeros(2)
+            feet[step.swing] = self._swing_position(step, tau)
+            support = step.support
+        com = np.array([com_xy[0], com_xy[1], h])
+        return TaskSample(t, com, np.append(com_v, 0.0), feet["left"], feet["right"], support, k)
+
+    def _sample_final(self, t: float) -> TaskSample:
+        p = self.params
+        last = self.steps[-1]
+        start = self.com_target(len(self.steps) - 1)
+        end = np.array([last.support_foot.x, 0.0])
+        tau = (t - last.t_end) / p.double_support
+        com_xy, com_v = _transfer(start, end, tau, p.double_support)
+        com = np.array([com_xy[0], com_xy[1], p.com_height])
+        left = self._foot_position(self.final_feet["left"])
+        right = self._foot_position(self.final_feet["right"])
+        return TaskSample(t, com, np.append(com_v, 0.0), left, right, "both", len(self.steps))
+
+    def _initial_feet(self, side: str) -> Footprint:
+        first = self.steps[0]
+        return first.support_foot if first.support == side else first.swing_from
+
+    @staticmethod
+    def _foot_position(foot: Footprint) -> np.ndarray:
+        return np.array([foot.x, foot.y, 0.0])
+
+    def _swing_position(self, step: Step, tau: float) -> np.ndarray:
+        a, b = step.swing_from, step.swing_to
+        s = cubic(tau)
+        return np.array(
+            [a.x + (b.x - a.x) * s, a.y + (b.y - a.y) * s, self.params.step_height * swing_height(tau)]
+        )
+
+    # --- checks ---------------------------------------------------------------------------------
+    def support_polygon_at(self, sample: TaskSample) -> np.ndarray:
+        """Support polygon (m, world xy, counter-clockwise) of the planned contacts at ``sample``."""
+        soles = []
+        for side in SIDES:
+            if sample.support in ("both", side):
+                foot = sample.foot(side)
+                soles.append(rectangle_corners(foot[:2], self.foot_size, 0.0))
+        return convex_hull(np.vstack(soles))
+
+    def com_margins(self, dt: float | None = None) -> tuple[float, float]:
+        """(minimum CoM margin, minimum ZMP margin) over the plan, in metres.
+
+        The CoM margin is the signed distance of the CoM ground projection to the edge of the planned
+        support polygon (positive inside). The ZMP margin does the same for the cart-table ZMP estimate
+        ``com - com_height / g * com_acceleration``: a negative value means the plan is not quasi-static.
+        """
+        dt = dt or 1.0 / self.params.control_rate
+        com_min = np.inf
+        zmp_min = np.inf
+        for t in np.arange(0.0, self.duration + 1e-9, dt):
+            s = self.sample(float(t))
+            poly = self.support_polygon_at(s)
+            com_min = min(com_min, polygon_margin(s.com[:2], poly))
+            zmp = s.com[:2] - self.params.com_height / GRAVITY * self.com_acceleration(float(t))
+            zmp_min = min(zmp_min, polygon_margin(zmp, poly))
+        return float(com_min), float(zmp_min)
+
+    def com_acceleration(self, t: float) -> np.ndarray:
+        """Planned CoM horizontal acceleration at t (m/s^2, world xy)."""
+        p = self.params
+        k = self.step_at(t)
+        if k < 0:
+            return np.zeros(2)
+        if k >= len(self.steps):
+            start = self.com_target(len(self.steps) - 1)
+            end = np.array([self.steps[-1].support_foot.x, 0.0])
+            tau = (t - self.steps[-1].t_end) / p.double_support
+        else:
+            step = self.steps[k]
+            if t >= step.t_lift:
+                return np.zeros(2)
+            start = self.com_target(k - 1) if k > 0 else np.zeros(2)
+            end = self.com_target(k)
+            tau = (t - step.t_start) / p.double_support
+        return (end - start) * cycloid_accel(tau) / p.double_support**2
+
+    def footsteps(self) -> np.ndarray:
+        """(K, 4) planned footprints: x, y, yaw, side (0 = left, 1 = right); the initial stance first."""
+        rows = [(self._initial_feet(s).x, self._initial_feet(s).y, 0.0, i) for i, s in enumerate(SIDES)]
+        rows += [(st.swing_to.x, st.swing_to.y, 0.0, SIDES.index(st.swing)) for st in self.steps]
+        return np.array(rows, dtype=float)
+
+
+def _transfer(a: np.ndarray, b: np.ndarray, tau: float, duration: float) -> tuple[np.ndarray, np.ndarray]:
+    """Compound-cycloid transfer from a to b: position and velocity (m, m/s) at phase tau."""
+    d = b - a
+    return a + d * cycloid(tau), d * cycloid_rate(tau) / duration

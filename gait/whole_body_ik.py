@@ -1,0 +1,133 @@
+"""Whole-body inverse kinematics with placo: sole poses, CoM position and trunk orientation -> joints.
+
+placo's ``KinematicsSolver`` solves one quadratic programme per call, a step of a few iterations from the
+current configuration; calling it once or twice per control tick tracks smoothly moving targets. The
+floating base (the trunk) is free: the solver moves it to put the CoM where asked.
+
+Tasks: both sole frames (hard equality: the feet are where the plan says), the CoM (soft, weight 1), the
+trunk orientation (soft), a small posture regularisation; joint position limits and velocity limits
+(from the URDF) are constraints.
+"""
+
+from __future__ import annotations
+
+import os
+import warnings
+from pathlib import Path
+
+import numpy as np
+
+from gait.errors import GaitError
+
+with warnings.catch_warnings():
+    warnings.simplefilter("ignore")
+    import placo
+
+LEG_JOINTS = ("hip_yaw", "hip_roll", "hip_pitch", "knee", "ankle_pitch", "ankle_roll")
+
+
+def _rot_y(angle: float) -> np.ndarray:
+    c, s = np.cos(angle), np.sin(angle)
+    return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
+
+
+class WholeBodyIK:
+    """placo whole-body IK for a biped whose URDF has frames trunk, left_foot, right_foot.
+
+    ``joint_names`` lists the actuated joints in the order joint vectors use (left leg then right
+    leg, hip to ankle). ``dt`` (s) is the control period: with velocity limits on, one solve moves
+    each joint at most ``velocity_limit * dt``.
+    """
+
+    def __init__(self, urdf_path: str | os.PathLike, dt: float, velocity_limits: bool = True):
+        self.urdf_path = Path(urdf_path)
+        self.dt = float(dt)
+        self.robot = placo.HumanoidRobot(str(self.urdf_path), placo.Flags.ignore_collisions)
+        self.joint_names = [f"{side}_{j}" for side in ("left", "right") for j in LEG_JOINTS]
+        self.solver = placo.KinematicsSolver(self.robot)
+        self.solver.mask_fbase(False)
+        self.solver.enable_joint_limits(True)
+        self.solver.enable_velocity_limits(velocity_limits)
+        self.solver.dt = self.dt
+        eye = np.eye(4)
+        self.left_task = self.solver.add_frame_task("left_foot", eye)
+        self.left_task.configure("left_foot", "hard", 1.0, 1.0)
+        self.right_task = self.solver.add_frame_task("right_foot", eye)
+        self.right_task.configure("right_foot", "hard", 1.0, 1.0)
+        self.com_task = self.solver.add_com_task(np.zeros(3))
+        self.com_task.configure("com", "soft", 1.0)
+        self.trunk_task = self.solver.add_orientation_task("trunk", np.eye(3))
+        self.trunk_task.configure("trunk", "soft", 1.0)
+        self.posture_task = self.solver.add_joints_task()
+        self.posture_task.configure("posture", "soft", 1e-4)
+        self._T = np.eye(4)
+
+    # --- state ------------------------------------------------------------------------------------
+    def set_joints(self, angles) -> None:
+        """Set the leg joint angles (rad, ``joint_names`` order)."""
+        for name, value in zip(self.joint_names, angles, strict=True):
+            self.robot.set_joint(name, float(value))
+
+    def joints(self) -> np.ndarray:
+        """Current leg joint angles (rad, ``joint_names`` order)."""
+        return np.array([self.robot.get_joint(n) for n in self.joint_names])
+
+    def frame_position(self, frame: str) -> np.ndarray:
+        """World position (m) of ``frame`` in the solver's current configuration."""
+        return self.robot.get_T_world_frame(frame)[:3, 3].copy()
+
+    def com(self) -> np.ndarray:
+        """World CoM (m) of the solver's current configuration."""
+        return self.robot.com_world().copy()
+
+    def trunk_pose(self) -> np.ndarray:
+        """4x4 world pose of the trunk frame."""
+        return self.robot.get_T_world_frame("trunk").copy()
+
+    def reset_standing(self, left, right, com, trunk_pitch: float = 0.0, knee: float = 0.9) -> None:
+        """Start from a bent-knee pose (a straight knee is singular) and converge on the given targets."""
+        self.robot.reset()
+        for side in ("left", "right"):
+            self.robot.set_joint(f"{side}_hip_pitch", -knee / 2)
+            self.robot.set_joint(f"{side}_knee", knee)
+            self.robot.set_joint(f"{side}_ankle_pitch", -knee / 2)
+        T = np.eye(4)
+        T[:3, 3] = [0.0, 0.0, com[2] + 0.05]
+        self.robot.set_T_world_fbase(T)
+        self.robot.update_kinematics()
+        self.solver.enable_velocity_limits(False)
+        try:
+            for _ in range(60):
+                self.solve(left, right, com, trunk_pitch, iterations=1)
+        finally:
+            self.solver.enable_velocity_limits(True)
+        err = self.errors(left, right, com)
+        if max(err) > 1e-4:
+            raise GaitError(
+                f"IK cannot reach the standing pose (feet error {max(err[:2]) * 1000:.2f} mm, CoM error "
+                f"{err[2] * 1000:.2f} mm): com_height or stance_width out of the leg's reach"
+            )
+
+    # --- solving ----------------------------------------------------------------------------------
+    def solve(self, left, right, com, trunk_pitch: float = 0.0, iterations: int = 1) -> np.ndarray:
+        """Move towards sole positions ``left``/``right`` (flat soles, world, m), CoM ``com`` (world, m)
+        and the trunk pitched by ``trunk_pitch`` (rad); return the leg joint angles (rad)."""
+        T = self._T
+        T[:3, 3] = left
+        self.left_task.T_world_frame = T
+        T[:3, 3] = right
+        self.right_task.T_world_frame = T
+        self.com_task.target_world = np.asarray(com, dtype=float)
+        self.trunk_task.R_world_frame = _rot_y(trunk_pitch)
+        for _ in range(iterations):
+            self.solver.solve(True)
+            self.robot.update_kinematics()
+        return self.joints()
+
+    def errors(self, left, right, com) -> tuple[float, float, float]:
+        """(left sole, right sole, CoM) position errors (m) of the current configuration."""
+        return (
+            float(np.linalg.norm(self.frame_position("left_foot") - left)),
+            float(np.linalg.norm(self.frame_position("right_foot") - right)),
+            float(np.linalg.norm(self.com() - com)),
+        )

@@ -1,0 +1,263 @@
+"""A walking episode in PyBullet, one step at a time: the loop both the CLI and the Gymnasium env run.
+
+:meth:`WalkSession.reset` builds the terrain for a seed and stands the robot; each
+:meth:`WalkSession.step` takes the CoM offset (dx, dy) in metres for the next walking step, has the gait
+generator produce that step's joint targets (IK at the control rate, once per tick, never per physics
+sub-step), and runs the physics through the step, watching for a fall. Units SI, world frame.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from gait.generator import GaitGenerator, JointTrajectory
+from gait.params import GaitParams
+from kinematics.attitude import roll_pitch_from_quaternion_xyzw as roll_pitch
+from sim.terrain import TerrainConfig, generate_obstacles
+from sim.world import PhysicsConfig, World
+from urdf import BIPED_URDF
+
+FALL_TILT = math.radians(60.0)  # the paper's rule: |roll| or |pitch| >= 60 deg is a fall
+
+
+@dataclass(frozen=True)
+class EpisodeConfig:
+    """Everything that defines an episode except the seed and the controller."""
+
+    gait: GaitParams = field(default_factory=GaitParams)
+    terrain: TerrainConfig = field(default_factory=TerrainConfig)
+    physics: PhysicsConfig = field(default_factory=PhysicsConfig)
+    fall_tilt: float = FALL_TILT
+    """Trunk |roll| or |pitch| (rad) at which the robot has fallen (paper: 60 deg)."""
+    min_trunk_height: float = 0.12
+    """Trunk origin height (m) under which the robot has fallen (it stands at about 0.25 m)."""
+    max_speed: float = 50.0
+    """Trunk speed (m/s) above which the physics has diverged."""
+
+
+@dataclass
+class StepResult:
+    """What one walking step produced."""
+
+    observation: np.ndarray
+    """Trunk (roll, pitch) in rad at the end of the step (the next decision)."""
+    fell: bool
+    fall_reason: str | None
+    finished: bool
+    """The plan ran to its end (the robot stands at the end of the course) without a fall."""
+    info: dict
+
+
+class Recorder:
+    """Collects the time series of an episode at the control rate (see :meth:`arrays` for the format)."""
+
+    def __init__(self):
+        self.rows: dict[str, list] = {
+            k: []
+            for k in (
+                "t",
+                "q_joints",
+                "base_pos",
+                "base_quat_xyzw",
+                "roll",
+                "pitch",
+                "roll_rate",
+                "pitch_rate",
+                "com",
+                "com_target",
+                "left_foot",
+                "right_foot",
+                "contacts",
+                "foot_forces",
+                "step_index",
+            )
+        }
+        self.actions: list[np.ndarray] = []
+
+    def add(self, **values) -> None:
+        for k, v in values.items():
+            self.rows[k].append(v)
+
+    def arrays(self) -> dict[str, np.ndarray]:
+        out = {k: np.asarray(v) for k, v in self.rows.items()}
+        out["actions"] = np.asarray(self.actions, dtype=float).reshape(-1, 2)
+        return out
+
+
+class WalkSession:
+    """One PyBullet world reused across episodes of the offline gait plus per-step CoM offsets."""
+
+    def __init__(self, config: EpisodeConfig | None = None, urdf_path: str | os.PathLike = BIPED_URDF):
+        self.config = config or EpisodeConfig()
+        self.config.terrain.validated()
+        self.urdf_path = Path(urdf_path)
+        self.generator = GaitGenerator(self.config.gait, self.urdf_path)
+        self.world = World(self.urdf_path, self.generator.joint_names, self.config.physics)
+        self.world.set_friction(self.config.terrain.friction)
+        self.substeps = max(1, round(self.config.physics.physics_rate / self.config.gait.control_rate))
+        self._standing = self._standing_state()
+        self.recorder: Recorder | None = None
+        self.seed: int | None = None
+
+    # --- episode ---------------------------------------------------------------------------------------
+    def _standing_state(self):
+        gen = self.generator
+        q = gen.standing_joints()
+        trunk = gen.ik.trunk_pose()
+        # the IK state after reset is the standing pose; trunk orientation from its rotation matrix
+        from pybullet import getQuaternionFromEuler
+
+        pitch = self.config.gait.trunk_pitch
+        return trunk[:3, 3].copy(), getQuaternionFromEuler([0.0, pitch, 0.0]), q
+
+    @property
+    def course_length(self) -> float:
+        """Planned forward travel of the walk (m)."""
+        return self.generator.plan.steps[-1].swing_to.x
+
+    def reset(self, seed: int | None = None, record: bool = False) -> np.ndarray:
+        """New terrain from ``seed``, robot standing at the start; returns the (roll, pitch) observation."""
+        self.seed = seed
+        rng = np.random.default_rng(seed)
+        boxes = generate_obstacles(self.config.terrain, self.course_length + 0.05, rng)
+        self.world.set_obstacles(boxes)
+        self.generator.reset()
+        for k in range(len(self.generator.plan.steps)):
+            self.generator.plan.set_com_offset(k, (0.0, 0.0))
+        base, quat, q = self._standing
+        # drop from 1 mm to avoid initial penetration of the soles
+        self.world.reset_robot(base + np.array([0, 0, 0.001]), quat, q)
+        self.step_index = 0
+        self.fell = False
+        self.fall_reason: str | None = None
+        self.max_abs_roll = 0.0
+        self.max_abs_pitch = 0.0
+        self.sum_sq_roll = 0.0
+        self.sum_sq_pitch = 0.0
+        self.n_samples = 0
+        self.recorder = Recorder() if record else None
+        self.last_trajectory: JointTrajectory | None = None
+        # run the initial standing phase so the first decision sees the robot settled
+        self._run(self.generator.advance(self.generator.plan.steps[0].t_start - 1e-9))
+        return self.observation()
+
+    @property
+    def n_decisions(self) -> int:
+        return len(self.generator.plan.steps)
+
+    def observation(self) -> np.ndarray:
+        _, quat, _, _ = self.world.base_state()
+        return np.array(roll_pitch(quat))
+
+    def step(self, com_offset=(0.0, 0.0)) -> StepResult:
+        """Run the next walking step with CoM offset (dx, dy) m (world); the last step also runs the final
+        transfer to standing."""
+        if self.fell or self.step_index >= self.n_decisions:
+            raise RuntimeError("episode is over: call reset()")
+        k = self.step_index
+        offset = np.asarray(com_offset, dtype=float)
+        self.generator.set_com_offset(k, offset)
+        if self.recorder is not None:
+            self.recorder.actions.append(offset.copy())
+        traj = self.generator.advance_step(k)
+        self._run(traj)
+        self.step_index += 1
+        finished = not self.fell and self.step_index >= self.n_decisions
+        return StepResult(self.observation(), self.fell, self.fall_reason, finished, self.summary())
+
+    def _run(self, traj: JointTrajectory) -> None:
+        w = self.world
+        for i in range(len(traj)):
+            w.command(traj.q[i], traj.qd[i])
+            w.step(self.substeps)
+            pos, quat, lin, ang = w.base_state()
+            roll, pitch = roll_pitch(quat)
+            self.max_abs_roll = max(self.max_abs_roll, abs(roll))
+            self.max_abs_pitch = max(self.max_abs_pitch, abs(pitch))
+            self.sum_sq_roll += roll * roll
+            self.sum_sq_pitch += pitch * pitch
+            self.n_samples += 1
+            self.last_base = pos
+            if self.recorder is not None:
+                feet = w.foot_positions()
+                forces = w.foot_forces()
+                self.recorder.add(
+                    t=traj.t[i],
+                    q_joints=w.joint_positions(),
+                    base_pos=pos,
+                    base_quat_xyzw=quat,
+                    roll=roll,
+                    pitch=pitch,
+                    roll_rate=ang[0],
+                    pitch_rate=ang[1],
+                    com=w.com(),
+                    com_target=traj.com[i],
+                    left_foot=feet["left"],
+                    right_foot=feet["right"],
+                    contacts=forces > 1e-3,
+                    foot_forces=forces,
+                    step_index=traj.step[i],
+                )
+            reason = self._fall_reason(pos, roll, pitch, lin)
+            if reason is not None:
+                self.fell = True
+                self.fall_reason = reason
+                return
+
+    def _fall_reason(self, pos, roll, pitch, lin) -> str | None:
+        cfg = self.config
+        if (
+            not (np.all(np.isfinite(pos)) and np.all(np.isfinite(lin)))
+            or float(np.abs(lin).max()) > cfg.max_speed
+        ):
+            return "sim_diverged"
+        if abs(roll) >= cfg.fall_tilt or abs(pitch) >= cfg.fall_tilt:
+            return "tilt"
+        if pos[2] < cfg.min_trunk_height:
+            return "trunk_low"
+        return None
+
+    # --- results ---------------------------------------------------------------------------------------
+    def distance(self) -> float:
+        """Forward distance of the trunk from its start (m)."""
+        return float(self.last_base[0] - self._standing[0][0])
+
+    def summary(self) -> dict:
+        n = max(self.n_samples, 1)
+        return {
+            "fell": self.fell,
+            "fall_reason": self.fall_reason,
+            "steps_completed": self.step_index,
+            "distance_m": self.distance(),
+            "max_abs_roll_deg": math.degrees(self.max_abs_roll),
+            "max_abs_pitch_deg": math.degrees(self.max_abs_pitch),
+            "rms_roll_deg": math.degrees(math.sqrt(self.sum_sq_roll / n)),
+            "rms_pitch_deg": math.degrees(math.sqrt(self.sum_sq_pitch / n)),
+            "sim_time_s": self.n_samples * self.generator.dt,
+        }
+
+    def save_record(self, path: str | os.PathLike, meta: dict | None = None) -> Path:
+        """Write the recorded time series (reset with ``record=True``) to NPZ atomically."""
+        if self.recorder is None:
+            raise RuntimeError("this episode was not recorded: reset(record=True)")
+        path = Path(path)
+        arrays = self.recorder.arrays()
+        arrays["joint_names"] = np.array(self.generator.joint_names)
+        arrays["footsteps"] = self.generator.plan.footsteps()
+        arrays["obstacles"] = self.world.obstacles
+        arrays["urdf"] = np.array(str(self.urdf_path))
+        info = {"seed": self.seed, "terrain": self.config.terrain.kind, **self.summary(), **(meta or {})}
+        arrays["meta_json"] = np.array(json.dumps(info))
+        tmp = path.with_name(path.name + ".tmp.npz")
+        np.savez_compressed(tmp, **arrays)
+        os.replace(tmp, path)
+        return path
+
+    def close(self) -> None:
+        self.world.close()

@@ -1,0 +1,213 @@
+"""The PyBullet world: ground, obstacle boxes and the position-controlled biped.
+
+Physics runs at ``physics_rate`` (default 1 kHz): at 240 Hz the 100 x 60 mm soles' contacts flicker and
+the feet slip (measured in docs/regime.md). Joints are position-controlled by PyBullet's motors with
+the gains below, capped at the URDF's effort limits, with the planned joint velocities fed forward.
+Joints are mapped by name: PyBullet's joint indices count fixed joints too.
+
+One world lives for many episodes: :meth:`World.reset_robot` and :meth:`World.set_obstacles` reuse the
+connection and the robot body (reconnecting or ``resetSimulation`` per episode leaks memory).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+from dataclasses import dataclass
+
+import numpy as np
+import pybullet as pb
+
+from sim.errors import SimulationError
+
+
+@dataclass(frozen=True)
+class PhysicsConfig:
+    """Simulation and joint-servo settings."""
+
+    physics_rate: float = 1000.0
+    """Physics steps per second (Hz)."""
+
+    position_gain: float = 0.1
+    """PyBullet motor position gain (its normalised Kp; see docs/regime.md for the sweep)."""
+
+    velocity_gain: float = 1.0
+    """PyBullet motor velocity gain (its normalised Kd), acting on the fed-forward target velocity."""
+
+    solver_iterations: int = 50
+    """Constraint-solver iterations per physics step."""
+
+    gui: bool = False
+    """Open PyBullet's GUI instead of DIRECT mode."""
+
+
+class World:
+    """A PyBullet client with a ground plane, optional obstacle boxes and the biped."""
+
+    def __init__(
+        self, urdf_path: str | os.PathLike, joint_names: list[str], config: PhysicsConfig | None = None
+    ):
+        self.config = config or PhysicsConfig()
+        mode = pb.GUI if self.config.gui else pb.DIRECT
+        self.client = pb.connect(mode)
+        if self.client < 0:
+            raise SimulationError("cannot connect to PyBullet (is a GUI display available?)")
+        c = self.client
+        self.dt = 1.0 / self.config.physics_rate
+        pb.setGravity(0, 0, -9.81, physicsClientId=c)
+        pb.setPhysicsEngineParameter(
+            fixedTimeStep=self.dt, numSolverIterations=self.config.solver_iterations, physicsClientId=c
+        )
+        plane = pb.createCollisionShape(pb.GEOM_PLANE, physicsClientId=c)
+        self.ground = pb.createMultiBody(0, plane, physicsClientId=c)
+        self.robot = pb.loadURDF(
+            str(urdf_path),
+            [0, 0, 0.3],
+            flags=pb.URDF_USE_INERTIA_FROM_FILE,
+            useFixedBase=False,
+            physicsClientId=c,
+        )
+        by_name = {}
+        self.link_index = {}
+        for j in range(pb.getNumJoints(self.robot, physicsClientId=c)):
+            info = pb.getJointInfo(self.robot, j, physicsClientId=c)
+            by_name[info[1].decode()] = (j, info)
+            self.link_index[info[12].decode()] = j
+        missing = [n for n in joint_names if n not in by_name]
+        if missing:
+            raise SimulationError(f"{urdf_path}: joints {missing} not in the URDF")
+        self.joint_names = list(joint_names)
+        self.joint_ids = [by_name[n][0] for n in joint_names]
+        self.effort = [by_name[n][1][10] for n in joint_names]
+        self.velocity_limit = np.array([by_name[n][1][11] for n in joint_names])
+        self.foot_links = {side: self.link_index[f"{side}_foot_link"] for side in ("left", "right")}
+        n_links = pb.getNumJoints(self.robot, physicsClientId=c)
+        self.all_links = list(range(n_links))
+        self.masses = np.array(
+            [pb.getDynamicsInfo(self.robot, i, physicsClientId=c)[0] for i in [-1, *self.all_links]]
+        )
+        self.total_mass = float(self.masses.sum())
+        # free the joints from PyBullet's default velocity motors before position control takes over
+        pb.setJointMotorControlArray(
+            self.robot,
+            self.joint_ids,
+            pb.VELOCITY_CONTROL,
+            forces=[0.0] * len(self.joint_ids),
+            physicsClientId=c,
+        )
+        self.obstacle_ids: list[int] = []
+        self.obstacles = np.zeros((0, 6))
+        self._box_shapes: dict[tuple[float, float, float], int] = {}
+        self.set_friction(1.0)
+        self._gains = (
+            [self.config.position_gain] * len(self.joint_ids),
+            [self.config.velocity_gain] * len(self.joint_ids),
+        )
+
+    # --- scene ---------------------------------------------------------------------------------------
+    def set_friction(self, mu: float) -> None:
+        """Lateral friction coefficient of the ground, the soles and every obstacle."""
+        c = self.client
+        self.friction = float(mu)
+        pb.changeDynamics(self.ground, -1, lateralFriction=mu, physicsClientId=c)
+        for link in self.foot_links.values():
+            pb.changeDynamics(self.robot, link, lateralFriction=mu, physicsClientId=c)
+        for body in self.obstacle_ids:
+            pb.changeDynamics(body, -1, lateralFriction=mu, physicsClientId=c)
+
+    def set_obstacles(self, boxes: np.ndarray) -> None:
+        """Replace the obstacle boxes by ``boxes`` ((M, 6): x, y, yaw, size x, size y, height; m, rad)."""
+        c = self.client
+        for body in self.obstacle_ids:
+            pb.removeBody(body, physicsClientId=c)
+        self.obstacle_ids = []
+        for x, y, yaw, sx, sy, h in np.asarray(boxes, dtype=float).reshape(-1, 6):
+            key = (round(sx, 6), round(sy, 6), round(h, 6))
+            shape = self._box_shapes.get(key)
+            if shape is None:
+                shape = pb.createCollisionShape(
+                    pb.GEOM_BOX, halfExtents=[sx / 2, sy / 2, h / 2], physicsClientId=c
+                )
+                self._box_shapes[key] = shape
+            quat = pb.getQuaternionFromEuler([0, 0, yaw])
+            body = pb.createMultiBody(0, shape, -1, [x, y, h / 2], quat, physicsClientId=c)
+            pb.changeDynamics(body, -1, lateralFriction=self.friction, physicsClientId=c)
+            self.obstacle_ids.append(body)
+        self.obstacles = np.asarray(boxes, dtype=float).reshape(-1, 6).copy()
+
+    def reset_robot(self, base_position, base_quat_xyzw, joint_angles) -> None:
+        """Teleport the robot: trunk pose (world) and joint angles (rad), all velocities zero."""
+        c = self.client
+        pb.resetBasePositionAndOrientation(self.robot, base_position, base_quat_xyzw, physicsClientId=c)
+        pb.resetBaseVelocity(self.robot, [0, 0, 0], [0, 0, 0], physicsClientId=c)
+        for j, q in zip(self.joint_ids, joint_angles, strict=True):
+            pb.resetJointState(self.robot, j, float(q), 0.0, physicsClientId=c)
+        self.command(joint_angles, np.zeros(len(self.joint_ids)))
+
+    # --- control and stepping ------------------------------------------------------------------------
+    def command(self, positions, velocities) -> None:
+        """Joint position targets (rad) with fed-forward target velocities (rad/s)."""
+        kp, kd = self._gains
+        pb.setJointMotorControlArray(
+            self.robot,
+            self.joint_ids,
+            pb.POSITION_CONTROL,
+            targetPositions=positions,
+            targetVelocities=velocities,
+            forces=self.effort,
+            positionGains=kp,
+            velocityGains=kd,
+            physicsClientId=self.client,
+        )
+
+    def step(self, n: int = 1) -> None:
+        for _ in range(n):
+            pb.stepSimulation(physicsClientId=self.client)
+
+    # --- sensors -------------------------------------------------------------------------------------
+    def base_state(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Trunk position (m), quaternion xyzw, linear velocity (m/s) and angular velocity (rad/s), world."""
+        c = self.client
+        pos, quat = pb.getBasePositionAndOrientation(self.robot, physicsClientId=c)
+        lin, ang = pb.getBaseVelocity(self.robot, physicsClientId=c)
+        return np.array(pos), np.array(quat), np.array(lin), np.array(ang)
+
+    def joint_positions(self) -> np.ndarray:
+        states = pb.getJointStates(self.robot, self.joint_ids, physicsClientId=self.client)
+        return np.array([s[0] for s in states])
+
+    def com(self) -> np.ndarray:
+        """Whole-body centre of mass (m, world), from every link's inertial frame."""
+        c = self.client
+        pos = [pb.getBasePositionAndOrientation(self.robot, physicsClientId=c)[0]]
+        pos += [s[0] for s in pb.getLinkStates(self.robot, self.all_links, physicsClientId=c)]
+        return self.masses @ np.array(pos) / self.total_mass
+
+    def foot_positions(self) -> dict[str, np.ndarray]:
+        """Sole-centre positions (m, world)."""
+        c = self.client
+        out = {}
+        for side in ("left", "right"):
+            state = pb.getLinkState(self.robot, self.link_index[f"{side}_foot"], physicsClientId=c)
+            out[side] = np.array(state[4])
+        return out
+
+    def foot_forces(self) -> np.ndarray:
+        """Total normal contact force (N) on the (left, right) sole."""
+        c = self.client
+        out = np.zeros(2)
+        for i, side in enumerate(("left", "right")):
+            for pt in pb.getContactPoints(
+                bodyA=self.robot, linkIndexA=self.foot_links[side], physicsClientId=c
+            ):
+                out[i] += pt[9]
+        return out
+
+    def close(self) -> None:
+        if self.client is not None and pb.isConnected(self.client):
+            pb.disconnect(self.client)
+        self.client = None
+
+    def __del__(self):
+        with contextlib.suppress(Exception):
+            self.close()

@@ -23,7 +23,8 @@ from gait.whole_body_ik import WholeBodyIK
 from urdf import BIPED_URDF
 
 SUPPORT_CODES = {"both": 0, "left": 1, "right": 2}
-IK_TOLERANCE = 1e-3  # m: a sole or CoM farther than this from its target means the pose is out of reach
+FOOT_TOLERANCE = 1e-3  # m: a sole farther than this from its target means the pose is out of reach
+COM_TOLERANCE = 5e-3  # m: the CoM is a soft task; beyond this the plan is not being followed
 
 
 @dataclass
@@ -192,8 +193,9 @@ class GaitGenerator:
             t = self.tick * self.dt
             s = self.plan.sample(t)
             q = self.ik.solve(s.left_foot, s.right_foot, s.com, p.trunk_pitch, self.ik_iterations)
-            err = max(self.ik.errors(s.left_foot, s.right_foot, s.com))
-            if err > IK_TOLERANCE:
+            e_left, e_right, e_com = self.ik.errors(s.left_foot, s.right_foot, s.com)
+            err = max(e_left, e_right, e_com)
+            if max(e_left, e_right) > FOOT_TOLERANCE or e_com > COM_TOLERANCE:
                 raise GaitError(
                     f"t={t:.2f} s (step {s.step_index}): the IK misses its targets by {err * 1000:.1f} mm; "
                     "the step length, step height or CoM offset is beyond the leg's reach"

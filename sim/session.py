@@ -126,6 +126,7 @@ class WalkSession:
         self.seed = seed
         rng = np.random.default_rng(seed)
         boxes = generate_obstacles(self.config.terrain, self.course_length + 0.05, rng)
+        self.world.rebuild()
         self.world.set_obstacles(boxes)
         self.generator.reset()
         for k in range(len(self.generator.plan.steps)):

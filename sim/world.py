@@ -52,8 +52,20 @@ class World:
         self.client = pb.connect(mode)
         if self.client < 0:
             raise SimulationError("cannot connect to PyBullet (is a GUI display available?)")
-        c = self.client
+        self.urdf_path = str(urdf_path)
+        self.joint_names = list(joint_names)
         self.dt = 1.0 / self.config.physics_rate
+        self.friction = 1.0
+        self.rebuild()
+
+    def rebuild(self) -> None:
+        """Empty the simulation and build ground and robot anew (no obstacles).
+
+        PyBullet keeps contact caches and solver warm starts across a teleport, so an episode after a
+        reset would not repeat bit for bit; rebuilding makes ``reset(seed)`` exactly reproducible.
+        """
+        c = self.client
+        pb.resetSimulation(physicsClientId=c)
         pb.setGravity(0, 0, -9.81, physicsClientId=c)
         pb.setPhysicsEngineParameter(
             fixedTimeStep=self.dt, numSolverIterations=self.config.solver_iterations, physicsClientId=c
@@ -61,7 +73,7 @@ class World:
         plane = pb.createCollisionShape(pb.GEOM_PLANE, physicsClientId=c)
         self.ground = pb.createMultiBody(0, plane, physicsClientId=c)
         self.robot = pb.loadURDF(
-            str(urdf_path),
+            self.urdf_path,
             [0, 0, 0.3],
             flags=pb.URDF_USE_INERTIA_FROM_FILE,
             useFixedBase=False,
@@ -73,13 +85,13 @@ class World:
             info = pb.getJointInfo(self.robot, j, physicsClientId=c)
             by_name[info[1].decode()] = (j, info)
             self.link_index[info[12].decode()] = j
-        missing = [n for n in joint_names if n not in by_name]
+        names = self.joint_names
+        missing = [n for n in names if n not in by_name]
         if missing:
-            raise SimulationError(f"{urdf_path}: joints {missing} not in the URDF")
-        self.joint_names = list(joint_names)
-        self.joint_ids = [by_name[n][0] for n in joint_names]
-        self.effort = [by_name[n][1][10] for n in joint_names]
-        self.velocity_limit = np.array([by_name[n][1][11] for n in joint_names])
+            raise SimulationError(f"{self.urdf_path}: joints {missing} not in the URDF")
+        self.joint_ids = [by_name[n][0] for n in names]
+        self.effort = [by_name[n][1][10] for n in names]
+        self.velocity_limit = np.array([by_name[n][1][11] for n in names])
         self.foot_links = {side: self.link_index[f"{side}_foot_link"] for side in ("left", "right")}
         n_links = pb.getNumJoints(self.robot, physicsClientId=c)
         self.all_links = list(range(n_links))
@@ -98,7 +110,7 @@ class World:
         self.obstacle_ids: list[int] = []
         self.obstacles = np.zeros((0, 6))
         self._box_shapes: dict[tuple[float, float, float], int] = {}
-        self.set_friction(1.0)
+        self.set_friction(self.friction)
         self._gains = (
             [self.config.position_gain] * len(self.joint_ids),
             [self.config.velocity_gain] * len(self.joint_ids),
@@ -202,6 +214,25 @@ class World:
             ):
                 out[i] += pt[9]
         return out
+
+    def foot_contact_centres(self) -> tuple[np.ndarray, np.ndarray]:
+        """Per sole (left, right): the centre of its contact points relative to the sole centre, in world
+        axes (m), weighted by normal force when the sole carries load (the centre of pressure), and the
+        normal force (N). A sole without contact reports (0, 0) and 0 N."""
+        c = self.client
+        centres = np.zeros((2, 2))
+        forces = np.zeros(2)
+        for i, side in enumerate(("left", "right")):
+            points = pb.getContactPoints(bodyA=self.robot, linkIndexA=self.foot_links[side], physicsClientId=c)
+            if not points:
+                continue
+            sole = pb.getLinkState(self.robot, self.link_index[f"{side}_foot"], physicsClientId=c)[4]
+            xy = np.array([pt[5][:2] for pt in points]) - np.array(sole[:2])
+            f = np.array([pt[9] for pt in points])
+            forces[i] = f.sum()
+            weights = f + 1e-3  # a sole just touching down still tells where it rests
+            centres[i] = weights @ xy / weights.sum()
+        return centres, forces
 
     def close(self) -> None:
         if self.client is not None and pb.isConnected(self.client):

@@ -1,0 +1,182 @@
+"""Gymnasium environment: the paper's MDP (section 2.2) over a PyBullet walk on uneven ground.
+
+One decision per walking step, taken at the start of the step's double support, before the CoM moves
+onto the foot that has just landed.
+
+=========  =====================================================  ==========  ==============
+index      observation ("paper", the default)                     unit        range
+=========  =====================================================  ==========  ==============
+0          trunk roll (about x, + lifts the left side)             rad         [-pi/2, pi/2]
+1          trunk pitch (about y, + leans forward)                  rad         [-pi/2, pi/2]
+=========  =====================================================  ==========  ==============
+
+``observation="extended"`` appends: 2-3 roll and pitch rates (rad/s), 4 next support side (+1 left,
+-1 right), 5 walk progress (steps done / steps), 6-7 contact centre (x, y) of the next support sole
+relative to its centre (m), 8 the share of the weight that sole carries (0-1).
+
+Action: ``Discrete(64)``, a CoM shift (dx, dy) for the step, see :mod:`sim.actions`.
+
+Reward (paper, Eq. 4): -10 when the robot falls (|roll| or |pitch| >= 60 deg, or the trunk drops),
++50 otherwise. ``reward="shaped"`` adds a forward-progress term (``progress_weight`` per metre) and a
+tilt penalty (``tilt_weight`` per radian of the step's peak |roll| + |pitch|). ``info`` holds every
+term (``reward_survive``, ``reward_fall``, ``reward_progress``, ``reward_tilt``), which sum to the reward.
+
+A fall is ``terminated``; reaching the end of the course, or ``max_decisions``, is ``truncated``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from gait.params import preset
+from kinematics.errors import InvalidParameter
+from sim.actions import N_ACTIONS, action_to_shift
+from sim.session import EpisodeConfig, WalkSession
+from sim.terrain import TerrainConfig
+
+OBSERVATIONS = ("paper", "extended")
+REWARDS = ("paper", "shaped")
+
+
+class UnevenWalkEnv(gym.Env):
+    """The biped walks the offline gait; the agent shifts the CoM target once per step.
+
+    Keyword arguments (SI units): ``terrain`` ("flat" | "uneven"), ``obstacle_height`` (m),
+    ``obstacle_density`` (boxes per m of path), ``friction``, ``n_steps``, ``gait_preset``
+    ("default" | "paper"), ``observation`` ("paper" | "extended"), ``reward`` ("paper" | "shaped"),
+    ``progress_weight``, ``tilt_weight``, ``decisions_per_step`` (only 1: one CoM target per step, as
+    in the paper), ``max_decisions`` (time limit in decisions, default n_steps).
+    """
+
+    metadata = {"render_modes": []}
+
+    def __init__(
+        self,
+        terrain: str = "uneven",
+        obstacle_height: float | None = None,
+        obstacle_density: float | None = None,
+        friction: float = 1.0,
+        n_steps: int | None = None,
+        gait_preset: str = "default",
+        observation: str = "paper",
+        reward: str = "paper",
+        progress_weight: float = 100.0,
+        tilt_weight: float = 10.0,
+        decisions_per_step: int = 1,
+        max_decisions: int | None = None,
+    ):
+        if observation not in OBSERVATIONS:
+            raise InvalidParameter("observation", observation, f"choose from {', '.join(OBSERVATIONS)}")
+        if reward not in REWARDS:
+            raise InvalidParameter("reward", reward, f"choose from {', '.join(REWARDS)}")
+        if decisions_per_step != 1:
+            raise InvalidParameter(
+                "decisions_per_step", decisions_per_step, "only 1 is supported: one CoM target per step"
+            )
+        gait = preset(gait_preset)
+        if n_steps is not None:
+            gait = gait.replace(n_steps=n_steps)
+        defaults = TerrainConfig()
+        terrain_cfg = TerrainConfig(
+            kind=terrain,
+            obstacle_height=defaults.obstacle_height if obstacle_height is None else obstacle_height,
+            obstacle_density=defaults.obstacle_density if obstacle_density is None else obstacle_density,
+            friction=friction,
+        ).validated()
+        self.session = WalkSession(EpisodeConfig(gait=gait, terrain=terrain_cfg))
+        self.observation_mode = observation
+        self.reward_mode = reward
+        self.progress_weight = float(progress_weight)
+        self.tilt_weight = float(tilt_weight)
+        self.max_decisions = int(max_decisions or gait.n_steps)
+        self.action_space = spaces.Discrete(N_ACTIONS)
+        half_pi = math.pi / 2
+        if observation == "paper":
+            low = np.full(2, -half_pi, dtype=np.float32)
+        else:
+            low = np.array([-half_pi, -half_pi, -20, -20, -1, 0, -0.1, -0.1, 0], dtype=np.float32)
+        high = -low
+        if observation == "extended":
+            high[5], high[8] = 1.0, 1.0
+        self.observation_space = spaces.Box(low, high, dtype=np.float32)
+        self.record = False
+        self._decisions = 0
+
+    # --- Gymnasium API --------------------------------------------------------------------------------
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        super().reset(seed=seed)
+        # the terrain comes from the env's generator, so reset(seed=s) reproduces it
+        terrain_seed = int(self.np_random.integers(2**31 - 1))
+        self.session.reset(terrain_seed, record=bool((options or {}).get("record", self.record)))
+        self._decisions = 0
+        self._prev_distance = self.session.distance()
+        return self._observe(), self._info_base()
+
+    def step(self, action):
+        dx, dy = action_to_shift(action)
+        s = self.session
+        roll0, pitch0 = s.max_abs_roll, s.max_abs_pitch
+        s.max_abs_roll = s.max_abs_pitch = 0.0  # per-step peaks for the tilt penalty
+        result = s.step((dx, dy))
+        step_peak = s.max_abs_roll + s.max_abs_pitch
+        s.max_abs_roll, s.max_abs_pitch = max(roll0, s.max_abs_roll), max(pitch0, s.max_abs_pitch)
+        self._decisions += 1
+        terms = {"reward_survive": 0.0, "reward_fall": 0.0, "reward_progress": 0.0, "reward_tilt": 0.0}
+        if result.fell:
+            terms["reward_fall"] = -10.0
+        else:
+            terms["reward_survive"] = 50.0
+        if self.reward_mode == "shaped":
+            distance = s.distance()
+            terms["reward_progress"] = self.progress_weight * (distance - self._prev_distance)
+            terms["reward_tilt"] = -self.tilt_weight * step_peak
+            self._prev_distance = distance
+        reward = float(sum(terms.values()))
+        terminated = bool(result.fell)
+        truncated = bool(not terminated and (result.finished or self._decisions >= self.max_decisions))
+        info = {**self._info_base(), **terms, "action_shift_m": (dx, dy)}
+        if terminated or truncated:
+            info["success"] = bool(result.finished and self.reached_end())
+        return self._observe(), reward, terminated, truncated, info
+
+    def close(self):
+        self.session.close()
+
+    # --- helpers ----------------------------------------------------------------------------------------
+    def reached_end(self) -> bool:
+        """The trunk covered at least the planned course less half a step (no stall or big slip)."""
+        s = self.session
+        return s.distance() >= s.course_length - s.config.gait.step_length / 2 - 0.01
+
+    def _info_base(self) -> dict:
+        info = self.session.summary()
+        info["decision"] = self._decisions
+        return info
+
+    def _observe(self) -> np.ndarray:
+        s = self.session
+        roll, pitch = s.observation()
+        if self.observation_mode == "paper":
+            return np.array([roll, pitch], dtype=np.float32)
+        _, _, _, ang = s.world.base_state()
+        k = min(s.step_index, s.n_decisions - 1)
+        side = 0 if k % 2 == 0 else 1
+        centres, forces = s.world.foot_contact_centres()
+        total = forces.sum()
+        share = forces[side] / total if total > 1e-6 else 0.0
+        obs = [
+            roll,
+            pitch,
+            ang[0],
+            ang[1],
+            1.0 if side == 0 else -1.0,
+            s.step_index / s.n_decisions,
+            centres[side][0],
+            centres[side][1],
+            share,
+        ]
+        return np.clip(np.array(obs, dtype=np.float32), self.observation_space.low, self.observation_space.high)

@@ -171,6 +171,14 @@ class GaitGenerator:
             raise GaitError(f"step {step} already started at t={self.plan.steps[step].t_start:.2f} s")
         self.plan.set_com_offset(step, offset)
 
+    def set_support_offset(self, step: int, offset) -> None:
+        """Second per-step adjustment (dx, dy) m at the start of single support; see GaitPlan."""
+        if step < len(self.plan.steps) and self.time > self.plan.steps[step].t_lift + 1e-9:
+            raise GaitError(
+                f"step {step}'s single support already started at t={self.plan.steps[step].t_lift:.2f} s"
+            )
+        self.plan.set_support_offset(step, offset)
+
     def advance(self, t_end: float) -> JointTrajectory:
         """Solve the IK for every tick from :attr:`time` up to and including ``t_end`` (s)."""
         last = min(int(np.floor(t_end / self.dt + 1e-9)), self.n_ticks - 1)
@@ -219,6 +227,10 @@ class GaitGenerator:
         steps = self.plan.steps
         t_end = steps[step + 1].t_start - self.dt / 2 if step + 1 < len(steps) else self.plan.duration
         return self.advance(t_end)
+
+    def advance_double_support(self, step: int) -> JointTrajectory:
+        """Targets from now to just before step ``step``'s single support starts."""
+        return self.advance(self.plan.steps[step].t_lift - self.dt / 2)
 
 
 def plan_gait(

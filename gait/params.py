@@ -41,12 +41,15 @@ class GaitParams:
     stance_width: float = 0.080
     """Lateral distance between the two sole centres (m)."""
 
-    com_height: float = 0.165
+    com_height: float = 0.155
     """Height of the CoM above the ground (m), constant during the walk."""
 
     com_lateral_ratio: float = 1.0
     """Where the CoM sits laterally in single support, as a fraction of the support sole's offset from
     the centre line: 1.0 puts the CoM projection at the sole centre, as in the paper."""
+
+    support_adjust: float = 0.2
+    """Duration of the CoM move made by a support offset at the start of single support (s)."""
 
     trunk_pitch: float = 0.0
     """Trunk pitch held by the IK (rad, positive leans forward)."""
@@ -87,7 +90,14 @@ class GaitParams:
                 continue
             if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
                 raise InvalidParameter(f.name, value, "must be a finite number")
-        positive = ("single_support", "double_support", "stance_width", "com_height", "control_rate")
+        positive = (
+            "single_support",
+            "double_support",
+            "stance_width",
+            "com_height",
+            "control_rate",
+            "support_adjust",
+        )
         for name in positive:
             if getattr(self, name) <= 0:
                 raise InvalidParameter(name, getattr(self, name), "must be > 0")
@@ -105,6 +115,8 @@ class GaitParams:
             raise InvalidParameter("com_lateral_ratio", self.com_lateral_ratio, "must be within [0, 1.5]")
         if abs(self.trunk_pitch) > 0.5:
             raise InvalidParameter("trunk_pitch", self.trunk_pitch, "must be within +-0.5 rad")
+        if self.support_adjust > self.single_support:
+            raise InvalidParameter("support_adjust", self.support_adjust, "must not exceed single_support")
         if self.control_rate * min(self.single_support, self.double_support) < 4:
             raise InvalidParameter(
                 "control_rate", self.control_rate, "too low: fewer than 4 samples per support phase"

@@ -47,6 +47,7 @@ class Step:
     swing_from: Footprint
     swing_to: Footprint
     com_offset: np.ndarray = field(default_factory=lambda: np.zeros(2))
+    support_offset: np.ndarray = field(default_factory=lambda: np.zeros(2))
 
     @property
     def swing(self) -> str:
@@ -128,30 +129,48 @@ class GaitPlan:
         foot = self.steps[k].support_foot
         return np.array([foot.x, foot.y * self.params.com_lateral_ratio])
 
-    def com_target(self, k: int) -> np.ndarray:
-        """Step k's CoM ground-projection target including its offset (m, world)."""
+    def landing_target(self, k: int) -> np.ndarray:
+        """Where step k's double support takes the CoM: nominal target plus ``com_offset`` (m, world)."""
         return self.nominal_com_target(k) + self.steps[k].com_offset
 
-    def set_com_offset(self, k: int, offset) -> None:
-        """Shift step k's CoM target by ``offset`` = (dx, dy) in metres (world frame).
+    def com_target(self, k: int) -> np.ndarray:
+        """Where the CoM is held at the end of step k: the landing target plus ``support_offset``."""
+        step = self.steps[k]
+        return self.nominal_com_target(k) + step.com_offset + step.support_offset
 
-        Raises GaitError if the shifted target leaves the support sole (no margin left) or the step is
-        out of range.
+    def set_com_offset(self, k: int, offset) -> None:
+        """Shift step k's CoM target by ``offset`` = (dx, dy) in metres (world frame): the double support
+        carries the CoM to the shifted target.
+
+        Raises GaitError if the shifted target leaves the support sole or the step is out of range.
         """
+        offset = self._check_offset(k, offset, "com offset", self.steps_or_raise(k).support_offset)
+        self.steps[k].com_offset = offset
+
+    def set_support_offset(self, k: int, offset) -> None:
+        """A second adjustment (dx, dy) in metres, made at the start of step k's single support: the CoM
+        moves by ``offset`` along a cycloid lasting ``params.support_adjust`` seconds, then stays."""
+        offset = self._check_offset(k, offset, "support offset", self.steps_or_raise(k).com_offset)
+        self.steps[k].support_offset = offset
+
+    def steps_or_raise(self, k: int) -> Step:
         if not 0 <= k < len(self.steps):
             raise GaitError(f"step index {k} out of range 0..{len(self.steps) - 1}")
+        return self.steps[k]
+
+    def _check_offset(self, k: int, offset, what: str, other: np.ndarray) -> np.ndarray:
         offset = np.asarray(offset, dtype=float).reshape(2)
         if not np.all(np.isfinite(offset)):
-            raise GaitError(f"com offset for step {k}: {offset.tolist()} is not finite")
+            raise GaitError(f"{what} for step {k}: {offset.tolist()} is not finite")
         step = self.steps[k]
-        target = self.nominal_com_target(k) + offset
+        target = self.nominal_com_target(k) + offset + other
         margin = polygon_margin(target, self.sole_polygon(step.support_foot))
         if margin <= 0.0:
             raise GaitError(
-                f"com offset ({offset[0] * 1000:.1f}, {offset[1] * 1000:.1f}) mm for step {k} puts the CoM "
+                f"{what} ({offset[0] * 1000:.1f}, {offset[1] * 1000:.1f}) mm for step {k} puts the CoM "
                 f"{-margin * 1000:.1f} mm outside the {step.support} sole"
             )
-        step.com_offset = offset
+        return offset
 
     def sole_polygon(self, foot: Footprint) -> np.ndarray:
         """The sole rectangle's corners in world xy (m), counter-clockwise."""
@@ -187,16 +206,17 @@ class GaitPlan:
             return self._sample_final(t)
         step = self.steps[k]
         com_from = self.com_target(k - 1) if k > 0 else np.zeros(2)
-        com_to = self.com_target(k)
+        landing = self.landing_target(k)
         feet = {step.support: self._foot_position(step.support_foot)}
         if t < step.t_lift:
             tau = (t - step.t_start) / p.double_support
-            com_xy, com_v = _transfer(com_from, com_to, tau, p.double_support)
+            com_xy, com_v = _transfer(com_from, landing, tau, p.double_support)
             feet[step.swing] = self._foot_position(step.swing_from)
             support = "both"
         else:
             tau = (t - step.t_lift) / p.single_support
-            com_xy, com_v = com_to, np.zeros(2)
+            adjust = (t - step.t_lift) / p.support_adjust
+            com_xy, com_v = _transfer(landing, landing + step.support_offset, adjust, p.support_adjust)
             feet[step.swing] = self._swing_position(step, tau)
             support = step.support
         com = np.array([com_xy[0], com_xy[1], h])
@@ -270,9 +290,10 @@ class GaitPlan:
         else:
             step = self.steps[k]
             if t >= step.t_lift:
-                return np.zeros(2)
+                tau = (t - step.t_lift) / p.support_adjust
+                return step.support_offset * cycloid_accel(tau) / p.support_adjust**2
             start = self.com_target(k - 1) if k > 0 else np.zeros(2)
-            end = self.com_target(k)
+            end = self.landing_target(k)
             tau = (t - step.t_start) / p.double_support
         return (end - start) * cycloid_accel(tau) / p.double_support**2
 

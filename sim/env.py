@@ -179,4 +179,6 @@ class UnevenWalkEnv(gym.Env):
             centres[side][1],
             share,
         ]
-        return np.clip(np.array(obs, dtype=np.float32), self.observation_space.low, self.observation_space.high)
+        return np.clip(
+            np.array(obs, dtype=np.float32), self.observation_space.low, self.observation_space.high
+        )

@@ -130,11 +130,13 @@ class WalkSession:
         self.world.set_obstacles(boxes)
         self.generator.reset()
         for k in range(len(self.generator.plan.steps)):
+            self.generator.plan.set_support_offset(k, (0.0, 0.0))
             self.generator.plan.set_com_offset(k, (0.0, 0.0))
         base, quat, q = self._standing
         # drop from 1 mm to avoid initial penetration of the soles
         self.world.reset_robot(base + np.array([0, 0, 0.001]), quat, q)
         self.step_index = 0
+        self.in_single_support = False
         self.fell = False
         self.fall_reason: str | None = None
         self.max_abs_roll = 0.0
@@ -159,15 +161,34 @@ class WalkSession:
     def step(self, com_offset=(0.0, 0.0)) -> StepResult:
         """Run the next walking step with CoM offset (dx, dy) m (world); the last step also runs the final
         transfer to standing."""
-        if self.fell or self.step_index >= self.n_decisions:
-            raise RuntimeError("episode is over: call reset()")
+        result = self.begin_step(com_offset)
+        return result if result.fell else self.finish_step()
+
+    def begin_step(self, com_offset=(0.0, 0.0)) -> StepResult:
+        """Set the next step's CoM offset (dx, dy) m (world) and run its double support."""
+        if self.fell or self.step_index >= self.n_decisions or self.in_single_support:
+            raise RuntimeError("no step to begin: the episode is over or a step is under way")
         k = self.step_index
         offset = np.asarray(com_offset, dtype=float)
         self.generator.set_com_offset(k, offset)
         if self.recorder is not None:
             self.recorder.actions.append(offset.copy())
-        traj = self.generator.advance_step(k)
-        self._run(traj)
+        self._run(self.generator.advance_double_support(k))
+        self.in_single_support = True
+        return StepResult(self.observation(), self.fell, self.fall_reason, False, self.summary())
+
+    def finish_step(self, support_offset=(0.0, 0.0)) -> StepResult:
+        """Apply a support offset (dx, dy) m at lift-off and run the single support to the next step."""
+        if not self.in_single_support or self.fell:
+            raise RuntimeError("no step under way: call begin_step() first")
+        k = self.step_index
+        offset = np.asarray(support_offset, dtype=float)
+        if np.any(offset != 0.0):
+            self.generator.set_support_offset(k, offset)
+            if self.recorder is not None:
+                self.recorder.actions[-1] = self.recorder.actions[-1] + offset
+        self._run(self.generator.advance_step(k))
+        self.in_single_support = False
         self.step_index += 1
         finished = not self.fell and self.step_index >= self.n_decisions
         return StepResult(self.observation(), self.fell, self.fall_reason, finished, self.summary())

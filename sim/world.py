@@ -223,7 +223,9 @@ class World:
         centres = np.zeros((2, 2))
         forces = np.zeros(2)
         for i, side in enumerate(("left", "right")):
-            points = pb.getContactPoints(bodyA=self.robot, linkIndexA=self.foot_links[side], physicsClientId=c)
+            points = pb.getContactPoints(
+                bodyA=self.robot, linkIndexA=self.foot_links[side], physicsClientId=c
+            )
             if not points:
                 continue
             sole = pb.getLinkState(self.robot, self.link_index[f"{side}_foot"], physicsClientId=c)[4]

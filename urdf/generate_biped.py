@@ -46,11 +46,11 @@ VELOCITY_RAD_S = 6.0
 # Joint limits (lower, upper) in radians, for the left leg; the right leg mirrors yaw and roll.
 LIMITS = {
     "hip_yaw": (-0.8, 0.8),
-    "hip_roll": (-0.5, 0.6),
+    "hip_roll": (-0.8, 0.8),
     "hip_pitch": (-1.6, 0.8),
     "knee": (0.0, 2.4),
     "ankle_pitch": (-1.2, 1.2),
-    "ankle_roll": (-0.6, 0.5),
+    "ankle_roll": (-0.8, 0.8),
 }
 
 COLOURS = {

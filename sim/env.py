@@ -27,6 +27,7 @@ A fall is ``terminated``; reaching the end of the course, or ``max_decisions``, 
 from __future__ import annotations
 
 import math
+from typing import ClassVar
 
 import gymnasium as gym
 import numpy as np
@@ -52,7 +53,7 @@ class UnevenWalkEnv(gym.Env):
     in the paper), ``max_decisions`` (time limit in decisions, default n_steps).
     """
 
-    metadata = {"render_modes": []}
+    metadata: ClassVar[dict] = {"render_modes": []}
 
     def __init__(
         self,

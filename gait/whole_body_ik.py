@@ -18,6 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from gait.errors import GaitError
+from kinematics.robot_model import capture_c_stderr
 
 with warnings.catch_warnings():
     warnings.simplefilter("ignore")
@@ -42,7 +43,9 @@ class WholeBodyIK:
     def __init__(self, urdf_path: str | os.PathLike, dt: float, velocity_limits: bool = True):
         self.urdf_path = Path(urdf_path)
         self.dt = float(dt)
-        self.robot = placo.HumanoidRobot(str(self.urdf_path), placo.Flags.ignore_collisions)
+        self.placo_messages: list[str] = []  # placo warns about frames a biped without a head lacks
+        with capture_c_stderr(self.placo_messages):
+            self.robot = placo.HumanoidRobot(str(self.urdf_path), placo.Flags.ignore_collisions)
         self.joint_names = [f"{side}_{j}" for side in ("left", "right") for j in LEG_JOINTS]
         self.solver = placo.KinematicsSolver(self.robot)
         self.solver.mask_fbase(False)

@@ -262,8 +262,9 @@ def check_link_inertias(root: ET.Element, path: Path, strict: bool = True) -> di
 
 
 @contextlib.contextmanager
-def _c_stderr_into(sink: list[str]) -> Iterator[None]:
-    """Redirect file descriptor 2 (where urdfdom's C++ code prints its errors) into ``sink``."""
+def capture_c_stderr(sink: list[str]) -> Iterator[None]:
+    """Redirect file descriptor 2 (where C++ libraries such as urdfdom, placo and PyBullet print) into
+    ``sink`` while the block runs."""
     try:
         sys.stderr.flush()
         saved = os.dup(2)
@@ -288,7 +289,7 @@ def _one_line(text: str) -> str:
 def _build_model(path: Path) -> pin.Model:
     printed: list[str] = []
     try:
-        with _c_stderr_into(printed):
+        with capture_c_stderr(printed):
             model = pin.buildModelFromUrdf(str(path), pin.JointModelFreeFlyer())
     except Exception as exc:  # pinocchio raises ValueError/RuntimeError/boost errors alike
         errors = [line for line in "".join(printed).splitlines() if line.strip().startswith("Error:")]
@@ -635,7 +636,7 @@ class Biped:
         dirs = [str(d) for d in self.package_dirs]
         printed: list[str] = []
         try:
-            with _c_stderr_into(printed):
+            with capture_c_stderr(printed):
                 return pin.buildGeomFromUrdf(self.model, str(self.urdf_path), kind, package_dirs=dirs)
         except Exception as exc:
             detail = _one_line(" ".join(printed) or str(exc))

@@ -38,6 +38,7 @@ from kinematics.errors import InvalidParameter
 from sim.actions import N_ACTIONS, action_to_shift
 from sim.session import EpisodeConfig, WalkSession
 from sim.terrain import TerrainConfig
+from sim.world import PhysicsConfig
 
 OBSERVATIONS = ("paper", "extended")
 REWARDS = ("paper", "shaped")
@@ -50,7 +51,7 @@ class UnevenWalkEnv(gym.Env):
     ``obstacle_density`` (boxes per m of path), ``friction``, ``n_steps``, ``gait_preset``
     ("default" | "paper"), ``observation`` ("paper" | "extended"), ``reward`` ("paper" | "shaped"),
     ``progress_weight``, ``tilt_weight``, ``decisions_per_step`` (only 1: one CoM target per step, as
-    in the paper), ``max_decisions`` (time limit in decisions, default n_steps).
+    in the paper), ``max_decisions`` (time limit in decisions, default n_steps), ``gui`` (PyBullet GUI).
     """
 
     metadata: ClassVar[dict] = {"render_modes": []}
@@ -69,6 +70,7 @@ class UnevenWalkEnv(gym.Env):
         tilt_weight: float = 10.0,
         decisions_per_step: int = 1,
         max_decisions: int | None = None,
+        gui: bool = False,
     ):
         if observation not in OBSERVATIONS:
             raise InvalidParameter("observation", observation, f"choose from {', '.join(OBSERVATIONS)}")
@@ -88,7 +90,8 @@ class UnevenWalkEnv(gym.Env):
             obstacle_density=defaults.obstacle_density if obstacle_density is None else obstacle_density,
             friction=friction,
         ).validated()
-        self.session = WalkSession(EpisodeConfig(gait=gait, terrain=terrain_cfg))
+        physics = PhysicsConfig(gui=bool(gui))
+        self.session = WalkSession(EpisodeConfig(gait=gait, terrain=terrain_cfg, physics=physics))
         self.observation_mode = observation
         self.reward_mode = reward
         self.progress_weight = float(progress_weight)

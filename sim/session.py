@@ -144,6 +144,8 @@ class WalkSession:
         self.sum_sq_roll = 0.0
         self.sum_sq_pitch = 0.0
         self.n_samples = 0
+        self.tilt_log: list[tuple[float, float, float]] = []
+        """(t s, roll rad, pitch rad) at every control tick: cheap, always kept."""
         self.recorder = Recorder() if record else None
         self.last_trajectory: JointTrajectory | None = None
         # run the initial standing phase so the first decision sees the robot settled
@@ -205,6 +207,7 @@ class WalkSession:
             self.sum_sq_roll += roll * roll
             self.sum_sq_pitch += pitch * pitch
             self.n_samples += 1
+            self.tilt_log.append((traj.t[i], roll, pitch))
             self.last_base = pos
             if self.recorder is not None:
                 feet = w.foot_positions()

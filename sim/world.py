@@ -16,7 +16,11 @@ import os
 from dataclasses import dataclass
 
 import numpy as np
-import pybullet as pb
+
+from kinematics.robot_model import capture_c_stderr
+
+with capture_c_stderr([]):  # PyBullet prints its build time on import
+    import pybullet as pb
 
 from sim.errors import SimulationError
 

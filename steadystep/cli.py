@@ -16,6 +16,10 @@ from kinematics.errors import SteadystepError
 # Subcommand modules under steadystep.commands, in the order `steadystep --help` lists them.
 COMMANDS = [
     "robot",
+    "gait",
+    "walk",
+    "train",
+    "evaluate",
     "view",
 ]
 
@@ -47,6 +51,9 @@ def main(argv: list[str] | None = None) -> int:
     except SteadystepError as exc:
         sys.stderr.write(f"steadystep {args.command}: error: {exc}\n")
         return EXIT_USAGE
+    except BrokenPipeError:  # e.g. `steadystep robot | head`: the reader left; not an error of ours
+        sys.stderr.close()
+        return 0
     except KeyboardInterrupt:
         sys.stderr.write(f"steadystep {args.command}: interrupted\n")
         return 130

@@ -1,0 +1,108 @@
+"""Which environment a run trains on: the ``[env]`` table of a run's TOML file.
+
+The fields are keyword arguments of :class:`sim.env.UnevenWalkEnv` (SI units). Unknown keys and wrong
+types raise :class:`rl.errors.ConfigError` naming the file and the field.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+from dataclasses import dataclass
+from os import PathLike
+from pathlib import Path
+from typing import Any
+
+from rl.errors import ConfigError
+
+try:
+    import tomllib
+except ModuleNotFoundError:  # Python 3.10
+    import tomli as tomllib  # type: ignore[no-redef]
+
+ENV_TABLE = "env"
+
+
+@dataclass(frozen=True)
+class EnvSettings:
+    """The walking environment of a training run."""
+
+    terrain: str = "uneven"
+    """"flat" or "uneven"."""
+    obstacle_height: float | None = None
+    """Obstacle thickness (m); None: the terrain default."""
+    obstacle_density: float | None = None
+    """Obstacles per metre of path; None: the terrain default."""
+    friction: float = 1.0
+    """Coulomb friction of ground, obstacles and soles."""
+    n_steps: int | None = None
+    """Walking steps per episode; None: the gait default."""
+    gait_preset: str = "default"
+    """"default" or "paper" (the paper's 0.4 s double support)."""
+    observation: str = "paper"
+    """"paper" (trunk roll and pitch) or "extended" (see sim.env)."""
+    reward: str = "paper"
+    """"paper" (-10 fall / +50 otherwise) or "shaped" (plus progress and tilt terms)."""
+
+    def kwargs(self) -> dict[str, Any]:
+        """Keyword arguments for UnevenWalkEnv (None fields left to the env's defaults)."""
+        return {k: v for k, v in dataclasses.asdict(self).items() if v is not None}
+
+    def env_fn(self):
+        """A picklable zero-argument factory of the env (worker processes rebuild it)."""
+        from sim.env import UnevenWalkEnv
+
+        return functools.partial(UnevenWalkEnv, **self.kwargs())
+
+    def replace(self, **changes) -> EnvSettings:
+        return settings_from_dict({**dataclasses.asdict(self), **changes}, "EnvSettings")
+
+
+_TYPES = {
+    "terrain": (str,),
+    "obstacle_height": (float, int, type(None)),
+    "obstacle_density": (float, int, type(None)),
+    "friction": (float, int),
+    "n_steps": (int, type(None)),
+    "gait_preset": (str,),
+    "observation": (str,),
+    "reward": (str,),
+}
+
+
+def settings_from_dict(values: dict[str, Any], source: str) -> EnvSettings:
+    """Validated EnvSettings from a mapping; ConfigError names ``source`` and the field."""
+    fields = {f.name for f in dataclasses.fields(EnvSettings)}
+    for key, value in values.items():
+        if key not in fields:
+            raise ConfigError(
+                source, key, value, f"unknown [env] key; valid keys: {', '.join(sorted(fields))}"
+            )
+        if isinstance(value, bool) or not isinstance(value, _TYPES[key]):
+            raise ConfigError(source, key, value, f"wrong type {type(value).__name__}")
+    return EnvSettings(**values)
+
+
+def load_env_settings(path: str | PathLike[str]) -> EnvSettings:
+    """The ``[env]`` table of a TOML file (defaults when absent)."""
+    path = Path(path)
+    try:
+        with path.open("rb") as fh:
+            data = tomllib.load(fh)
+    except FileNotFoundError:
+        raise ConfigError(path, None, reason="no such config file") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(path, None, reason=f"not valid TOML: {exc}") from None
+    table = data.get(ENV_TABLE, {})
+    if not isinstance(table, dict):
+        raise ConfigError(path, ENV_TABLE, table, "must be a table")
+    return settings_from_dict(table, f"{path} [{ENV_TABLE}]")
+
+
+def to_toml(settings: EnvSettings) -> str:
+    lines = [f"[{ENV_TABLE}]"]
+    for key, value in dataclasses.asdict(settings).items():
+        if value is None:
+            continue
+        lines.append(f'{key} = "{value}"' if isinstance(value, str) else f"{key} = {value!r}")
+    return "\n".join(lines) + "\n"

@@ -1,0 +1,138 @@
+"""Run whole episodes of the env with any controller: the loop behind ``steadystep walk`` and the
+evaluation statistics.
+
+A controller is a callable ``act(observation, info) -> action index``; ``None`` means the open-loop gait
+(action 0: no CoM shift at any step).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from sim.env import UnevenWalkEnv
+
+Controller = Callable[[np.ndarray, dict], int]
+
+SUMMARY_KEYS = (
+    "fell",
+    "fall_reason",
+    "steps_completed",
+    "distance_m",
+    "max_abs_roll_deg",
+    "max_abs_pitch_deg",
+    "rms_roll_deg",
+    "rms_pitch_deg",
+    "sim_time_s",
+    "wall_time_s",
+)
+
+
+def run_episode(
+    env: UnevenWalkEnv,
+    controller: Controller | None = None,
+    seed: int | None = None,
+    record: str | os.PathLike | None = None,
+    keep_series: bool = False,
+) -> dict:
+    """Walk one episode; return the summary (keys :data:`SUMMARY_KEYS` plus ``success``, ``return`` and,
+    with ``keep_series``, the per-sample ``roll``/``pitch`` arrays in rad and the time ``t`` in s)."""
+    start = time.perf_counter()
+    obs, info = env.reset(seed=seed, options={"record": bool(record)})
+    if hasattr(controller, "reset"):
+        controller.reset()
+    total = 0.0
+    while True:
+        action = 0 if controller is None else int(controller(obs, info))
+        obs, reward, terminated, truncated, info = env.step(action)
+        total += reward
+        if terminated or truncated:
+            break
+    out = {k: info[k] for k in SUMMARY_KEYS if k in info}
+    out["wall_time_s"] = time.perf_counter() - start
+    out["success"] = bool(info.get("success", False))
+    out["return"] = total
+    if record:
+        env.session.save_record(Path(record), meta={"seed": seed})
+    if keep_series:
+        log = np.asarray(env.session.tilt_log, dtype=float).reshape(-1, 3)
+        out["t"], out["roll"], out["pitch"] = log[:, 0], log[:, 1], log[:, 2]
+    return out
+
+
+@dataclass
+class Stats:
+    """Statistics of several episodes (the JSON object of ``steadystep eval``)."""
+
+    episodes: int
+    fall_rate: float
+    fall_rate_ci95: tuple[float, float]
+    success_rate: float
+    roll_deg: dict
+    pitch_deg: dict
+    mean_distance_m: float
+
+    def as_dict(self) -> dict:
+        return {
+            "episodes": self.episodes,
+            "fall_rate": self.fall_rate,
+            "fall_rate_ci95": list(self.fall_rate_ci95),
+            "success_rate": self.success_rate,
+            "roll_deg": self.roll_deg,
+            "pitch_deg": self.pitch_deg,
+            "mean_distance_m": self.mean_distance_m,
+        }
+
+
+def wilson_interval(successes: int, n: int, z: float = 1.959964) -> tuple[float, float]:
+    """Wilson score interval of a binomial proportion (95 % by default)."""
+    if n == 0:
+        return (0.0, 1.0)
+    p = successes / n
+    denom = 1 + z * z / n
+    centre = (p + z * z / (2 * n)) / denom
+    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / denom
+    return (max(0.0, centre - half), min(1.0, centre + half))
+
+
+def angle_stats(samples: np.ndarray) -> dict:
+    """{mean, p95, max} of |angle| in degrees over every time sample (input in rad)."""
+    a = np.degrees(np.abs(np.asarray(samples, dtype=float)))
+    if a.size == 0:
+        return {"mean": float("nan"), "p95": float("nan"), "max": float("nan")}
+    return {"mean": float(a.mean()), "p95": float(np.percentile(a, 95)), "max": float(a.max())}
+
+
+def evaluate_controller(
+    env: UnevenWalkEnv, controller: Controller | None, seeds: Sequence[int], progress: Callable | None = None
+) -> tuple[Stats, list[dict]]:
+    """Run one episode per seed; return the statistics and the per-episode summaries."""
+    episodes = []
+    rolls, pitches = [], []
+    for seed in seeds:
+        ep = run_episode(env, controller, seed=seed, keep_series=True)
+        rolls.append(ep.pop("roll"))
+        pitches.append(ep.pop("pitch"))
+        ep.pop("t")
+        ep["seed"] = seed
+        episodes.append(ep)
+        if progress is not None:
+            progress(ep)
+    n = len(episodes)
+    falls = sum(bool(e["fell"]) for e in episodes)
+    stats = Stats(
+        episodes=n,
+        fall_rate=falls / n if n else float("nan"),
+        fall_rate_ci95=wilson_interval(falls, n),
+        success_rate=sum(e["success"] for e in episodes) / n if n else float("nan"),
+        roll_deg=angle_stats(np.concatenate(rolls) if rolls else np.zeros(0)),
+        pitch_deg=angle_stats(np.concatenate(pitches) if pitches else np.zeros(0)),
+        mean_distance_m=float(np.mean([e["distance_m"] for e in episodes])) if n else float("nan"),
+    )
+    return stats, episodes

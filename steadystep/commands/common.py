@@ -1,0 +1,84 @@
+"""Helpers shared by the subcommands: argument types that fail with a one-line message, output paths."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+
+def positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"{value} must be >= 1")
+    return value
+
+
+def integer(text: str) -> int:
+    try:
+        return int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
+
+
+def number(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if value != value or value in (float("inf"), float("-inf")):
+        raise argparse.ArgumentTypeError(f"{text!r} is not a finite number")
+    return value
+
+
+def non_negative(text: str) -> float:
+    value = number(text)
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"{value:g} must be >= 0")
+    return value
+
+
+def output_path(text: str, *suffixes: str) -> Path:
+    """A file to write: its folder must exist and, when suffixes are given, its suffix must be one."""
+    path = Path(text)
+    if suffixes and path.suffix.lower() not in suffixes:
+        raise argparse.ArgumentTypeError(f"{text}: expected a {' or '.join(suffixes)} file")
+    if not path.parent.exists():
+        raise argparse.ArgumentTypeError(f"{text}: folder {path.parent} does not exist")
+    return path
+
+
+def print_json(obj) -> None:
+    json.dump(obj, sys.stdout, indent=2, sort_keys=False)
+    sys.stdout.write("\n")
+
+
+def add_terrain_arguments(parser: argparse.ArgumentParser) -> None:
+    """--terrain, --obstacle-height-mm, --density, --friction, --steps (the CLI takes mm as the paper)."""
+    parser.add_argument(
+        "--terrain", choices=("flat", "uneven"), default="uneven", help="ground (default: uneven)"
+    )
+    parser.add_argument(
+        "--obstacle-height-mm", type=non_negative, default=None, help="obstacle thickness in mm (paper: 3-4)"
+    )
+    parser.add_argument("--density", type=non_negative, default=None, help="obstacles per metre of path")
+    parser.add_argument("--friction", type=number, default=1.0, help="friction coefficient (default 1.0)")
+    parser.add_argument(
+        "--steps", type=positive_int, default=None, help="walking steps (default: the gait's)"
+    )
+
+
+def env_kwargs_from_args(args: argparse.Namespace) -> dict:
+    """Keyword arguments of sim.env.UnevenWalkEnv from the terrain arguments (SI units)."""
+    kwargs: dict = {"terrain": args.terrain, "friction": args.friction}
+    if args.obstacle_height_mm is not None:
+        kwargs["obstacle_height"] = args.obstacle_height_mm / 1000.0
+    if args.density is not None:
+        kwargs["obstacle_density"] = args.density
+    if args.steps is not None:
+        kwargs["n_steps"] = args.steps
+    return kwargs

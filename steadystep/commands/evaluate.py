@@ -1,0 +1,94 @@
+"""``steadystep eval``: fall rate, success rate and attitude statistics of a policy on unseen seeds,
+optionally beside a baseline run on the same seeds."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from sim.env import UnevenWalkEnv
+from sim.episodes import evaluate_controller
+from steadystep.commands.common import integer, non_negative, number, positive_int, print_json
+
+EVAL_SEED = 10_000  # training seeds of run seed s are s * 1000003 + episode: far from these
+
+
+def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
+    p = subparsers.add_parser(
+        "eval", help="evaluate a policy on unseen seeds", description=__doc__.splitlines()[0]
+    )
+    p.add_argument("--policy", required=True, help="a policy.pt from `steadystep train`")
+    p.add_argument("--episodes", type=positive_int, default=100, help="episodes, one seed each (default 100)")
+    p.add_argument("--seed", type=integer, default=EVAL_SEED, help=f"first seed (default {EVAL_SEED})")
+    p.add_argument("--terrain", choices=("flat", "uneven"), default=None, help="default: the policy's")
+    p.add_argument("--obstacle-height-mm", type=non_negative, default=None, help="obstacle thickness, mm")
+    p.add_argument("--density", type=non_negative, default=None, help="obstacles per metre of path")
+    p.add_argument("--friction", type=number, default=None, help="friction coefficient")
+    p.add_argument("--baseline", choices=("open-loop", "feedback"), default=None, help="also run a baseline")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(run=run)
+    return p
+
+
+def baseline_controller(name: str):
+    """(controller, observation mode) of a named baseline."""
+    if name == "open-loop":
+        return None, "paper"
+    from sim.controllers import FeedbackController
+
+    controller = FeedbackController()
+    return controller.act, controller.observation
+
+
+def evaluate(controller, env_kwargs: dict, seeds: list[int], label: str) -> dict:
+    env = UnevenWalkEnv(**env_kwargs)
+    try:
+
+        def progress(ep):
+            if sys.stderr.isatty():
+                sys.stderr.write(f"\r{label}: seed {ep['seed']} {'fell' if ep['fell'] else 'ok'}   ")
+
+        stats, _ = evaluate_controller(env, controller, seeds, progress)
+    finally:
+        env.close()
+    if sys.stderr.isatty():
+        sys.stderr.write("\n")
+    return stats.as_dict()
+
+
+def run(args: argparse.Namespace) -> int:
+    from rl.policy import load_policy
+
+    policy = load_policy(args.policy)
+    kwargs = dict(policy.metadata.get("env", {}))
+    for key, value in (
+        ("terrain", args.terrain),
+        ("obstacle_height", None if args.obstacle_height_mm is None else args.obstacle_height_mm / 1000.0),
+        ("obstacle_density", args.density),
+        ("friction", args.friction),
+    ):
+        if value is not None:
+            kwargs[key] = value
+    seeds = list(range(args.seed, args.seed + args.episodes))
+    result = evaluate(lambda obs, info: policy.act(obs), kwargs, seeds, "policy")
+    if args.baseline:
+        controller, observation = baseline_controller(args.baseline)
+        result["baseline"] = {
+            "name": args.baseline,
+            **evaluate(controller, {**kwargs, "observation": observation}, seeds, args.baseline),
+        }
+    if args.json:
+        print_json(result)
+    else:
+        lo, hi = result["fall_rate_ci95"]
+        print(f"policy {args.policy}: {result['episodes']} episodes from seed {args.seed}")
+        print(
+            f"  falls {result['fall_rate']:.1%} (95% CI {lo:.1%}-{hi:.1%}), success {result['success_rate']:.1%}"
+        )
+        r, p = result["roll_deg"], result["pitch_deg"]
+        print(f"  |roll| mean {r['mean']:.2f} p95 {r['p95']:.2f} max {r['max']:.2f} deg")
+        print(f"  |pitch| mean {p['mean']:.2f} p95 {p['p95']:.2f} max {p['max']:.2f} deg")
+        if "baseline" in result:
+            b = result["baseline"]
+            print(f"  baseline {b['name']}: falls {b['fall_rate']:.1%}, success {b['success_rate']:.1%}")
+    return 0

@@ -1,0 +1,128 @@
+"""``steadystep train``: train the DQN on the walking env (paper, sections 2.1-2.2 and 3.2).
+
+Hyper-parameters come from the defaults (the paper's Table 2), a TOML file's ``[dqn]`` table
+(``--config``), then ``--set field=value`` overrides; the environment from the file's ``[env]`` table,
+then the options below. The run directory gets config.toml, env.toml, metrics.csv, TensorBoard files,
+checkpoint.pt and policy.pt.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from rl.config import DQNConfig, load_config
+from rl.env_settings import EnvSettings, load_env_settings, to_toml
+from rl.errors import ConfigError
+from rl.serialization import atomic_write_bytes
+from steadystep.commands.common import integer, positive_int, print_json
+
+try:
+    import tomllib
+except ModuleNotFoundError:  # Python 3.10
+    import tomli as tomllib  # type: ignore[no-redef]
+
+ENV_FILE = "env.toml"
+PAPER_EPISODES = 360
+
+
+def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
+    p = subparsers.add_parser("train", help="train the DQN", description=__doc__.splitlines()[0])
+    p.add_argument("--episodes", type=positive_int, default=PAPER_EPISODES, help="episodes (paper: 360)")
+    p.add_argument("--seed", type=integer, default=0, help="run seed (default 0)")
+    p.add_argument("--out", type=Path, default=None, help="run directory (default runs/seed<SEED>)")
+    p.add_argument("--config", type=Path, default=None, help="TOML file with [dqn] and [env] tables")
+    p.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE", help="override a DQN field")
+    p.add_argument("--resume", action="store_true", help="continue the run in --out from its checkpoint")
+    p.add_argument("--workers", type=positive_int, default=None, help="processes collecting episodes")
+    p.add_argument(
+        "--observation", choices=("paper", "extended"), default=None, help="the policy's state (see sim.env)"
+    )
+    p.add_argument("--paper-state", action="store_true", help="the paper's state: trunk roll and pitch only")
+    p.add_argument("--terrain", choices=("flat", "uneven"), default=None, help="training ground")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--json", action="store_true", help="print one JSON object at the end")
+    p.set_defaults(run=run)
+    return p
+
+
+def parse_overrides(items: list[str]) -> dict:
+    """``field=value`` strings to a dict, each value read as a TOML value (bare words as strings)."""
+    out = {}
+    for item in items:
+        if "=" not in item:
+            raise ConfigError("--set", item, reason="expected FIELD=VALUE")
+        key, text = item.split("=", 1)
+        try:
+            value = tomllib.loads(f"v = {text}")["v"]
+        except tomllib.TOMLDecodeError:
+            value = text
+        out[key.strip()] = value
+    return out
+
+
+def resolve(args: argparse.Namespace) -> tuple[DQNConfig, EnvSettings, Path]:
+    """The run's DQN config, env settings and directory from the arguments (and a resumed run's files)."""
+    out = args.out or Path("runs") / f"seed{args.seed}"
+    if args.resume and (out / ENV_FILE).exists():
+        settings = load_env_settings(out / ENV_FILE)
+    else:
+        settings = load_env_settings(args.config) if args.config else EnvSettings()
+    config = load_config(args.config) if args.config else DQNConfig()
+    overrides = parse_overrides(args.set)
+    overrides["seed"] = args.seed
+    if args.workers is not None:
+        overrides["workers"] = args.workers
+    config = config.replace(**overrides)
+    env_changes = {}
+    if args.observation:
+        env_changes["observation"] = args.observation
+    if args.paper_state:
+        env_changes["observation"] = "paper"
+    if args.terrain:
+        env_changes["terrain"] = args.terrain
+    if env_changes:
+        settings = settings.replace(**env_changes)
+    return config, settings, out
+
+
+def run(args: argparse.Namespace) -> int:
+    from rl.policy import save_policy
+    from rl.trainer import train
+
+    config, settings, out = resolve(args)
+    env_fn = settings.env_fn()
+    env_fn().close()  # bad env settings fail here, before the run directory exists
+    result = train(
+        env_fn,
+        None if args.resume else config,
+        episodes=args.episodes,
+        run_dir=out,
+        resume=args.resume,
+        progress=not args.no_progress and sys.stderr.isatty(),
+    )
+    atomic_write_bytes(out / ENV_FILE, to_toml(settings).encode())
+    meta = {"episodes": result.episodes, "global_step": result.global_step, "env": settings.kwargs()}
+    meta["config"] = result.config.to_dict()
+    policy = save_policy(out / "policy.pt", result.agent, meta)
+    falls = sum(bool(r["fell"]) for r in result.metrics)
+    last = result.metrics[-50:]
+    summary = {
+        "run_dir": str(out),
+        "policy": str(policy),
+        "episodes": result.episodes,
+        "env_steps": result.global_step,
+        "falls": falls,
+        "fall_rate_last_50": sum(bool(r["fell"]) for r in last) / len(last) if last else None,
+        "wall_s": round(result.wall_s, 2),
+        "interrupted": result.interrupted,
+    }
+    if args.json:
+        print_json(summary)
+    else:
+        print(
+            f"trained {result.episodes} episodes ({result.global_step} steps) in {result.wall_s:.1f} s: "
+            f"{falls} falls, last 50 episodes {summary['fall_rate_last_50']:.0%} falls; policy {policy}"
+        )
+    return 130 if result.interrupted else 0

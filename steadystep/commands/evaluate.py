@@ -83,7 +83,8 @@ def run(args: argparse.Namespace) -> int:
         lo, hi = result["fall_rate_ci95"]
         print(f"policy {args.policy}: {result['episodes']} episodes from seed {args.seed}")
         print(
-            f"  falls {result['fall_rate']:.1%} (95% CI {lo:.1%}-{hi:.1%}), success {result['success_rate']:.1%}"
+            f"  falls {result['fall_rate']:.1%} (95% CI {lo:.1%}-{hi:.1%}), "
+            f"success {result['success_rate']:.1%}"
         )
         r, p = result["roll_deg"], result["pitch_deg"]
         print(f"  |roll| mean {r['mean']:.2f} p95 {r['p95']:.2f} max {r['max']:.2f} deg")

@@ -89,7 +89,8 @@ def run(args: argparse.Namespace) -> int:
     else:
         print(f"gait '{args.preset}': {params.n_steps} steps, {summary['duration_s']:.2f} s")
         print(
-            f"  step length {params.step_length * 1000:.1f} mm, step height {params.step_height * 1000:.1f} mm"
+            f"  step length {params.step_length * 1000:.1f} mm, "
+            f"step height {params.step_height * 1000:.1f} mm"
         )
         print(f"  double support {params.double_support:.2f} s, single support {params.single_support:.2f} s")
         print(f"  min CoM margin {com_margin * 1000:.1f} mm, min ZMP margin {zmp_margin * 1000:.1f} mm")

@@ -36,7 +36,8 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
 
 
 def make_controller(args: argparse.Namespace, env_kwargs: dict):
-    """(controller, env kwargs) for --controller/--policy; a policy fixes the observation it was trained on."""
+    """(controller, env kwargs) for --controller/--policy; a policy brings the observation it was
+    trained on."""
     if args.policy is not None:
         from rl.policy import load_policy
 

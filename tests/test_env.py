@@ -1,0 +1,135 @@
+"""The Gymnasium env: registration, the checker, determinism, action mapping, reward terms; the walk CLI."""
+
+import json
+import subprocess
+import sys
+
+import gymnasium
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+
+from kinematics.errors import InvalidParameter
+from sim.actions import AXIS_VALUES_MM, N_ACTIONS, action_to_shift, shift_to_action
+from sim.env import UnevenWalkEnv
+from sim.episodes import SUMMARY_KEYS
+from sim.terrain import TerrainConfig, generate_obstacles
+
+
+@pytest.fixture(scope="module")
+def env():
+    e = UnevenWalkEnv(n_steps=3, observation="extended", reward="shaped")
+    yield e
+    e.close()
+
+
+def test_module_id_form_registers_with_nothing_imported():
+    code = (
+        "import gymnasium; e = gymnasium.make('sim:steadystep/UnevenWalk-v0', n_steps=2); "
+        "print(e.action_space.n, e.observation_space.shape)"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.split() == ["64", "(2,)"]
+
+
+def test_make_after_import_sim():
+    import sim  # noqa: F401
+
+    e = gymnasium.make("steadystep/UnevenWalk-v0", n_steps=2, terrain="flat")
+    assert e.unwrapped.observation_space.shape == (2,)
+    e.close()
+
+
+def test_action_table_is_the_papers():
+    assert N_ACTIONS == 64 and len(AXIS_VALUES_MM) == 8
+    assert action_to_shift(0) == (0.0, 0.0)
+    assert action_to_shift(3) == (0.0, 0.015)  # dy = +15 mm
+    assert action_to_shift(7 * 8) == (-0.015, 0.0)  # dx = -15 mm
+    for a in range(N_ACTIONS):
+        dx, dy = action_to_shift(a)
+        assert action_to_shift(shift_to_action(dx, dy)) == (dx, dy)
+    with pytest.raises(InvalidParameter):
+        action_to_shift(64)
+
+
+def test_env_checker_passes(env):
+    check_env(env, skip_render_check=True)
+
+
+def test_same_seed_same_actions_bitwise_identical(env):
+    def rollout(seed, actions):
+        obs, _ = env.reset(seed=seed)
+        out = [obs]
+        for a in actions:
+            obs, *_ = env.step(a)
+            out.append(obs)
+        return np.array(out)
+
+    a = rollout(11, [0, 9, 18])
+    rollout(12, [5, 5])  # a different episode in between must not leak state
+    b = rollout(11, [0, 9, 18])
+    assert np.array_equal(a, b)
+
+
+def test_reward_terms_sum_and_terminated_vs_truncated():
+    e = UnevenWalkEnv(n_steps=2, terrain="flat", reward="shaped")
+    e.reset(seed=0)
+    done = False
+    while not done:
+        _, reward, terminated, truncated, info = e.step(0)
+        terms = [info[k] for k in ("reward_survive", "reward_fall", "reward_progress", "reward_tilt")]
+        assert reward == pytest.approx(sum(terms))
+        done = terminated or truncated
+    assert truncated and not terminated and info["success"]
+    e.close()
+
+
+def test_a_fall_is_terminated_with_the_papers_penalty():
+    # dense 5 mm boxes fell the open-loop gait on most seeds; the first fall is checked
+    e = UnevenWalkEnv(n_steps=8, obstacle_height=0.005, obstacle_density=40)
+    for seed in range(6):
+        e.reset(seed=seed)
+        terminated = truncated = False
+        while not (terminated or truncated):
+            _, reward, terminated, truncated, info = e.step(0)
+        if terminated:
+            break
+    e.close()
+    assert terminated and not truncated and reward == -10.0
+    assert info["fell"] and info["fall_reason"] in ("tilt", "trunk_low") and not info["success"]
+
+
+def test_terrain_reproducible_and_clear_of_the_start():
+    cfg = TerrainConfig(obstacle_density=50)
+    a = generate_obstacles(cfg, 0.3, np.random.default_rng(4))
+    b = generate_obstacles(cfg, 0.3, np.random.default_rng(4))
+    c = generate_obstacles(cfg, 0.3, np.random.default_rng(5))
+    assert np.array_equal(a, b) and not np.array_equal(a, c)
+    assert len(a) == 15 and a[:, 0].min() > cfg.clear_start
+    assert np.all(np.abs(a[:, 1]) <= cfg.path_half_width) and np.all(a[:, 5] == cfg.obstacle_height)
+    assert len(generate_obstacles(TerrainConfig(kind="flat"), 0.3, np.random.default_rng(0))) == 0
+
+
+@pytest.mark.parametrize(
+    "kwargs, field",
+    [({"terrain": "lava"}, "terrain"), ({"obstacle_height": -0.001}, "obstacle_height"),
+     ({"obstacle_density": -1}, "obstacle_density"), ({"observation": "vision"}, "observation")],
+)  # fmt: skip
+def test_bad_env_arguments(kwargs, field):
+    with pytest.raises(InvalidParameter, match=field):
+        UnevenWalkEnv(**kwargs)
+
+
+def test_walk_cli_flat_json_and_bad_input(tmp_path):
+    exe = [sys.executable, "-m", "steadystep", "walk"]
+    rec = tmp_path / "ep.npz"
+    out = subprocess.run([*exe, "--terrain", "flat", "--steps", "3", "--json", "--record", str(rec)],
+                         capture_output=True, text=True, check=True)  # fmt: skip
+    summary = json.loads(out.stdout)
+    assert set(summary) == set(SUMMARY_KEYS)
+    assert not summary["fell"] and summary["max_abs_roll_deg"] < 2.0 and summary["max_abs_pitch_deg"] < 0.5
+    data = np.load(rec)
+    assert {"t", "q_joints", "roll", "pitch", "com", "contacts", "actions", "obstacles"} <= set(data.files)
+    for bad in (["--obstacle-height-mm", "-3"], ["--terrain", "lava"], ["--seed", "1.5"], ["--density", "x"]):
+        r = subprocess.run([*exe, *bad], capture_output=True, text=True)
+        assert r.returncode == 2 and "Traceback" not in r.stderr and len(r.stderr.strip().splitlines()) == 1

@@ -20,6 +20,7 @@ COMMANDS = [
     "walk",
     "train",
     "evaluate",
+    "reproduce",
     "view",
 ]
 

@@ -37,7 +37,7 @@ def baseline_controller(name: str):
     from sim.controllers import FeedbackController
 
     controller = FeedbackController()
-    return controller.act, controller.observation
+    return controller.act, getattr(controller, "observation", "extended")
 
 
 def evaluate(controller, env_kwargs: dict, seeds: list[int], label: str) -> dict:

@@ -48,7 +48,7 @@ def make_controller(args: argparse.Namespace, env_kwargs: dict):
         from sim.controllers import FeedbackController
 
         controller = FeedbackController()
-        return controller.act, {**env_kwargs, "observation": controller.observation}
+        return controller.act, {**env_kwargs, "observation": getattr(controller, "observation", "extended")}
     return None, env_kwargs
 
 

@@ -1,0 +1,151 @@
+"""Controllers by name, and their evaluation over many seeds in parallel processes.
+
+A :class:`ControllerSpec` is a picklable description (``open-loop``, ``feedback``, ``constant`` with an
+action, ``policy`` with a file) that each worker process turns into a callable
+``act(observation, info) -> action``; the observation mode the controller needs comes with it.
+"""
+
+from __future__ import annotations
+
+import multiprocessing as mp
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from sim.env import UnevenWalkEnv
+from sim.episodes import Stats, angle_stats, run_episode, wilson_interval
+
+
+@dataclass(frozen=True)
+class ControllerSpec:
+    """``kind`` is "open-loop", "feedback", "constant" (``action``), "policy" (``path`` of a policy.pt)
+    or "sb3" (``path`` of a Stable-Baselines3 model trained on the paper observation)."""
+
+    kind: str
+    action: int = 0
+    path: str = ""
+    observation: str = "paper"
+    """The observation an "sb3" model was trained on (policy files carry their own)."""
+
+    @property
+    def label(self) -> str:
+        if self.kind == "constant":
+            return f"constant action {self.action}"
+        return self.kind
+
+    def build(self):
+        """(act callable or None, observation mode)."""
+        if self.kind == "open-loop":
+            return None, "paper"
+        if self.kind == "constant":
+            action = int(self.action)
+            return (lambda obs, info: action), "paper"
+        if self.kind == "feedback":
+            from sim.controllers import FeedbackController
+
+            controller = FeedbackController()
+            return controller.act, getattr(controller, "observation", "extended")
+        if self.kind == "policy":
+            from rl.policy import load_policy
+
+            policy = load_policy(self.path)
+            return (lambda obs, info: policy.act(obs)), policy.metadata.get("env", {}).get(
+                "observation", "paper"
+            )
+        if self.kind == "sb3":
+            from rl.sb3_baseline import load_sb3_policy
+
+            act = load_sb3_policy(self.path)
+            return (lambda obs, info: act(obs)), self.observation
+        raise ValueError(f"unknown controller kind {self.kind!r}")
+
+
+def _episodes(task) -> list[dict]:
+    spec, env_kwargs, seeds = task
+    controller, observation = spec.build()
+    env = UnevenWalkEnv(**{**env_kwargs, "observation": observation})
+    try:
+        out = []
+        for seed in seeds:
+            ep = run_episode(env, controller, seed=seed, keep_series=True)
+            ep["seed"] = seed
+            out.append(ep)
+        return out
+    finally:
+        env.close()
+
+
+def _map(tasks: list, workers: int) -> list[list[dict]]:
+    """``_episodes`` over tasks, in ``workers`` spawned processes (in this process when 1)."""
+    if workers <= 1 or len(tasks) == 1:
+        return [_episodes(t) for t in tasks]
+    with mp.get_context("spawn").Pool(min(workers, len(tasks))) as pool:
+        return pool.map(_episodes, tasks)
+
+
+def run_many(spec: ControllerSpec, env_kwargs: dict, seeds: Sequence[int], workers: int = 2) -> list[dict]:
+    """One episode per seed with ``spec``, split over ``workers`` processes; in seed order."""
+    seeds = list(seeds)
+    workers = max(1, min(workers, len(seeds)))
+    chunks = [seeds[i::workers] for i in range(workers)]
+    results = _map([(spec, dict(env_kwargs), chunk) for chunk in chunks if chunk], workers)
+    by_seed = {ep["seed"]: ep for chunk in results for ep in chunk}
+    return [by_seed[s] for s in seeds]
+
+
+def summarise(episodes: list[dict]) -> Stats:
+    """The evaluation statistics of episodes from :func:`run_many`."""
+    n = len(episodes)
+    falls = sum(bool(e["fell"]) for e in episodes)
+    rolls = np.concatenate([e["roll"] for e in episodes]) if n else np.zeros(0)
+    pitches = np.concatenate([e["pitch"] for e in episodes]) if n else np.zeros(0)
+    return Stats(
+        episodes=n,
+        fall_rate=falls / n if n else float("nan"),
+        fall_rate_ci95=wilson_interval(falls, n),
+        success_rate=sum(bool(e["success"]) for e in episodes) / n if n else float("nan"),
+        roll_deg=angle_stats(rolls),
+        pitch_deg=angle_stats(pitches),
+        mean_distance_m=float(np.mean([e["distance_m"] for e in episodes])) if n else float("nan"),
+    )
+
+
+def evaluate_spec(spec: ControllerSpec, env_kwargs: dict, seeds: Sequence[int], workers: int = 2) -> dict:
+    """Statistics (``steadystep eval``'s JSON shape) of ``spec`` over ``seeds``."""
+    return summarise(run_many(spec, env_kwargs, seeds, workers)).as_dict()
+
+
+def best_constant_action(
+    env_kwargs: dict,
+    seeds: Sequence[int],
+    workers: int = 2,
+    rounds: Sequence[int] = (2, 4, 8),
+    keep: int = 4,
+    candidates: Sequence[int] | None = None,
+) -> tuple[int, list[dict]]:
+    """The constant action (of the 64) with the fewest falls on ``seeds``, by successive halving.
+
+    Round r plays every surviving action on the first ``rounds[r]`` seeds; after each round the
+    ``keep``-fold best (fewest falls, then largest distance) go on. ``candidates`` limits the search
+    (default: all 64). Returns the winner and the table of every action's result in its last round.
+    """
+    from sim.actions import N_ACTIONS
+
+    seeds = list(seeds)
+    alive = list(range(N_ACTIONS)) if candidates is None else list(candidates)
+    table: dict[int, dict] = {}
+    for r, n_seeds in enumerate(rounds):
+        subset = seeds[: min(n_seeds, len(seeds))]
+        tasks = [(ControllerSpec("constant", a), dict(env_kwargs), subset) for a in alive]
+        results = _map(tasks, workers)
+        for a, eps in zip(alive, results, strict=True):
+            table[a] = {
+                "action": a,
+                "seeds": len(eps),
+                "falls": sum(bool(e["fell"]) for e in eps),
+                "mean_distance_m": float(np.mean([e["distance_m"] for e in eps])),
+            }
+        ranked = sorted(alive, key=lambda a: (table[a]["falls"], -table[a]["mean_distance_m"]))
+        alive = ranked[: max(1, len(ranked) // keep)] if r < len(rounds) - 1 else ranked
+    return alive[0], [table[a] for a in sorted(table)]

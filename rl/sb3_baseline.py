@@ -1,0 +1,67 @@
+"""Stable-Baselines3's DQN on the same env with the paper's hyper-parameters (optional extra
+``pip install '.[baselines]'``): an independent implementation to compare ours against."""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+from rl.config import DQNConfig
+from rl.env_settings import EnvSettings
+
+
+def sb3_kwargs(config: DQNConfig) -> dict:
+    """SB3 DQN keyword arguments equivalent to ``config`` (the paper's Table 2 by default)."""
+    return {
+        "learning_rate": config.learning_rate,
+        "gamma": config.gamma,
+        "buffer_size": config.buffer_size,
+        "learning_starts": config.learning_starts,
+        "batch_size": config.batch_size,
+        "target_update_interval": config.target_update_interval,
+        "train_freq": config.train_frequency,
+        "gradient_steps": config.gradient_steps,
+        "exploration_initial_eps": config.epsilon_start,
+        "exploration_final_eps": config.epsilon_end,
+        "exploration_fraction": 1e-9 if config.epsilon_decay_steps == 0 else 0.1,
+        "max_grad_norm": config.max_grad_norm,
+        "policy_kwargs": {"net_arch": list(config.hidden_sizes)},
+    }
+
+
+def train_sb3_dqn(
+    settings: EnvSettings, config: DQNConfig, episodes: int, seed: int, out_dir: Path
+) -> tuple[Path, float]:
+    """Train SB3's DQN for ``episodes`` episodes; return the saved model's path and the wall time (s)."""
+    import torch
+    from stable_baselines3 import DQN
+    from stable_baselines3.common.callbacks import StopTrainingOnMaxEpisodes
+
+    torch.set_num_threads(config.torch_threads)
+    env = settings.env_fn()()
+    try:
+        model = DQN("MlpPolicy", env, seed=seed, verbose=0, device="cpu", **sb3_kwargs(config))
+        t0 = time.perf_counter()
+        # the episode cap stops training; the step budget only bounds it
+        model.learn(total_timesteps=episodes * 100, callback=StopTrainingOnMaxEpisodes(episodes))
+        wall = time.perf_counter() - t0
+    finally:
+        env.close()
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    path = out_dir / "sb3_dqn.zip"
+    model.save(path)
+    return path, wall
+
+
+def load_sb3_policy(path: str | Path):
+    """A greedy ``act(observation) -> action`` of a saved SB3 DQN."""
+    from stable_baselines3 import DQN
+
+    model = DQN.load(str(path), device="cpu")
+
+    def act(obs) -> int:
+        action, _ = model.predict(obs, deterministic=True)
+        return int(action)
+
+    return act

@@ -1,0 +1,45 @@
+"""``steadystep reproduce``: the paper's reproduction (``make demo``): train, three scenarios, baselines,
+figures, summary.json, report.md and replay.html."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from steadystep.commands.common import integer, positive_int
+
+
+def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
+    p = subparsers.add_parser(
+        "reproduce", help="reproduce the paper (make demo)", description=__doc__.splitlines()[0]
+    )
+    p.add_argument("--out", type=Path, default=Path("report"), help="output folder (default report/)")
+    p.add_argument("--policy", type=Path, default=None, help="use this policy instead of training")
+    p.add_argument("--episodes-train", type=positive_int, default=360, help="training episodes (paper: 360)")
+    p.add_argument("--episodes-eval", type=positive_int, default=100, help="unseen seeds per controller")
+    p.add_argument("--seed", type=integer, default=0, help="run seed")
+    p.add_argument("--workers", type=positive_int, default=2, help="processes (default 2)")
+    p.add_argument("--no-sb3", action="store_true", help="skip Stable-Baselines3's DQN")
+    p.add_argument("--quick", action="store_true", help="a tiny budget to check the pipeline (not the paper)")
+    p.set_defaults(run=run)
+    return p
+
+
+def run(args: argparse.Namespace) -> int:
+    from steadystep.reproduce import ReproduceOptions, reproduce
+
+    options = ReproduceOptions(
+        out=args.out, policy=args.policy, episodes_train=args.episodes_train,
+        episodes_eval=args.episodes_eval, seed=args.seed, workers=args.workers, sb3=not args.no_sb3,
+    )  # fmt: skip
+    if args.quick:
+        from rl.config import DQNConfig
+
+        options.episodes_train = min(options.episodes_train, 4)
+        options.episodes_eval = min(options.episodes_eval, 2)
+        options.constant_search_rounds = (1,)
+        options.constant_candidates = (0, 3, 7)
+        options.dqn = DQNConfig(learning_starts=8, checkpoint_every=2)
+        options.env = options.env.replace(n_steps=3)
+    reproduce(options)
+    return 0

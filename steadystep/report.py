@@ -1,0 +1,175 @@
+"""Figures and the Markdown report of a reproduction run (the paper's Figs. 6-8 and a comparison table)."""
+
+from __future__ import annotations
+
+import math
+import os
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+import numpy as np
+
+LABELS = {
+    "flat_open_loop": "flat ground, open loop",
+    "uneven_open_loop": "uneven ground (3 mm), no DQN",
+    "uneven_dqn": "uneven ground (3 mm), DQN",
+}
+COLOURS = {"flat_open_loop": "tab:green", "uneven_open_loop": "tab:red", "uneven_dqn": "tab:blue"}
+
+
+def _save(fig, path: Path) -> str:
+    tmp = path.with_name(path.name + ".tmp.png")
+    fig.savefig(tmp, dpi=110)
+    plt.close(fig)
+    os.replace(tmp, path)
+    return path.name
+
+
+def _attitude(out: Path, scenarios: dict, key: str, names: list[str], title: str, filename: str) -> str:
+    fig, ax = plt.subplots(figsize=(9, 4))
+    for name in names:
+        ep = scenarios[name]
+        label = LABELS[name] + (" (fell)" if ep["fell"] else "")
+        ax.plot(ep["t"], np.degrees(ep[key]), color=COLOURS[name], lw=1.2, label=label)
+    ax.set(title=title, xlabel="time [s]", ylabel=f"trunk {key} [deg]")
+    lim = max(5.0, min(65.0, max(np.degrees(np.abs(scenarios[n][key])).max() for n in names) * 1.1))
+    ax.set_ylim(-lim, lim)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8, loc="upper left")
+    fig.tight_layout()
+    return _save(fig, out / filename)
+
+
+def write_figures(out: Path, scenarios: dict, metrics: list[dict]) -> dict[str, str]:
+    """Attitude figures (Figs. 6a/6b lateral = roll, 7a/7b fore-aft = pitch) and, when trained here,
+    the loss (Fig. 8) and return curves. Returns {figure: file name}."""
+    all3 = ["flat_open_loop", "uneven_open_loop", "uneven_dqn"]
+    pair = ["flat_open_loop", "uneven_dqn"]
+    specs = {
+        "fig6a": ("roll", all3, "Lateral attitude, three scenarios (Fig. 6a)", "fig6a_roll.png"),
+        "fig6b": ("roll", pair, "Lateral attitude: flat vs. DQN (Fig. 6b)", "fig6b_roll.png"),
+        "fig7a": ("pitch", all3, "Fore-aft attitude, three scenarios (Fig. 7a)", "fig7a_pitch.png"),
+        "fig7b": ("pitch", pair, "Fore-aft attitude: flat vs. DQN (Fig. 7b)", "fig7b_pitch.png"),
+    }
+    figs = {key: _attitude(out, scenarios, *spec) for key, spec in specs.items()}
+    if metrics:
+        episodes = np.array([r["episode"] for r in metrics]) + 1
+        loss = np.array([r["loss_mean"] for r in metrics], dtype=float)
+        fig, ax = plt.subplots(figsize=(8, 4))
+        ok = np.isfinite(loss)
+        ax.plot(episodes[ok], loss[ok], color="tab:purple", lw=1)
+        ax.set(title="Training loss (Fig. 8)", xlabel="episode", ylabel="mean TD loss per episode")
+        ax.set_yscale("log")
+        ax.grid(alpha=0.3)
+        fig.tight_layout()
+        figs["fig8"] = _save(fig, out / "fig8_loss.png")
+        returns = np.array([r["return"] for r in metrics], dtype=float)
+        falls = np.array([bool(r["fell"]) for r in metrics], dtype=float)
+        fig, ax = plt.subplots(figsize=(8, 4))
+        ax.plot(episodes, returns, color="0.7", lw=0.8, label="return")
+        window = min(20, len(returns))
+        smooth = np.convolve(returns, np.ones(window) / window, mode="valid")
+        ax.plot(episodes[window - 1 :], smooth, color="tab:blue", lw=2, label=f"{window}-episode mean")
+        ax.set(title="Episode return", xlabel="episode", ylabel="return")
+        ax2 = ax.twinx()
+        ax2.plot(episodes[window - 1 :], np.convolve(falls, np.ones(window) / window, mode="valid") * 100,
+                 color="tab:red", lw=1, label="fall rate")  # fmt: skip
+        ax2.set_ylabel(f"fall rate over {window} episodes [%]")
+        ax.legend(loc="upper left", fontsize=8)
+        ax.grid(alpha=0.3)
+        fig.tight_layout()
+        figs["returns"] = _save(fig, out / "returns.png")
+    return figs
+
+
+def _pct(x) -> str:
+    return "-" if x is None or (isinstance(x, float) and math.isnan(x)) else f"{100 * x:.0f}%"
+
+
+def _row(label: str, r: dict, wall: str = "-") -> str:
+    if "skipped" in r:
+        return f"| {label} | skipped: {r['skipped']} | | | | | | |"
+    lo, hi = r["fall_rate_ci95"]
+    a, p = r["roll_deg"], r["pitch_deg"]
+    return (
+        f"| {label} | {_pct(r['fall_rate'])} ({_pct(lo)}-{_pct(hi)}) | {_pct(r['success_rate'])} | "
+        f"{a['mean']:.2f} / {a['p95']:.2f} / {a['max']:.1f} | "
+        f"{p['mean']:.2f} / {p['p95']:.2f} / {p['max']:.1f} | "
+        f"{r['mean_distance_m'] * 1000:.0f} | {wall} |"
+    )
+
+
+def write_report(out: Path, summary: dict) -> Path:
+    """report.md: the figures, the comparison with the paper and the statistics table."""
+    sc = summary["scenarios"]
+    ev = summary["evaluation"]["results"]
+    tr = summary.get("training") or {}
+    flat, no_dqn, dqn = sc["flat_open_loop"], sc["uneven_open_loop"], sc["uneven_dqn"]
+    best = summary["best_constant_action"]
+    lines = [
+        "# steadystep: reproduction of Han, Zhao & Luo (2019)",
+        "",
+        f"Generated by `steadystep reproduce` in {summary['total_wall_s']:.0f} s of wall time. Every number",
+        "below comes from this run.",
+        "",
+        "## Against the paper",
+        "",
+        "| result | paper | this run |",
+        "|---|---|---|",
+        f"| flat ground, lateral tilt | within 2 deg | max {flat['max_abs_roll_deg']:.2f} deg |",
+        f"| flat ground, fore-aft tilt | within 0.5 deg | max {flat['max_abs_pitch_deg']:.2f} deg |",
+        f"| uneven ({sc['obstacle_height_m'] * 1000:.0f} mm), no DQN | falls | "
+        f"{'falls' if no_dqn['fell'] else 'does not fall'} on this course; "
+        f"{_pct(ev['open_loop_3mm']['fall_rate'])} of {ev['open_loop_3mm']['episodes']} seeds |",
+        f"| uneven ({sc['obstacle_height_m'] * 1000:.0f} mm), DQN, tilt | within 2 deg, peaks about 3 deg | "
+        f"{'fell; ' if dqn['fell'] else ''}p95 abs roll {dqn['p95_abs_roll_deg']:.2f} deg, max "
+        f"{dqn['max_abs_roll_deg']:.2f} deg; p95 abs pitch {dqn['p95_abs_pitch_deg']:.2f}, max "
+        f"{dqn['max_abs_pitch_deg']:.2f} deg |",
+        f"| uneven ({sc['obstacle_height_m'] * 1000:.0f} mm), DQN, over seeds | - | "
+        f"{_pct(ev['dqn_3mm']['fall_rate'])} falls, p95 abs roll {ev['dqn_3mm']['roll_deg']['p95']:.2f} deg, "
+        f"max {ev['dqn_3mm']['roll_deg']['max']:.1f} deg |",
+        f"| training episodes | 360 | {tr.get('episodes', 'policy given')} |",
+        "",
+        "## Figures",
+        "",
+    ]
+    for key, name in summary["figures"].items():
+        lines += [f"![{key}]({name})", ""]
+    lines += [
+        f"## Statistics on {ev['dqn']['episodes']} unseen seeds of the training terrain",
+        "",
+        f"Terrain: `{summary['evaluation']['terrain']}`; seeds {summary['evaluation']['seeds'][0]}-"
+        f"{summary['evaluation']['seeds'][1]}. The DQN observes `{summary['dqn_observation']}`. "
+        f"Best constant action: {best['action']} (dx, dy = {best['shift_m'][0] * 1000:+.0f}, "
+        f"{best['shift_m'][1] * 1000:+.0f} mm), searched over the 64 on training seeds.",
+        "",
+        "| controller | falls (95% CI) | success | abs roll mean / p95 / max [deg] "
+        "| abs pitch mean / p95 / max [deg] "
+        "| distance [mm] | training wall [s] |",
+        "|---|---|---|---|---|---|---|",
+        _row("open loop", ev["open_loop"]),
+        _row("feedback (PD on roll, pitch)", ev["feedback"]),
+        _row("best constant action", ev["best_constant"]),
+        _row("our DQN", ev["dqn"], str(tr.get("wall_s", "-"))),
+    ]
+    if "sb3_dqn" in ev:
+        lines.append(
+            _row("Stable-Baselines3 DQN", ev["sb3_dqn"], str(ev["sb3_dqn"].get("training_wall_s", "-")))
+        )
+    until = tr.get("episodes_until_fall_rate_under_5pct")
+    lines += [
+        "",
+        "Episodes until the 20-episode training fall rate drops under 5%: "
+        f"{until if until else 'not reached'}.",
+        "",
+        "`replay.html` replays scenario 3 in meshcat (open it in a browser, no server needed).",
+        "",
+    ]
+    path = out / "report.md"
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text("\n".join(lines))
+    os.replace(tmp, path)
+    return path

@@ -1,0 +1,260 @@
+"""The paper's reproduction: train (or load) the DQN, run the three scenarios, the baselines, the figures
+and the report. ``steadystep reproduce`` and ``make demo`` call :func:`reproduce`.
+
+Scenarios, on one seeded course (paper, section 3.3): (1) flat ground, open-loop gait; (2) uneven
+ground with the paper's 3 mm obstacles, open loop; (3) the same uneven ground with the DQN.
+Statistics run on unseen seeds of the training terrain, and at 3 mm for the paper's attitude bar.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import sys
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from rl.config import DQNConfig
+from rl.controllers import ControllerSpec, best_constant_action, evaluate_spec, run_many
+from rl.env_settings import EnvSettings
+from rl.episode import episode_seed
+from sim.actions import action_to_shift
+
+PAPER_OBSTACLE_HEIGHT = 0.003  # m: scenario 2 and 3 of the paper (its obstacles are 3-4 mm)
+EVAL_SEED = 10_000
+SCENARIO_SEED_OFFSET = 5_000
+
+
+@dataclass
+class ReproduceOptions:
+    """What ``steadystep reproduce`` does."""
+
+    out: Path = Path("report")
+    policy: Path | None = None
+    """Use this policy instead of training one."""
+    episodes_train: int = 360
+    """Training episodes (paper: 360)."""
+    episodes_eval: int = 100
+    """Unseen seeds per controller for the statistics."""
+    seed: int = 0
+    workers: int = 2
+    """Processes for training collection and evaluation."""
+    constant_search_rounds: tuple[int, ...] = (2, 4, 8)
+    """Successive-halving seeds per round for the best constant action (training seeds)."""
+    constant_candidates: tuple[int, ...] | None = None
+    """Actions the constant search considers (None: all 64)."""
+    env: EnvSettings = field(default_factory=EnvSettings)
+    dqn: DQNConfig = field(default_factory=DQNConfig)
+    sb3: bool = True
+    """Also train Stable-Baselines3's DQN when it is installed."""
+
+
+class Progress:
+    """One line per stage on stderr, with the elapsed time."""
+
+    def __init__(self, enabled: bool = True):
+        self.enabled = enabled
+        self.t0 = time.perf_counter()
+
+    def __call__(self, message: str) -> None:
+        if self.enabled:
+            sys.stderr.write(f"[{time.perf_counter() - self.t0:6.1f} s] {message}\n")
+            sys.stderr.flush()
+
+
+def reproduce(options: ReproduceOptions, progress: Callable[[str], None] | None = None) -> dict:
+    """Run everything; write figures, summary.json, report.md and replay.html into ``options.out``."""
+    from rl.policy import load_policy
+    from rl.trainer import train
+
+    say = progress or Progress()
+    out = Path(options.out)
+    out.mkdir(parents=True, exist_ok=True)
+    t_start = time.perf_counter()
+    env_kwargs = options.env.kwargs()
+    summary: dict = {"options": _jsonable(options), "paper": PAPER_RESULTS}
+
+    # --- 1. the DQN ------------------------------------------------------------------------------
+    metrics: list[dict] = []
+    if options.policy is None:
+        say(f"training the DQN for {options.episodes_train} episodes ({options.workers} workers)")
+        run_dir = out / "run"
+        config = options.dqn.replace(seed=options.seed, workers=options.workers)
+        t0 = time.perf_counter()
+        result = train(
+            options.env.env_fn(), config, episodes=options.episodes_train, run_dir=run_dir,
+            resume=(run_dir / "checkpoint.pt").exists(), progress=sys.stderr.isatty(),
+        )  # fmt: skip
+        from rl.policy import save_policy
+
+        meta = {"episodes": result.episodes, "env": env_kwargs, "config": result.config.to_dict()}
+        policy_path = save_policy(run_dir / "policy.pt", result.agent, meta)
+        metrics = result.metrics
+        summary["training"] = {
+            "episodes": result.episodes,
+            "env_steps": result.global_step,
+            "wall_s": round(result.wall_s, 1),
+            "measured_wall_s": round(time.perf_counter() - t0, 1),
+            "episodes_until_fall_rate_under_5pct": episodes_until(metrics, 0.05),
+        }
+    else:
+        policy_path = Path(options.policy)
+        load_policy(policy_path)  # fail early on a bad file
+        summary["training"] = None
+    dqn = ControllerSpec("policy", path=str(policy_path))
+    observation = load_policy(policy_path).metadata.get("env", {}).get("observation", "paper")
+    summary["dqn_observation"] = observation
+
+    # --- 2. the three scenarios on one course ------------------------------------------------------
+    say("the three scenarios on one seeded course")
+    course = options.seed + SCENARIO_SEED_OFFSET
+    uneven3 = {**env_kwargs, "terrain": "uneven", "obstacle_height": PAPER_OBSTACLE_HEIGHT}
+    flat = {**env_kwargs, "terrain": "flat"}
+    scenarios = {
+        "flat_open_loop": run_many(ControllerSpec("open-loop"), flat, [course], 1)[0],
+        "uneven_open_loop": run_many(ControllerSpec("open-loop"), uneven3, [course], 1)[0],
+        "uneven_dqn": run_many(dqn, uneven3, [course], 1)[0],
+    }
+    summary["scenarios"] = {name: _episode_summary(ep) for name, ep in scenarios.items()}
+    summary["scenarios"]["course_seed"] = course
+    summary["scenarios"]["obstacle_height_m"] = PAPER_OBSTACLE_HEIGHT
+
+    # --- 3. statistics on unseen seeds --------------------------------------------------------------
+    seeds = list(range(EVAL_SEED, EVAL_SEED + options.episodes_eval))
+    say(f"searching the best constant action on training seeds (rounds {options.constant_search_rounds})")
+    first = episode_seed(options.seed, 0)
+    train_seeds = list(range(first, first + max(options.constant_search_rounds)))
+    best, table = best_constant_action(
+        env_kwargs, train_seeds, options.workers, options.constant_search_rounds,
+        candidates=options.constant_candidates,
+    )  # fmt: skip
+    summary["best_constant_action"] = {"action": best, "shift_m": action_to_shift(best), "search": table}
+    stats = {}
+    for label, spec in (
+        ("open_loop", ControllerSpec("open-loop")),
+        ("feedback", ControllerSpec("feedback")),
+        ("best_constant", ControllerSpec("constant", best)),
+        ("dqn", dqn),
+    ):
+        say(f"evaluating {label} on {len(seeds)} unseen seeds")
+        stats[label] = evaluate_spec(spec, env_kwargs, seeds, options.workers)
+    say(f"evaluating dqn and open loop at the paper's 3 mm on {len(seeds)} seeds")
+    stats["dqn_3mm"] = evaluate_spec(dqn, uneven3, seeds, options.workers)
+    stats["open_loop_3mm"] = evaluate_spec(ControllerSpec("open-loop"), uneven3, seeds, options.workers)
+    if options.sb3:
+        stats["sb3_dqn"] = _sb3_baseline(options, env_kwargs, seeds, say)
+    summary["evaluation"] = {"seeds": [seeds[0], seeds[-1]], "terrain": env_kwargs, "results": stats}
+
+    # --- 4. figures, replay, report -------------------------------------------------------------------
+    say("figures and report")
+    from steadystep.report import write_figures, write_report
+
+    figures = write_figures(out, scenarios, metrics)
+    summary["figures"] = figures
+    summary["replay"] = _replay(out, dqn, uneven3, course)
+    summary["total_wall_s"] = round(time.perf_counter() - t_start, 1)
+    _write_json(out / "summary.json", summary)
+    write_report(out, summary)
+    say(f"done in {summary['total_wall_s']:.0f} s: {out / 'report.md'}")
+    return summary
+
+
+PAPER_RESULTS = {
+    "flat_lateral_within_deg": 2.0,
+    "flat_fore_aft_within_deg": 0.5,
+    "uneven_without_dqn": "falls",
+    "uneven_with_dqn_within_deg": 2.0,
+    "uneven_with_dqn_peak_deg": 3.0,
+    "training_episodes": 360,
+}
+
+
+def episodes_until(metrics: list[dict], threshold: float, window: int = 20) -> int | None:
+    """First episode (1-based count) after which the fall rate of the last ``window`` episodes is below
+    ``threshold``; None if never."""
+    falls = [bool(r["fell"]) for r in metrics]
+    for i in range(window, len(falls) + 1):
+        if sum(falls[i - window : i]) / window < threshold:
+            return i
+    return None
+
+
+def _episode_summary(ep: dict) -> dict:
+    keys = ("fell", "fall_reason", "steps_completed", "distance_m", "max_abs_roll_deg", "max_abs_pitch_deg",
+            "rms_roll_deg", "rms_pitch_deg", "success")  # fmt: skip
+    out = {k: ep.get(k) for k in keys}
+    settled = ep["t"] > 0.0
+    out["p95_abs_roll_deg"] = float(np.percentile(np.degrees(np.abs(ep["roll"][settled])), 95))
+    out["p95_abs_pitch_deg"] = float(np.percentile(np.degrees(np.abs(ep["pitch"][settled])), 95))
+    return out
+
+
+def _replay(out: Path, spec: ControllerSpec, env_kwargs: dict, seed: int) -> str | None:
+    """Record scenario 3 again and export it as a static meshcat HTML."""
+    from sim.env import UnevenWalkEnv
+    from sim.episodes import run_episode
+    from sim.viewer import export_static_html
+
+    controller, observation = spec.build()
+    env = UnevenWalkEnv(**{**env_kwargs, "observation": observation})
+    try:
+        record = out / "scenario3.npz"
+        run_episode(env, controller, seed=seed, record=record)
+    finally:
+        env.close()
+    export_static_html(record, out / "replay.html")
+    return "replay.html"
+
+
+def _sb3_baseline(options: ReproduceOptions, env_kwargs: dict, seeds: list[int], say) -> dict:
+    try:
+        import stable_baselines3  # noqa: F401
+    except ImportError:
+        say("Stable-Baselines3 is not installed (pip install '.[baselines]'): its DQN is skipped")
+        return {"skipped": "stable-baselines3 not installed; pip install '.[baselines]'"}
+    from rl.sb3_baseline import train_sb3_dqn
+
+    say(f"training Stable-Baselines3's DQN for {options.episodes_train} episodes (paper hyper-parameters)")
+    path, wall = train_sb3_dqn(
+        options.env, options.dqn, options.episodes_train, options.seed, options.out / "sb3"
+    )
+    say(f"evaluating sb3_dqn on {len(seeds)} unseen seeds")
+    result = evaluate_spec(
+        ControllerSpec("sb3", path=str(path), observation=options.env.observation),
+        env_kwargs,
+        seeds,
+        options.workers,
+    )
+    result["training_wall_s"] = round(wall, 1)
+    return result
+
+
+def _jsonable(obj):
+    if hasattr(obj, "__dataclass_fields__"):
+        return {k: _jsonable(getattr(obj, k)) for k in obj.__dataclass_fields__}
+    if isinstance(obj, (list, tuple)):
+        return [_jsonable(v) for v in obj]
+    if isinstance(obj, Path):
+        return str(obj)
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return None
+    return obj
+
+
+def _write_json(path: Path, obj) -> None:
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(json.dumps(_jsonable(obj), indent=2, default=_default) + "\n")
+    os.replace(tmp, path)
+
+
+def _default(obj):
+    if isinstance(obj, np.generic):
+        return obj.item()
+    if isinstance(obj, np.ndarray):
+        return obj.tolist()
+    return str(obj)

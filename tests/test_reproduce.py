@@ -1,0 +1,36 @@
+"""The reproduction pipeline on a tiny budget: every file is written, the JSON has its keys, the figures
+are real images, the report shows them."""
+
+import json
+import subprocess
+import sys
+
+import matplotlib.image as mpimg
+import numpy as np
+
+
+def test_reproduce_quick_writes_the_report(tmp_path):
+    out = tmp_path / "report"
+    cmd = ["reproduce", "--quick", "--no-sb3", "--workers", "1", "--out", str(out)]
+    run = subprocess.run(
+        [sys.executable, "-m", "steadystep", *cmd], capture_output=True, text=True, timeout=600
+    )
+    assert run.returncode == 0, run.stderr
+    summary = json.loads((out / "summary.json").read_text())
+    assert {"training", "scenarios", "evaluation", "best_constant_action", "figures", "replay"} <= set(
+        summary
+    )
+    results = summary["evaluation"]["results"]
+    assert {"open_loop", "feedback", "best_constant", "dqn", "dqn_3mm", "open_loop_3mm"} <= set(results)
+    for r in results.values():
+        assert {"episodes", "fall_rate", "fall_rate_ci95", "success_rate", "roll_deg", "pitch_deg"} <= set(r)
+    assert set(summary["scenarios"]) >= {"flat_open_loop", "uneven_open_loop", "uneven_dqn"}
+    assert summary["scenarios"]["flat_open_loop"]["fell"] is False
+    report = (out / "report.md").read_text()
+    for name in summary["figures"].values():
+        image = mpimg.imread(out / name)
+        assert image.shape[0] > 200 and np.std(image) > 0.01  # drawn, not blank
+        assert f"({name})" in report
+    assert {"fig6a", "fig6b", "fig7a", "fig7b", "fig8", "returns"} <= set(summary["figures"])
+    assert (out / "replay.html").stat().st_size > 100_000
+    assert "[" in run.stderr  # the progress display goes to stderr

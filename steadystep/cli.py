@@ -22,6 +22,7 @@ COMMANDS = [
     "evaluate",
     "reproduce",
     "view",
+    "bench",
 ]
 
 EXIT_USAGE = 2

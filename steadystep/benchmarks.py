@@ -1,0 +1,169 @@
+"""Speed figures of the whole stack, measured side by side in one run (``steadystep bench``).
+
+These machines are noisy, so every comparison is a ratio of two measurements taken in alternation, each
+the median of ``repeats`` rounds. Nothing here asserts a speed: it prints what it measures.
+"""
+
+from __future__ import annotations
+
+import functools
+import statistics
+import time
+from collections.abc import Callable
+
+import numpy as np
+
+from gait.params import GaitParams
+from kinematics import LegGeometry, leg_forward, leg_inverse, load_biped
+from rl.benchmark import collection_rate, update_cost
+from rl.config import DQNConfig
+from rl.q_network import QNetwork
+from sim.env import UnevenWalkEnv
+from sim.session import EpisodeConfig, WalkSession
+from sim.terrain import TerrainConfig
+
+BENCH_KEYS = (
+    "physics_steps_per_s",
+    "loop_steps_per_s",
+    "loop_vs_physics",
+    "ik_placo_us",
+    "ik_closed_form_us",
+    "dqn_update_us",
+    "torch_floor_us",
+    "dqn_update_vs_floor",
+    "train_env_steps_per_s",
+    "sb3_env_steps_per_s",
+    "train_vs_sb3",
+    "workers_speedup",
+)
+
+
+def _median_pair(a: Callable[[], float], b: Callable[[], float], repeats: int) -> tuple[float, float]:
+    """Alternate a() and b() ``repeats`` times; medians of each."""
+    xs, ys = [], []
+    for _ in range(repeats):
+        xs.append(a())
+        ys.append(b())
+    return statistics.median(xs), statistics.median(ys)
+
+
+def physics_and_loop(repeats: int = 3, n_steps: int = 4) -> tuple[float, float]:
+    """(bare PyBullet steps/s of the robot standing, physics steps/s of the full walking loop).
+
+    Same world, rate and solver settings; the loop includes gait sampling, IK at the control rate,
+    joint commands, sensors, fall checks and a Q-network forward per decision.
+    """
+    session = WalkSession(EpisodeConfig(gait=GaitParams(n_steps=n_steps), terrain=TerrainConfig(kind="flat")))
+    net = QNetwork(2, 64, (64, 64))
+    n_physics = session.generator.n_ticks * session.substeps
+
+    def bare() -> float:
+        session.reset(0)
+        w = session.world
+        t = time.perf_counter()
+        w.step(n_physics)
+        return n_physics / (time.perf_counter() - t)
+
+    def loop() -> float:
+        import torch
+
+        t = time.perf_counter()
+        obs = session.reset(0)
+        done = False
+        while not done:
+            with torch.no_grad():
+                net(torch.as_tensor(obs, dtype=torch.float32)).argmax()
+            r = session.step((0.0, 0.0))
+            obs, done = r.observation, r.fell or r.finished
+        return n_physics / (time.perf_counter() - t)
+
+    try:
+        return _median_pair(bare, loop, repeats)
+    finally:
+        session.close()
+
+
+def ik_costs(n: int = 2000, repeats: int = 3) -> tuple[float, float]:
+    """(placo whole-body solve, closed-form leg IK) in microseconds per solve."""
+    from gait.generator import GaitGenerator
+
+    gen = GaitGenerator(GaitParams(n_steps=1))
+    s = gen.plan.sample(0.0)
+    ik = gen.ik
+    biped = load_biped()
+    geom = LegGeometry.from_biped(biped, "left")
+    rng = np.random.default_rng(0)
+    targets = [
+        leg_forward(geom, [0.0, 0.0, -0.5 + 0.1 * u, 1.0 + 0.1 * v, -0.5, 0.0])
+        for u, v in rng.random((64, 2))
+    ]
+    wiggle = rng.normal(0, 1e-4, (64, 3))
+
+    def placo_solve() -> float:
+        t = time.perf_counter()
+        for i in range(n):
+            ik.solve(s.left_foot, s.right_foot, s.com + wiggle[i % 64], iterations=1)
+        return (time.perf_counter() - t) / n * 1e6
+
+    def closed_form() -> float:
+        t = time.perf_counter()
+        for i in range(n):
+            leg_inverse(geom, targets[i % 64])
+        return (time.perf_counter() - t) / n * 1e6
+
+    return _median_pair(placo_solve, closed_form, repeats)
+
+
+def training_rates(episodes: int = 6, n_steps: int = 3) -> tuple[float, float | None]:
+    """(our DQN, SB3's DQN) env steps per second training on the same short walking env."""
+    from rl.trainer import train
+
+    env_fn = functools.partial(UnevenWalkEnv, n_steps=n_steps)
+    config = DQNConfig(learning_starts=4, checkpoint_every=0)
+    t = time.perf_counter()
+    result = train(env_fn, config, episodes=episodes, progress=False)
+    ours = result.global_step / (time.perf_counter() - t)
+    try:
+        from stable_baselines3 import DQN
+        from stable_baselines3.common.callbacks import StopTrainingOnMaxEpisodes
+
+        from rl.sb3_baseline import sb3_kwargs
+    except ImportError:
+        return ours, None
+    env = env_fn()
+    model = DQN("MlpPolicy", env, seed=0, verbose=0, device="cpu", **sb3_kwargs(config))
+    t = time.perf_counter()
+    model.learn(total_timesteps=episodes * 100, callback=StopTrainingOnMaxEpisodes(episodes))
+    sb3 = model.num_timesteps / (time.perf_counter() - t)
+    env.close()
+    return ours, sb3
+
+
+def workers_speedup(episodes: int = 4, n_steps: int = 3) -> float:
+    """Episode collection on the walking env with 2 worker processes vs 1 (steps/s ratio)."""
+    env_fn = functools.partial(UnevenWalkEnv, n_steps=n_steps)
+    net = QNetwork(2, 64, (64, 64))
+    one = collection_rate(env_fn, net, 1, 0.01, episodes=episodes * 2)
+    two = collection_rate(env_fn, net, 2, 0.01, episodes=episodes * 2)
+    return two / one
+
+
+def run_benchmarks(repeats: int = 3, say: Callable[[str], None] = lambda m: None) -> dict:
+    """Every figure of :data:`BENCH_KEYS`."""
+    out: dict = {}
+    say("physics vs. walking loop")
+    out["physics_steps_per_s"], out["loop_steps_per_s"] = physics_and_loop(repeats)
+    out["loop_vs_physics"] = out["loop_steps_per_s"] / out["physics_steps_per_s"]
+    say("IK")
+    out["ik_placo_us"], out["ik_closed_form_us"] = ik_costs(repeats=repeats)
+    say("DQN update vs. torch floor")
+    floor, update = update_cost()
+    out["dqn_update_us"], out["torch_floor_us"] = update * 1e6, floor * 1e6
+    out["dqn_update_vs_floor"] = update / floor
+    say("training throughput: ours vs. Stable-Baselines3")
+    out["train_env_steps_per_s"], out["sb3_env_steps_per_s"] = training_rates()
+    sb3 = out["sb3_env_steps_per_s"]
+    out["train_vs_sb3"] = out["train_env_steps_per_s"] / sb3 if sb3 else None
+    say("episode collection: 2 workers vs. 1")
+    out["workers_speedup"] = workers_speedup()
+    return {k: (round(v, 3) if isinstance(v, float) else v) for k, v in out.items()}

@@ -1,0 +1,28 @@
+"""``steadystep bench``: speed figures of the stack measured side by side (see docs/performance.md)."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from steadystep.commands.common import positive_int, print_json
+
+
+def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
+    p = subparsers.add_parser("bench", help="measure the stack's speed", description=__doc__.splitlines()[0])
+    p.add_argument("--repeats", type=positive_int, default=3, help="rounds per measurement (median)")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(run=run)
+    return p
+
+
+def run(args: argparse.Namespace) -> int:
+    from steadystep.benchmarks import run_benchmarks
+
+    figures = run_benchmarks(args.repeats, say=lambda m: sys.stderr.write(f"bench: {m}\n"))
+    if args.json:
+        print_json(figures)
+    else:
+        for key, value in figures.items():
+            print(f"{key:24s} {value}")
+    return 0

@@ -23,6 +23,7 @@ COMMANDS = [
     "reproduce",
     "view",
     "bench",
+    "sweep",
 ]
 
 EXIT_USAGE = 2

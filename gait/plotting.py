@@ -61,7 +61,10 @@ def plot_gait(traj: JointTrajectory, foot_size: tuple[float, float], path: str |
     fig.tight_layout()
     path = Path(path)
     tmp = path.with_name(path.name + ".tmp.png")
-    fig.savefig(tmp, dpi=110)
-    plt.close(fig)
-    os.replace(tmp, path)
+    try:
+        fig.savefig(tmp, dpi=110)
+        os.replace(tmp, path)
+    finally:  # a failed or interrupted write leaves neither the file nor the temporary
+        plt.close(fig)
+        tmp.unlink(missing_ok=True)
     return path

@@ -123,9 +123,20 @@ class WholeBodyIK:
         self.com_task.target_world = np.asarray(com, dtype=float)
         self.trunk_task.R_world_frame = _rot_y(trunk_pitch)
         for _ in range(iterations):
-            self.solver.solve(True)
+            try:
+                self.solver.solve(True)
+            except RuntimeError as exc:  # placo's QPError: the constraints cannot all hold
+                detail = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+                raise GaitError(
+                    f"the whole-body IK has no solution for CoM {np.round(com, 4).tolist()} m, soles "
+                    f"{np.round(left, 4).tolist()} / {np.round(right, 4).tolist()} m ({detail}): com_height, "
+                    "stance_width, step length or step height out of the leg's reach"
+                ) from None
             self.robot.update_kinematics()
-        return self.joints()
+        q = self.joints()
+        if not np.all(np.isfinite(q)):
+            raise GaitError(f"the whole-body IK diverged (non-finite joint angles) for CoM {com} m")
+        return q
 
     def errors(self, left, right, com) -> tuple[float, float, float]:
         """(left sole, right sole, CoM) position errors (m) of the current configuration."""

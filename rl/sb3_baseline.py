@@ -8,6 +8,7 @@ from pathlib import Path
 
 from rl.config import DQNConfig
 from rl.env_settings import EnvSettings
+from rl.serialization import atomic_write
 
 
 def sb3_kwargs(config: DQNConfig) -> dict:
@@ -50,7 +51,7 @@ def train_sb3_dqn(
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     path = out_dir / "sb3_dqn.zip"
-    model.save(path)
+    atomic_write(path, model.save)  # SB3 writes its zip into the open temporary file
     return path, wall
 
 

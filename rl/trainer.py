@@ -377,7 +377,8 @@ def _prepare_run_dir(run_dir: Path, resume: bool) -> None:
         raise RunDirError(
             run_dir, "holds a run already; pass resume=True to continue it, or use another directory"
         )
-    run_dir.mkdir(parents=True, exist_ok=True)
+    # the directory is made only once the checkpoint, config and env are known to be good (train()):
+    # a run that fails on bad input leaves nothing on disk
 
 
 def _budget_left(done_eps: int, done_steps: int, episodes: int | None, total_steps: int | None) -> bool:
@@ -454,6 +455,7 @@ def train(
             )  # fmt: skip
         log: _RunLog | None = None
         if run_path is not None:
+            run_path.mkdir(parents=True, exist_ok=True)
             save_config(config, run_path / CONFIG_FILE)
             log = _RunLog(run_path, metrics, resumed=ckpt is not None)
             cleanup.callback(log.close)

@@ -183,6 +183,5 @@ class UnevenWalkEnv(gym.Env):
             centres[side][1],
             share,
         ]
-        return np.clip(
-            np.array(obs, dtype=np.float32), self.observation_space.low, self.observation_space.high
-        )
+        obs = np.nan_to_num(np.array(obs, dtype=np.float32), nan=0.0)  # diverged physics: keep it finite
+        return np.clip(obs, self.observation_space.low, self.observation_space.high)

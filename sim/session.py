@@ -146,6 +146,8 @@ class WalkSession:
         self.n_samples = 0
         self.tilt_log: list[tuple[float, float, float]] = []
         """(t s, roll rad, pitch rad) at every control tick: cheap, always kept."""
+        self._last_tilt = (0.0, 0.0)
+        self.last_base = self._standing[0].copy()  # until the first tick (a diverged one keeps it)
         self.recorder = Recorder() if record else None
         self.last_trajectory: JointTrajectory | None = None
         # run the initial standing phase so the first decision sees the robot settled
@@ -158,6 +160,8 @@ class WalkSession:
 
     def observation(self) -> np.ndarray:
         _, quat, _, _ = self.world.base_state()
+        if not (np.all(np.isfinite(quat)) and np.any(quat)):  # diverged physics: the last finite attitude
+            return np.array(self._last_tilt)
         return np.array(roll_pitch(quat))
 
     def step(self, com_offset=(0.0, 0.0)) -> StepResult:
@@ -201,7 +205,12 @@ class WalkSession:
             w.command(traj.q[i], traj.qd[i])
             w.step(self.substeps)
             pos, quat, lin, ang = w.base_state()
+            if not all(np.all(np.isfinite(v)) for v in (pos, quat, lin, ang)) or not np.any(quat):
+                self.fell = True  # NaN/inf state: the physics diverged; keep the last finite readings
+                self.fall_reason = "sim_diverged"
+                return
             roll, pitch = roll_pitch(quat)
+            self._last_tilt = (roll, pitch)
             self.max_abs_roll = max(self.max_abs_roll, abs(roll))
             self.max_abs_pitch = max(self.max_abs_pitch, abs(pitch))
             self.sum_sq_roll += roll * roll
@@ -280,8 +289,11 @@ class WalkSession:
         info = {"seed": self.seed, "terrain": self.config.terrain.kind, **self.summary(), **(meta or {})}
         arrays["meta_json"] = np.array(json.dumps(info))
         tmp = path.with_name(path.name + ".tmp.npz")
-        np.savez_compressed(tmp, **arrays)
-        os.replace(tmp, path)
+        try:
+            np.savez_compressed(tmp, **arrays)
+            os.replace(tmp, path)
+        finally:  # a failed or interrupted write leaves neither the file nor the temporary
+            tmp.unlink(missing_ok=True)
         return path
 
     def close(self) -> None:

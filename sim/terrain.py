@@ -29,7 +29,9 @@ class TerrainConfig:
     """Thickness of every box (m). Paper: 3-4 mm."""
 
     obstacle_density: float = 30.0
-    """Boxes per metre of path, counted over the whole path width (both feet's lanes)."""
+    """Boxes per metre of path, counted over the whole path width (both feet's lanes). The default (30/m,
+    about ten boxes on the 0.27 m course) fells the open-loop default gait in most but not all seeds:
+    the calibration is in docs/regime.md."""
 
     obstacle_size: float = 0.010
     """Side of the square boxes (m). Paper: 10 mm."""
@@ -66,6 +68,11 @@ class TerrainConfig:
                 raise InvalidParameter(name, value, f"must be within [{lo:g}, {hi:g}]")
         if self.kind == "uneven" and self.obstacle_height <= 0:
             raise InvalidParameter("obstacle_height", self.obstacle_height, "must be > 0 on uneven terrain")
+        radius = self.obstacle_size / math.sqrt(2)  # a box turned by any yaw fits in this half-width
+        if self.kind == "uneven" and self.obstacle_density > 0 and self.path_half_width < radius:
+            raise InvalidParameter(
+                "path_half_width", self.path_half_width, f"must be >= {radius:.4g} m to hold a whole box"
+            )
         return self
 
 
@@ -76,6 +83,10 @@ def generate_obstacles(config: TerrainConfig, course_length: float, rng: np.rand
     z = 0. The count is ``round(density * length)`` and every box lies wholly in the path area.
     """
     config = config.validated()
+    if isinstance(course_length, bool) or not isinstance(course_length, (int, float, np.floating)):
+        raise InvalidParameter("course_length", course_length, "must be a number (m)")
+    if not math.isfinite(course_length):
+        raise InvalidParameter("course_length", course_length, "must be a finite number (m)")
     if config.kind == "flat" or config.obstacle_density == 0:
         return np.zeros((0, 6))
     half = config.obstacle_size / math.sqrt(2)  # a turned box stays inside the area

@@ -22,9 +22,12 @@ COLOURS = {"flat_open_loop": "tab:green", "uneven_open_loop": "tab:red", "uneven
 
 def _save(fig, path: Path) -> str:
     tmp = path.with_name(path.name + ".tmp.png")
-    fig.savefig(tmp, dpi=110)
-    plt.close(fig)
-    os.replace(tmp, path)
+    try:
+        fig.savefig(tmp, dpi=110)
+        os.replace(tmp, path)
+    finally:  # a failed or interrupted write leaves neither the file nor the temporary
+        plt.close(fig)
+        tmp.unlink(missing_ok=True)
     return path.name
 
 
@@ -170,6 +173,9 @@ def write_report(out: Path, summary: dict) -> Path:
     ]
     path = out / "report.md"
     tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text("\n".join(lines))
-    os.replace(tmp, path)
+    try:
+        tmp.write_text("\n".join(lines))
+        os.replace(tmp, path)
+    finally:
+        tmp.unlink(missing_ok=True)
     return path

@@ -74,6 +74,8 @@ def reproduce(options: ReproduceOptions, progress: Callable[[str], None] | None 
 
     say = progress or Progress()
     out = Path(options.out)
+    if options.policy is not None:
+        load_policy(options.policy)  # a bad file fails before the output folder exists
     out.mkdir(parents=True, exist_ok=True)
     t_start = time.perf_counter()
     env_kwargs = options.env.kwargs()
@@ -248,8 +250,11 @@ def _jsonable(obj):
 
 def _write_json(path: Path, obj) -> None:
     tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(json.dumps(_jsonable(obj), indent=2, default=_default) + "\n")
-    os.replace(tmp, path)
+    try:
+        tmp.write_text(json.dumps(_jsonable(obj), indent=2, default=_default) + "\n")
+        os.replace(tmp, path)
+    finally:  # a failed or interrupted write leaves neither the file nor the temporary
+        tmp.unlink(missing_ok=True)
 
 
 def _default(obj):

@@ -25,6 +25,14 @@ def integer(text: str) -> int:
         raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
 
 
+def non_negative_int(text: str) -> int:
+    """An integer >= 0 (seeds: NumPy and Gymnasium refuse negative ones)."""
+    value = integer(text)
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"{value} must be >= 0")
+    return value
+
+
 def number(text: str) -> float:
     try:
         value = float(text)
@@ -82,3 +90,30 @@ def env_kwargs_from_args(args: argparse.Namespace) -> dict:
     if args.steps is not None:
         kwargs["n_steps"] = args.steps
     return kwargs
+
+
+def policy_env_kwargs(policy) -> dict:
+    """The env keyword arguments a policy file records (its metadata's ``env`` table), validated:
+    CheckpointError/ConfigError naming the file instead of a TypeError deep in the env."""
+    from rl.env_settings import settings_from_dict
+    from rl.errors import CheckpointError
+
+    env = policy.metadata.get("env", {})
+    if not isinstance(env, dict):
+        raise CheckpointError(policy.path, f"metadata 'env' is {env!r}, expected a table of env settings")
+    return settings_from_dict(env, f"{policy.path} (metadata env)").kwargs()
+
+
+def check_policy_fits(policy, env) -> None:
+    """CheckpointError unless the policy's network takes ``env``'s observation and gives its actions."""
+    import math
+
+    from rl.errors import CheckpointError
+
+    obs_dim, n_actions = math.prod(env.observation_space.shape), int(env.action_space.n)
+    if (policy.obs_dim, policy.n_actions) != (obs_dim, n_actions):
+        raise CheckpointError(
+            policy.path,
+            f"the policy takes {policy.obs_dim} observations and gives {policy.n_actions} actions; this env "
+            f"has {obs_dim} and {n_actions} (a policy of another architecture or env)",
+        )

@@ -8,7 +8,15 @@ import sys
 
 from sim.env import UnevenWalkEnv
 from sim.episodes import evaluate_controller
-from steadystep.commands.common import integer, non_negative, number, positive_int, print_json
+from steadystep.commands.common import (
+    check_policy_fits,
+    non_negative,
+    non_negative_int,
+    number,
+    policy_env_kwargs,
+    positive_int,
+    print_json,
+)
 
 EVAL_SEED = 10_000  # training seeds of run seed s are s * 1000003 + episode: far from these
 
@@ -19,7 +27,9 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
     )
     p.add_argument("--policy", required=True, help="a policy.pt from `steadystep train`")
     p.add_argument("--episodes", type=positive_int, default=100, help="episodes, one seed each (default 100)")
-    p.add_argument("--seed", type=integer, default=EVAL_SEED, help=f"first seed (default {EVAL_SEED})")
+    p.add_argument(
+        "--seed", type=non_negative_int, default=EVAL_SEED, help=f"first seed (default {EVAL_SEED})"
+    )
     p.add_argument("--terrain", choices=("flat", "uneven"), default=None, help="default: the policy's")
     p.add_argument("--obstacle-height-mm", type=non_negative, default=None, help="obstacle thickness, mm")
     p.add_argument("--density", type=non_negative, default=None, help="obstacles per metre of path")
@@ -40,9 +50,11 @@ def baseline_controller(name: str):
     return controller.act, getattr(controller, "observation", "extended")
 
 
-def evaluate(controller, env_kwargs: dict, seeds: list[int], label: str) -> dict:
+def evaluate(controller, env_kwargs: dict, seeds: list[int], label: str, policy=None) -> dict:
     env = UnevenWalkEnv(**env_kwargs)
     try:
+        if policy is not None:
+            check_policy_fits(policy, env)
 
         def progress(ep):
             if sys.stderr.isatty():
@@ -60,7 +72,7 @@ def run(args: argparse.Namespace) -> int:
     from rl.policy import load_policy
 
     policy = load_policy(args.policy)
-    kwargs = dict(policy.metadata.get("env", {}))
+    kwargs = policy_env_kwargs(policy)
     for key, value in (
         ("terrain", args.terrain),
         ("obstacle_height", None if args.obstacle_height_mm is None else args.obstacle_height_mm / 1000.0),
@@ -70,7 +82,7 @@ def run(args: argparse.Namespace) -> int:
         if value is not None:
             kwargs[key] = value
     seeds = list(range(args.seed, args.seed + args.episodes))
-    result = evaluate(lambda obs, info: policy.act(obs), kwargs, seeds, "policy")
+    result = evaluate(lambda obs, info: policy.act(obs), kwargs, seeds, "policy", policy)
     if args.baseline:
         controller, observation = baseline_controller(args.baseline)
         result["baseline"] = {

@@ -6,7 +6,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from steadystep.commands.common import integer, positive_int
+from steadystep.commands.common import non_negative_int, positive_int
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
@@ -17,7 +17,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
     p.add_argument("--policy", type=Path, default=None, help="use this policy instead of training")
     p.add_argument("--episodes-train", type=positive_int, default=360, help="training episodes (paper: 360)")
     p.add_argument("--episodes-eval", type=positive_int, default=100, help="unseen seeds per controller")
-    p.add_argument("--seed", type=integer, default=0, help="run seed")
+    p.add_argument("--seed", type=non_negative_int, default=0, help="run seed")
     p.add_argument("--workers", type=positive_int, default=2, help="processes (default 2)")
     p.add_argument("--no-sb3", action="store_true", help="skip Stable-Baselines3's DQN")
     p.add_argument("--quick", action="store_true", help="a tiny budget to check the pipeline (not the paper)")

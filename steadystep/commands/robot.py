@@ -11,6 +11,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 from pathlib import Path
 from typing import Any
 
@@ -217,8 +218,13 @@ def render_png(biped: Biped, q: np.ndarray, out: Path) -> None:
     top.set_xlim(poly[:, 0].min() - pad, poly[:, 0].max() + pad)
     top.set_ylim(poly[:, 1].min() - pad, poly[:, 1].max() + 2 * pad)
     fig.tight_layout()
-    fig.savefig(out)
-    plt.close(fig)
+    tmp = out.with_name(f".{out.name}.tmp")  # atomic: a failed or interrupted write leaves no PNG
+    try:
+        fig.savefig(tmp, format="png")
+        os.replace(tmp, out)
+    finally:
+        plt.close(fig)
+        tmp.unlink(missing_ok=True)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -228,6 +234,8 @@ def run(args: argparse.Namespace) -> int:
         out = Path(args.render)
         if not out.parent.is_dir():
             raise InvalidParameter("--render", args.render, f"folder {out.parent} does not exist")
+        if out.suffix.lower() != ".png":
+            raise InvalidParameter("--render", args.render, "expected a .png file")
     biped = load_biped(args.urdf)
     summary = robot_summary(biped)
     if args.json:

@@ -21,6 +21,7 @@ import time
 from pathlib import Path
 
 from kinematics.errors import InvalidParameter, SteadystepError
+from steadystep.commands.common import non_negative_int
 
 
 class ViewArgumentError(SteadystepError):
@@ -39,7 +40,9 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     source.add_argument(
         "--terrain", metavar="KIND", help="simulate an episode on this terrain (flat, uneven), then show it"
     )
-    parser.add_argument("--seed", type=int, default=None, help="terrain seed for --terrain (default 0)")
+    parser.add_argument(
+        "--seed", type=non_negative_int, default=None, help="terrain seed for --terrain (default 0)"
+    )
     parser.add_argument("--policy", metavar="POLICY.pt", help="DQN policy for --terrain (default: no shift)")
     parser.add_argument("--speed", type=float, default=1.0, help="replay speed factor (default 1: real time)")
     parser.add_argument("--fps", type=float, default=30.0, help="frames per second drawn (default 30)")
@@ -135,15 +138,17 @@ def _shift_controller(policy_path: str | None):
         return lambda obs: (0.0, 0.0)
     if not Path(policy_path).is_file():
         raise ViewArgumentError(f"--policy {policy_path}: no such file")
-    try:
-        from sim.registration import action_to_shift  # the env's action index -> (dx, dy) table
-    except ImportError:
-        raise ViewArgumentError(
-            "--policy: the simulator does not expose its action table yet (sim.registration.action_to_shift)"
-        ) from None
+    from rl.errors import CheckpointError
     from rl.policy import load_policy
+    from sim.actions import N_ACTIONS, action_to_shift  # the env's action index -> (dx, dy) table
 
     policy = load_policy(policy_path)
+    if (policy.obs_dim, policy.n_actions) != (2, N_ACTIONS):  # the session observes (roll, pitch)
+        raise CheckpointError(
+            policy_path,
+            f"the policy takes {policy.obs_dim} observations and gives {policy.n_actions} actions; "
+            f"--terrain replays need the paper's state (2) and {N_ACTIONS} actions",
+        )
     return lambda obs: tuple(action_to_shift(policy.act(obs)))
 
 

@@ -9,9 +9,11 @@ from sim.env import UnevenWalkEnv
 from sim.episodes import SUMMARY_KEYS, run_episode
 from steadystep.commands.common import (
     add_terrain_arguments,
+    check_policy_fits,
     env_kwargs_from_args,
-    integer,
+    non_negative_int,
     output_path,
+    policy_env_kwargs,
     print_json,
 )
 
@@ -23,7 +25,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
         description="Walk the offline gait once in PyBullet, open loop, with a baseline or a learned policy.",
     )
     add_terrain_arguments(p)
-    p.add_argument("--seed", type=integer, default=0, help="terrain seed (default 0)")
+    p.add_argument("--seed", type=non_negative_int, default=0, help="terrain seed (default 0)")
     p.add_argument(
         "--controller", choices=("none", "feedback"), default="none", help="none = open loop (default)"
     )
@@ -36,26 +38,29 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
 
 
 def make_controller(args: argparse.Namespace, env_kwargs: dict):
-    """(controller, env kwargs) for --controller/--policy; a policy brings the observation it was
-    trained on."""
+    """(controller, env kwargs, policy or None) for --controller/--policy; a policy brings the
+    observation it was trained on."""
     if args.policy is not None:
         from rl.policy import load_policy
 
         policy = load_policy(args.policy)
-        env_kwargs = {**env_kwargs, "observation": policy.metadata.get("env", {}).get("observation", "paper")}
-        return (lambda obs, info: policy.act(obs)), env_kwargs
+        env_kwargs = {**env_kwargs, "observation": policy_env_kwargs(policy).get("observation", "paper")}
+        return (lambda obs, info: policy.act(obs)), env_kwargs, policy
     if args.controller == "feedback":
         from sim.controllers import FeedbackController
 
         controller = FeedbackController()
-        return controller.act, {**env_kwargs, "observation": getattr(controller, "observation", "extended")}
-    return None, env_kwargs
+        observation = getattr(controller, "observation", "extended")
+        return controller.act, {**env_kwargs, "observation": observation}, None
+    return None, env_kwargs, None
 
 
 def run(args: argparse.Namespace) -> int:
-    controller, kwargs = make_controller(args, env_kwargs_from_args(args))
+    controller, kwargs, policy = make_controller(args, env_kwargs_from_args(args))
     env = UnevenWalkEnv(**kwargs, gui=args.gui) if args.gui else UnevenWalkEnv(**kwargs)
     try:
+        if policy is not None:
+            check_policy_fits(policy, env)
         summary = run_episode(env, controller, seed=args.seed, record=args.record)
     finally:
         env.close()

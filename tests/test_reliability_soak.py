@@ -1,0 +1,59 @@
+"""Soak: many short episodes in one process must not grow its resident memory (issue 9).
+
+Every ``reset`` rebuilds the PyBullet world (``resetSimulation`` then ``loadURDF``, sim/world.py
+World.rebuild), a known source of leaks. One episode of ``UnevenWalkEnv(n_steps=1)`` (reset + one
+walking step) takes about 1 s of physics on this machine, so 2000 of them would take ~35 min; the test
+runs ``SOAK_EPISODES`` (default 500, about 8-10 min) and every one of them is a full reset + step.
+``STEADYSTEP_SOAK_EPISODES=2000`` runs the issue's full count.
+"""
+
+from __future__ import annotations
+
+import gc
+import os
+import time
+
+import pytest
+
+psutil = pytest.importorskip("psutil")
+
+SOAK_EPISODES = int(os.environ.get("STEADYSTEP_SOAK_EPISODES", "500"))
+WARMUP = 50  # episodes before the reference measurement (allocator pools, caches, lazy imports)
+MAX_GROWTH = 0.10
+
+
+def _rss() -> int:
+    gc.collect()
+    return psutil.Process().memory_info().rss
+
+
+@pytest.mark.slow
+def test_many_episodes_do_not_grow_resident_memory():
+    from sim.env import UnevenWalkEnv
+
+    env = UnevenWalkEnv(n_steps=1, terrain="uneven")
+    samples: list[tuple[int, float]] = []
+    t0 = time.perf_counter()
+    try:
+        reference = None
+        for episode in range(SOAK_EPISODES):
+            env.reset(seed=episode)
+            _, _, terminated, truncated, _ = env.step(episode % 64)
+            assert terminated or truncated
+            if episode + 1 == WARMUP:
+                reference = _rss()
+            if (episode + 1) % 50 == 0:
+                samples.append((episode + 1, _rss() / 2**20))
+        final = _rss()
+    finally:
+        env.close()
+    wall = time.perf_counter() - t0
+    assert reference is not None
+    growth = final / reference - 1.0
+    trace = ", ".join(f"{n}: {mb:.1f}" for n, mb in samples)
+    print(
+        f"\nsoak: {SOAK_EPISODES} episodes in {wall:.0f} s ({wall / SOAK_EPISODES:.2f} s each); "
+        f"RSS after warm-up {reference / 2**20:.1f} MiB, at the end {final / 2**20:.1f} MiB "
+        f"({growth:+.1%}); MiB by episode: {trace}"
+    )
+    assert growth <= MAX_GROWTH, f"resident memory grew {growth:.1%} after warm-up ({trace})"

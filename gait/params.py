@@ -44,9 +44,12 @@ class GaitParams:
     com_height: float = 0.155
     """Height of the CoM above the ground (m), constant during the walk."""
 
-    com_lateral_ratio: float = 1.0
+    com_lateral_ratio: float = 0.75
     """Where the CoM sits laterally in single support, as a fraction of the support sole's offset from
-    the centre line: 1.0 puts the CoM projection at the sole centre, as in the paper."""
+    the centre line: 1.0 puts the CoM projection at the sole centre, as in the paper; the default 0.75
+    holds it 10 mm inside the centre (20 mm from the inner edge, 40 mm from the outer one). On a sole
+    tilted by a box the robot topples outwards; with 1.0 a single 3 mm box under a sole fells the gait
+    and a per-step policy's best move is just to re-tune this ratio (docs/regime.md)."""
 
     support_adjust: float = 0.2
     """Duration of the CoM move made by a support offset at the start of single support (s)."""
@@ -125,10 +128,12 @@ class GaitParams:
 
 
 PRESETS: dict[str, GaitParams] = {
-    # Our default: the paper's step length, step height and single support, with a slower CoM transfer.
+    # Our default: the paper's step length, step height and single support, with a slower CoM transfer
+    # and the single-support CoM 10 mm inside the sole centre (docs/gait.md, docs/regime.md).
     "default": GaitParams(),
-    # The paper's Table 1 exactly: T = 2 s, 0.6 s single support and 0.4 s double support per step.
-    "paper": GaitParams(double_support=0.4),
+    # The paper's Table 1 exactly: T = 2 s, 0.6 s single support and 0.4 s double support per step, the
+    # single-support CoM over the support sole centre. Not quasi-static for this robot: falls on flat.
+    "paper": GaitParams(double_support=0.4, com_lateral_ratio=1.0),
 }
 
 

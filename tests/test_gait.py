@@ -57,7 +57,8 @@ def test_plan_obeys_step_length_height_and_timing(traj):
 def test_com_stays_over_the_support_and_margin_is_positive():
     plan = GaitPlan(GaitParams(), FOOT)
     com_margin, zmp_margin = plan.com_margins()
-    assert com_margin > 0.02  # the CoM is over the sole centre in single support: 30 mm from its edges
+    # single support: the CoM 10 mm inside the sole centre (com_lateral_ratio 0.75), 20 mm from the inner edge
+    assert com_margin >= 0.02 - 1e-9
     assert zmp_margin > 0  # and the default timing is quasi-static
     paper = GaitPlan(preset("paper"), FOOT)
     assert paper.com_margins()[1] < 0  # the paper's 0.4 s transfer pushes the ZMP out of the sole

@@ -1,0 +1,97 @@
+"""The calibrated regime (docs/regime.md): flat ground upright, reproducible terrain, fall detection, and
+(slow) the default uneven terrain felling the open-loop gait often."""
+
+import math
+
+import numpy as np
+import pybullet as pb
+import pytest
+
+from gait.params import GaitParams
+from sim.actions import N_ACTIONS, action_to_shift
+from sim.controllers import ConstantController, FeedbackController
+from sim.session import EpisodeConfig, WalkSession
+from sim.terrain import TerrainConfig, generate_obstacles
+
+
+def _walk(session, seed, policy=None):
+    session.reset(seed)
+    while True:
+        result = session.step((0.0, 0.0) if policy is None else policy())
+        if result.fell or result.finished:
+            return result
+
+
+def test_flat_walk_upright_short_course():
+    session = WalkSession(EpisodeConfig(gait=GaitParams(n_steps=3), terrain=TerrainConfig(kind="flat")))
+    try:
+        result = _walk(session, 0)
+        summary = session.summary()
+    finally:
+        session.close()
+    assert result.finished and not result.fell
+    assert summary["max_abs_roll_deg"] < 2.0  # the paper: lateral within 2 deg on flat ground
+    assert summary["max_abs_pitch_deg"] < 0.5  # the paper: fore-aft within 0.5 deg
+    assert summary["distance_m"] > 0.03
+
+
+def test_terrain_reproducible_per_seed():
+    cfg = TerrainConfig()
+    a = generate_obstacles(cfg, 0.3, np.random.default_rng(7))
+    b = generate_obstacles(cfg, 0.3, np.random.default_rng(7))
+    c = generate_obstacles(cfg, 0.3, np.random.default_rng(8))
+    assert a.shape[0] > 0 and np.array_equal(a, b)
+    assert a.shape != c.shape or not np.array_equal(a, c)
+    assert np.all(a[:, 0] - cfg.obstacle_size / math.sqrt(2) >= cfg.clear_start - 1e-12)
+    assert np.allclose(a[:, 5], cfg.obstacle_height)
+
+
+def test_session_terrain_and_episode_reproducible():
+    session = WalkSession(EpisodeConfig(gait=GaitParams(n_steps=2)))
+    try:
+        session.reset(3)
+        boxes = session.world.obstacles.copy()
+        first = session.step((0.0, 0.0)).observation
+        session.reset(3)
+        assert np.array_equal(boxes, session.world.obstacles)
+        assert np.array_equal(first, session.step((0.0, 0.0)).observation)
+    finally:
+        session.close()
+
+
+def test_fall_detected_after_a_shove():
+    session = WalkSession(EpisodeConfig(gait=GaitParams(n_steps=3), terrain=TerrainConfig(kind="flat")))
+    try:
+        session.reset(0)
+        pb.resetBaseVelocity(
+            session.world.robot, [0.0, 1.0, 0.0], [-10.0, 0.0, 0.0], physicsClientId=session.world.client
+        )
+        result = session.step((0.0, 0.0))
+    finally:
+        session.close()
+    assert result.fell
+    assert result.fall_reason in ("tilt", "trunk_low")
+
+
+def test_controllers_return_valid_actions():
+    constant = ConstantController(9)
+    constant.reset()
+    assert constant.act(np.zeros(2)) == 9
+    with pytest.raises(ValueError):
+        ConstantController(N_ACTIONS)
+    fb = FeedbackController(kp_roll=0.3, kd_roll=0.0)
+    fb.reset()
+    a = fb.act(np.array([math.radians(2.0), 0.0]))
+    dx, dy = action_to_shift(a)
+    assert 0 <= a < N_ACTIONS and dx == 0.0 and abs(dy - 0.010) < 1e-9  # 0.3 m/rad * 2 deg = 10.5 mm
+    assert action_to_shift(fb.act(np.array([1.0, -1.0, 0, 0, 1, 0, 0, 0, 0])))[1] == 0.015  # clipped
+
+
+@pytest.mark.slow
+def test_default_uneven_terrain_fells_open_loop_gait_often():
+    session = WalkSession(EpisodeConfig())
+    try:
+        falls = sum(_walk(session, seed).fell for seed in range(20))
+    finally:
+        session.close()
+    assert falls >= 10

@@ -40,7 +40,7 @@ class EnvSettings:
     gait_preset: str = "default"
     """"default" or "paper" (the paper's 0.4 s double support)."""
     observation: str = "paper"
-    """"paper" (trunk roll and pitch) or "extended" (see sim.env)."""
+    """"paper" (trunk roll and pitch), "phase" (plus the next support side) or "extended" (see sim.env)."""
     reward: str = "paper"
     """"paper" (-10 fall / +50 otherwise) or "shaped" (plus progress and tilt terms)."""
 

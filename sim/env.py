@@ -10,7 +10,9 @@ index      observation ("paper", the default)                     unit        ra
 1          trunk pitch (about y, + leans forward)                  rad         [-pi/2, pi/2]
 =========  =====================================================  ==========  ==============
 
-``observation="extended"`` appends: 2-3 roll and pitch rates (rad/s), 4 next support side (+1 left,
+``observation="phase"`` appends the next support side (+1 left, -1 right): the smallest state from which
+a policy can shift the CoM towards the inside of the sole it is about to stand on.
+``observation="extended"`` appends instead: 2-3 roll and pitch rates (rad/s), 4 next support side (+1 left,
 -1 right), 5 walk progress (steps done / steps), 6-7 contact centre (x, y) of the next support sole
 relative to its centre (m), 8 the share of the weight that sole carries (0-1).
 
@@ -40,7 +42,7 @@ from sim.session import EpisodeConfig, WalkSession
 from sim.terrain import TerrainConfig
 from sim.world import PhysicsConfig
 
-OBSERVATIONS = ("paper", "extended")
+OBSERVATIONS = ("paper", "phase", "extended")
 REWARDS = ("paper", "shaped")
 
 
@@ -101,6 +103,8 @@ class UnevenWalkEnv(gym.Env):
         half_pi = math.pi / 2
         if observation == "paper":
             low = np.full(2, -half_pi, dtype=np.float32)
+        elif observation == "phase":
+            low = np.array([-half_pi, -half_pi, -1], dtype=np.float32)
         else:
             low = np.array([-half_pi, -half_pi, -20, -20, -1, 0, -0.1, -0.1, 0], dtype=np.float32)
         high = -low
@@ -166,9 +170,11 @@ class UnevenWalkEnv(gym.Env):
         roll, pitch = s.observation()
         if self.observation_mode == "paper":
             return np.array([roll, pitch], dtype=np.float32)
-        _, _, _, ang = s.world.base_state()
         k = min(s.step_index, s.n_decisions - 1)
         side = 0 if k % 2 == 0 else 1
+        if self.observation_mode == "phase":
+            return np.array([roll, pitch, 1.0 if side == 0 else -1.0], dtype=np.float32)
+        _, _, _, ang = s.world.base_state()
         centres, forces = s.world.foot_contact_centres()
         total = forces.sum()
         share = forces[side] / total if total > 1e-6 else 0.0

@@ -37,7 +37,10 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
     p.add_argument("--resume", action="store_true", help="continue the run in --out from its checkpoint")
     p.add_argument("--workers", type=positive_int, default=None, help="processes collecting episodes")
     p.add_argument(
-        "--observation", choices=("paper", "extended"), default=None, help="the policy's state (see sim.env)"
+        "--observation",
+        choices=("paper", "phase", "extended"),
+        default=None,
+        help="the policy's state (sim.env)",
     )
     p.add_argument("--paper-state", action="store_true", help="the paper's state: trunk roll and pitch only")
     p.add_argument("--terrain", choices=("flat", "uneven"), default=None, help="training ground")

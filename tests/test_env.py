@@ -56,6 +56,15 @@ def test_env_checker_passes(env):
     check_env(env, skip_render_check=True)
 
 
+def test_phase_observation_tells_the_next_support_side():
+    e = UnevenWalkEnv(n_steps=2, terrain="flat", observation="phase")
+    obs, _ = e.reset(seed=0)
+    assert obs.shape == (3,) and obs[2] == 1.0  # step 0 stands on the left sole
+    obs, *_ = e.step(0)
+    assert obs[2] == -1.0
+    e.close()
+
+
 def test_same_seed_same_actions_bitwise_identical(env):
     def rollout(seed, actions):
         obs, _ = env.reset(seed=seed)

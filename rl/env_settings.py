@@ -39,8 +39,9 @@ class EnvSettings:
     """Walking steps per episode; None: the gait default."""
     gait_preset: str = "default"
     """"default" or "paper" (the paper's 0.4 s double support)."""
-    observation: str = "paper"
-    """"paper" (trunk roll and pitch), "phase" (plus the next support side) or "extended" (see sim.env)."""
+    observation: str = "phase"
+    """"phase" (the paper's roll and pitch plus the next support side: the paper's two angles alone
+    cannot tell which sole the CoM is about to move onto, docs/reproduction.md), "paper" or "extended"."""
     reward: str = "paper"
     """"paper" (-10 fall / +50 otherwise) or "shaped" (plus progress and tilt terms)."""
 

@@ -23,6 +23,7 @@ from rl.config import DQNConfig
 from rl.controllers import ControllerSpec, best_constant_action, evaluate_spec, run_many
 from rl.env_settings import EnvSettings
 from rl.episode import episode_seed
+from rl.presets import dqn_preset
 from sim.actions import action_to_shift
 
 PAPER_OBSTACLE_HEIGHT = 0.003  # m: scenario 2 and 3 of the paper (its obstacles are 3-4 mm)
@@ -48,8 +49,10 @@ class ReproduceOptions:
     """Successive-halving seeds per round for the best constant action (training seeds)."""
     constant_candidates: tuple[int, ...] | None = None
     """Actions the constant search considers (None: all 64)."""
-    env: EnvSettings = field(default_factory=EnvSettings)
-    dqn: DQNConfig = field(default_factory=DQNConfig)
+    env: EnvSettings = field(default_factory=lambda: EnvSettings(reward="shaped"))
+    """The training env: the "phase" observation and the shaped reward (measured best)."""
+    dqn: DQNConfig = field(default_factory=lambda: dqn_preset("tuned"))
+    """The "tuned" preset (rl/presets.py); ``--dqn-preset paper`` gives the paper's Table 2."""
     sb3: bool = True
     """Also train Stable-Baselines3's DQN when it is installed."""
 

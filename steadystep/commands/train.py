@@ -33,6 +33,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
     p.add_argument("--seed", type=integer, default=0, help="run seed (default 0)")
     p.add_argument("--out", type=Path, default=None, help="run directory (default runs/seed<SEED>)")
     p.add_argument("--config", type=Path, default=None, help="TOML file with [dqn] and [env] tables")
+    p.add_argument("--dqn-preset", choices=("paper", "tuned"), default="paper", help="base hyper-parameters")
     p.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE", help="override a DQN field")
     p.add_argument("--resume", action="store_true", help="continue the run in --out from its checkpoint")
     p.add_argument("--workers", type=positive_int, default=None, help="processes collecting episodes")
@@ -72,7 +73,9 @@ def resolve(args: argparse.Namespace) -> tuple[DQNConfig, EnvSettings, Path]:
         settings = load_env_settings(out / ENV_FILE)
     else:
         settings = load_env_settings(args.config) if args.config else EnvSettings()
-    config = load_config(args.config) if args.config else DQNConfig()
+    from rl.presets import dqn_preset
+
+    config = load_config(args.config) if args.config else dqn_preset(args.dqn_preset)
     overrides = parse_overrides(args.set)
     overrides["seed"] = args.seed
     if args.workers is not None:

@@ -1,7 +1,7 @@
 """Gymnasium environment: the paper's MDP (section 2.2) over a PyBullet walk on uneven ground.
 
-One decision per walking step, taken at the start of the step's double support, before the CoM moves
-onto the foot that has just landed.
+By default one decision per walking step, taken at the start of the step's double support, before the
+CoM moves onto the foot that has just landed (``decisions_per_step=2`` adds a second one at lift-off).
 
 =========  =====================================================  ==========  ==============
 index      observation ("paper", the default)                     unit        range
@@ -37,7 +37,7 @@ from gymnasium import spaces
 
 from gait.params import preset
 from kinematics.errors import InvalidParameter
-from sim.actions import N_ACTIONS, action_to_shift
+from sim.actions import MAX_SHIFT, N_ACTIONS, action_to_shift
 from sim.session import EpisodeConfig, WalkSession
 from sim.terrain import TerrainConfig
 from sim.world import PhysicsConfig
@@ -52,8 +52,10 @@ class UnevenWalkEnv(gym.Env):
     Keyword arguments (SI units): ``terrain`` ("flat" | "uneven"), ``obstacle_height`` (m),
     ``obstacle_density`` (boxes per m of path), ``friction``, ``n_steps``, ``gait_preset``
     ("default" | "paper"), ``observation`` ("paper" | "extended"), ``reward`` ("paper" | "shaped"),
-    ``progress_weight``, ``tilt_weight``, ``decisions_per_step`` (only 1: one CoM target per step, as
-    in the paper), ``max_decisions`` (time limit in decisions, default n_steps), ``gui`` (PyBullet GUI).
+    ``progress_weight``, ``tilt_weight``, ``decisions_per_step`` (1: one CoM target per step, as in the
+    paper, decided at the start of double support; 2: a second shift at lift-off, when the weight is on
+    the new sole, the step's total shift clipped to +-15 mm per axis), ``max_decisions`` (time limit in
+    decisions, default n_steps x decisions_per_step), ``gui`` (PyBullet GUI).
     """
 
     metadata: ClassVar[dict] = {"render_modes": []}
@@ -78,10 +80,9 @@ class UnevenWalkEnv(gym.Env):
             raise InvalidParameter("observation", observation, f"choose from {', '.join(OBSERVATIONS)}")
         if reward not in REWARDS:
             raise InvalidParameter("reward", reward, f"choose from {', '.join(REWARDS)}")
-        if decisions_per_step != 1:
-            raise InvalidParameter(
-                "decisions_per_step", decisions_per_step, "only 1 is supported: one CoM target per step"
-            )
+        if decisions_per_step not in (1, 2):
+            raise InvalidParameter("decisions_per_step", decisions_per_step, "must be 1 or 2")
+        self.decisions_per_step = decisions_per_step
         gait = preset(gait_preset)
         if n_steps is not None:
             gait = gait.replace(n_steps=n_steps)
@@ -98,7 +99,7 @@ class UnevenWalkEnv(gym.Env):
         self.reward_mode = reward
         self.progress_weight = float(progress_weight)
         self.tilt_weight = float(tilt_weight)
-        self.max_decisions = int(max_decisions or gait.n_steps)
+        self.max_decisions = int(max_decisions or gait.n_steps * decisions_per_step)
         self.action_space = spaces.Discrete(N_ACTIONS)
         half_pi = math.pi / 2
         if observation == "paper":
@@ -112,6 +113,7 @@ class UnevenWalkEnv(gym.Env):
             high[5], high[8] = 1.0, 1.0
         self.observation_space = spaces.Box(low, high, dtype=np.float32)
         self.record = False
+        self._landing_shift = np.zeros(2)
         self._decisions = 0
 
     # --- Gymnasium API --------------------------------------------------------------------------------
@@ -129,7 +131,15 @@ class UnevenWalkEnv(gym.Env):
         s = self.session
         roll0, pitch0 = s.max_abs_roll, s.max_abs_pitch
         s.max_abs_roll = s.max_abs_pitch = 0.0  # per-step peaks for the tilt penalty
-        result = s.step((dx, dy))
+        if self.decisions_per_step == 1:
+            result = s.step((dx, dy))
+        elif not s.in_single_support:
+            result = s.begin_step((dx, dy))
+            self._landing_shift = np.array([dx, dy])
+        else:
+            # the second decision moves the CoM again at lift-off; the total stays within the action range
+            total = np.clip(self._landing_shift + np.array([dx, dy]), -MAX_SHIFT, MAX_SHIFT)
+            result = s.finish_step(total - self._landing_shift)
         step_peak = s.max_abs_roll + s.max_abs_pitch
         s.max_abs_roll, s.max_abs_pitch = max(roll0, s.max_abs_roll), max(pitch0, s.max_abs_pitch)
         self._decisions += 1

@@ -56,6 +56,22 @@ def test_env_checker_passes(env):
     check_env(env, skip_render_check=True)
 
 
+def test_two_decisions_per_step():
+    e = UnevenWalkEnv(n_steps=2, terrain="flat", decisions_per_step=2)
+    e.reset(seed=0)
+    e.step(3)  # +15 mm left at the start of the transfer onto the left sole
+    assert e.session.in_single_support
+    _, _, terminated, truncated, _ = e.step(7)  # -15 mm at lift-off: the step's total is 0
+    assert e.session.step_index == 1 and not e.session.in_single_support
+    assert e.session.generator.plan.com_target(0)[1] == e.session.generator.plan.nominal_com_target(0)[1]
+    decisions = 2
+    while not (terminated or truncated):
+        _, _, terminated, truncated, info = e.step(0)
+        decisions += 1
+    assert decisions == 4 and truncated and info["success"]
+    e.close()
+
+
 def test_phase_observation_tells_the_next_support_side():
     e = UnevenWalkEnv(n_steps=2, terrain="flat", observation="phase")
     obs, _ = e.reset(seed=0)

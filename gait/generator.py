@@ -20,6 +20,7 @@ from gait.errors import GaitError
 from gait.params import GaitParams
 from gait.plan import GaitPlan
 from gait.whole_body_ik import WholeBodyIK
+from kinematics.files import atomic_path
 from urdf import BIPED_URDF
 
 SUPPORT_CODES = {"both": 0, "left": 1, "right": 2}
@@ -81,27 +82,18 @@ class JointTrajectory:
         path = Path(path)
         arrays = {k: getattr(self, k) for k in self.__dataclass_fields__ if k != "joint_names"}
         arrays["joint_names"] = np.array(self.joint_names)
-        tmp = path.with_name(path.name + ".tmp.npz")
-        try:
+        with atomic_path(path, ".npz") as tmp:
             np.savez_compressed(tmp, **arrays)
-            os.replace(tmp, path)
-        finally:  # a failed or interrupted write leaves neither the file nor the temporary
-            tmp.unlink(missing_ok=True)
         return path
 
     def save_csv(self, path: str | os.PathLike) -> Path:
         """Write ``t`` and the joint targets ``q`` (one column per joint, rad) to CSV atomically."""
         path = Path(path)
-        tmp = path.with_name(path.name + ".tmp")
-        try:
-            with open(tmp, "w", newline="") as fh:
-                writer = csv.writer(fh)
-                writer.writerow(["t_s", *[f"{n}_rad" for n in self.joint_names]])
-                for t, q in zip(self.t, self.q, strict=True):
-                    writer.writerow([f"{t:.4f}", *[f"{v:.6f}" for v in q]])
-            os.replace(tmp, path)
-        finally:  # a failed or interrupted write leaves neither the file nor the temporary
-            tmp.unlink(missing_ok=True)
+        with atomic_path(path) as tmp, open(tmp, "w", newline="") as fh:
+            writer = csv.writer(fh)
+            writer.writerow(["t_s", *[f"{n}_rad" for n in self.joint_names]])
+            for t, q in zip(self.t, self.q, strict=True):
+                writer.writerow([f"{t:.4f}", *[f"{v:.6f}" for v in q]])
         return path
 
     @staticmethod

@@ -14,6 +14,7 @@ import matplotlib.pyplot as plt
 from matplotlib.patches import Rectangle
 
 from gait.generator import JointTrajectory
+from kinematics.files import atomic_path
 
 MM = 1000.0
 
@@ -60,11 +61,9 @@ def plot_gait(traj: JointTrajectory, foot_size: tuple[float, float], path: str |
         ax.grid(alpha=0.3)
     fig.tight_layout()
     path = Path(path)
-    tmp = path.with_name(path.name + ".tmp.png")
     try:
-        fig.savefig(tmp, dpi=110)
-        os.replace(tmp, path)
-    finally:  # a failed or interrupted write leaves neither the file nor the temporary
+        with atomic_path(path, ".png") as tmp:
+            fig.savefig(tmp, dpi=110)
+    finally:
         plt.close(fig)
-        tmp.unlink(missing_ok=True)
     return path

@@ -14,6 +14,7 @@ import io
 import os
 import pickle
 import tempfile
+import warnings
 from collections.abc import Callable
 from os import PathLike
 from pathlib import Path
@@ -88,7 +89,9 @@ def load_torch_file(path: str | PathLike[str], what: str) -> Any:
     if path.is_dir():
         raise CheckpointError(path, f"is a directory, not a {what} file")
     try:
-        return torch.load(path, map_location="cpu", weights_only=True)
+        with warnings.catch_warnings():  # a refused pickle is reported as CheckpointError, not a warning
+            warnings.simplefilter("ignore")
+            return torch.load(path, map_location="cpu", weights_only=True)
     except pickle.UnpicklingError as exc:
         detail = _unpickler_detail(str(exc))
         if "global" in detail.lower():  # weights_only refuses anything but tensors and primitive containers

@@ -19,6 +19,7 @@ import numpy as np
 from gait.generator import GaitGenerator, JointTrajectory
 from gait.params import GaitParams
 from kinematics.attitude import roll_pitch_from_quaternion_xyzw as roll_pitch
+from kinematics.files import atomic_path
 from sim.terrain import TerrainConfig, generate_obstacles
 from sim.world import PhysicsConfig, World
 from urdf import BIPED_URDF
@@ -288,12 +289,8 @@ class WalkSession:
         arrays["urdf"] = np.array(str(self.urdf_path))
         info = {"seed": self.seed, "terrain": self.config.terrain.kind, **self.summary(), **(meta or {})}
         arrays["meta_json"] = np.array(json.dumps(info))
-        tmp = path.with_name(path.name + ".tmp.npz")
-        try:
+        with atomic_path(path, ".npz") as tmp:
             np.savez_compressed(tmp, **arrays)
-            os.replace(tmp, path)
-        finally:  # a failed or interrupted write leaves neither the file nor the temporary
-            tmp.unlink(missing_ok=True)
         return path
 
     def close(self) -> None:

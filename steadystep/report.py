@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import math
-import os
 from pathlib import Path
 
 import matplotlib
@@ -11,6 +10,8 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
+
+from kinematics.files import atomic_path
 
 LABELS = {
     "flat_open_loop": "flat ground, open loop",
@@ -21,13 +22,11 @@ COLOURS = {"flat_open_loop": "tab:green", "uneven_open_loop": "tab:red", "uneven
 
 
 def _save(fig, path: Path) -> str:
-    tmp = path.with_name(path.name + ".tmp.png")
     try:
-        fig.savefig(tmp, dpi=110)
-        os.replace(tmp, path)
-    finally:  # a failed or interrupted write leaves neither the file nor the temporary
+        with atomic_path(path, ".png") as tmp:
+            fig.savefig(tmp, dpi=110)
+    finally:
         plt.close(fig)
-        tmp.unlink(missing_ok=True)
     return path.name
 
 
@@ -172,10 +171,6 @@ def write_report(out: Path, summary: dict) -> Path:
         "",
     ]
     path = out / "report.md"
-    tmp = path.with_name(path.name + ".tmp")
-    try:
+    with atomic_path(path) as tmp:
         tmp.write_text("\n".join(lines))
-        os.replace(tmp, path)
-    finally:
-        tmp.unlink(missing_ok=True)
     return path

@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import json
 import math
-import os
 import sys
 import time
 from collections.abc import Callable
@@ -19,6 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
+from kinematics.files import atomic_path
 from rl.config import DQNConfig
 from rl.controllers import ControllerSpec, best_constant_action, evaluate_spec, run_many
 from rl.env_settings import EnvSettings
@@ -252,12 +252,8 @@ def _jsonable(obj):
 
 
 def _write_json(path: Path, obj) -> None:
-    tmp = path.with_name(path.name + ".tmp")
-    try:
+    with atomic_path(path) as tmp:
         tmp.write_text(json.dumps(_jsonable(obj), indent=2, default=_default) + "\n")
-        os.replace(tmp, path)
-    finally:  # a failed or interrupted write leaves neither the file nor the temporary
-        tmp.unlink(missing_ok=True)
 
 
 def _default(obj):

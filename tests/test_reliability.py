@@ -399,7 +399,8 @@ def test_every_writer_in_the_package_is_atomic():
     writes (savez, savefig, write_text, open(..., "w"), torch.save) must also call os.replace or use one
     of the atomic helpers (rl.serialization, sim.viewer._atomic_output)."""
     writes = ("savez", "savez_compressed", "savefig", "write_text", "write_bytes", "save")
-    atomic = {"os.replace", "atomic_write", "atomic_write_bytes", "atomic_torch_save", "_atomic_output"}
+    atomic = {"os.replace", "atomic_write", "atomic_write_bytes", "atomic_torch_save", "_atomic_output",
+              "atomic_path"}  # fmt: skip
     offenders = []
     for package in PACKAGES:
         for path in sorted((ROOT / package).rglob("*.py")):

@@ -2,9 +2,9 @@
 
 Every ``reset`` rebuilds the PyBullet world (``resetSimulation`` then ``loadURDF``, sim/world.py
 World.rebuild), a known source of leaks. One episode of ``UnevenWalkEnv(n_steps=1)`` (reset + one
-walking step) takes about 1 s of physics on this machine, so 2000 of them would take ~35 min; the test
-runs ``SOAK_EPISODES`` (default 500, about 8-10 min) and every one of them is a full reset + step.
-``STEADYSTEP_SOAK_EPISODES=2000`` runs the issue's full count.
+walking step) takes about 1 s on this machine (less when it is idle), so the issue's 2000 take up to
+~35 min; the test runs ``SOAK_EPISODES`` (default 2000), every one a full reset + step.
+``STEADYSTEP_SOAK_EPISODES=N`` runs fewer for a quick look.
 """
 
 from __future__ import annotations
@@ -17,7 +17,7 @@ import pytest
 
 psutil = pytest.importorskip("psutil")
 
-SOAK_EPISODES = int(os.environ.get("STEADYSTEP_SOAK_EPISODES", "500"))
+SOAK_EPISODES = int(os.environ.get("STEADYSTEP_SOAK_EPISODES", "2000"))
 WARMUP = 50  # episodes before the reference measurement (allocator pools, caches, lazy imports)
 MAX_GROWTH = 0.10
 

@@ -230,18 +230,23 @@ def config_from_dict(values: Mapping[str, object], source: str = "DQNConfig") ->
     return DQNConfig(**_validated(values, source))
 
 
-def load_config(path: str | PathLike[str]) -> DQNConfig:
-    """Read the ``[dqn]`` table of a TOML file (see the module docstring for the layout)."""
-    path = Path(path)
+def read_toml(path: Path) -> dict[str, Any]:
+    """A TOML file's contents; ConfigError naming the file when it is missing, unreadable or not TOML."""
     try:
         with path.open("rb") as fh:
-            data = tomllib.load(fh)
+            return tomllib.load(fh)
     except FileNotFoundError:
         raise ConfigError(path, None, reason="no such config file") from None
     except OSError as exc:
         raise ConfigError(path, None, reason=f"cannot read: {exc.strerror or exc}") from None
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(path, None, reason=f"not valid TOML: {exc}") from None
+
+
+def load_config(path: str | PathLike[str]) -> DQNConfig:
+    """Read the ``[dqn]`` table of a TOML file (see the module docstring for the layout)."""
+    path = Path(path)
+    data = read_toml(path)
     for key, value in data.items():
         if not isinstance(value, dict):
             raise ConfigError(path, key, value, f"key outside any table; DQN fields go under [{TOML_TABLE}]")

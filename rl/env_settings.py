@@ -13,12 +13,8 @@ from os import PathLike
 from pathlib import Path
 from typing import Any
 
+from rl.config import read_toml
 from rl.errors import ConfigError
-
-try:
-    import tomllib
-except ModuleNotFoundError:  # Python 3.10
-    import tomli as tomllib  # type: ignore[no-redef]
 
 ENV_TABLE = "env"
 
@@ -87,14 +83,7 @@ def settings_from_dict(values: dict[str, Any], source: str) -> EnvSettings:
 def load_env_settings(path: str | PathLike[str]) -> EnvSettings:
     """The ``[env]`` table of a TOML file (defaults when absent)."""
     path = Path(path)
-    try:
-        with path.open("rb") as fh:
-            data = tomllib.load(fh)
-    except FileNotFoundError:
-        raise ConfigError(path, None, reason="no such config file") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(path, None, reason=f"not valid TOML: {exc}") from None
-    table = data.get(ENV_TABLE, {})
+    table = read_toml(path).get(ENV_TABLE, {})
     if not isinstance(table, dict):
         raise ConfigError(path, ENV_TABLE, table, "must be a table")
     return settings_from_dict(table, f"{path} [{ENV_TABLE}]")

@@ -15,22 +15,12 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
-from rl import DQNConfig, evaluate, load_policy, train
+from rl import evaluate, load_policy, train
+from rl.benchmark import CARTPOLE  # the settings that solve CartPole, shared with the benchmark
 from rl.callbacks import GreedyEvaluation
 
 cartpole = functools.partial(gym.make, "CartPole-v1")
 
-CARTPOLE = DQNConfig(
-    gamma=0.99,
-    epsilon_start=1.0,
-    epsilon_end=0.02,
-    epsilon_decay_steps=5000,
-    target_update_interval=500,
-    learning_starts=1000,
-    n_step=3,
-    double_dqn=True,
-    checkpoint_every=0,
-)
 BUDGET = 6000
 
 

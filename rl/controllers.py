@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from sim.env import UnevenWalkEnv
-from sim.episodes import Stats, angle_stats, run_episode, wilson_interval
+from sim.episodes import run_episode, summarise
 
 
 @dataclass(frozen=True)
@@ -92,23 +92,6 @@ def run_many(spec: ControllerSpec, env_kwargs: dict, seeds: Sequence[int], worke
     results = _map([(spec, dict(env_kwargs), chunk) for chunk in chunks if chunk], workers)
     by_seed = {ep["seed"]: ep for chunk in results for ep in chunk}
     return [by_seed[s] for s in seeds]
-
-
-def summarise(episodes: list[dict]) -> Stats:
-    """The evaluation statistics of episodes from :func:`run_many`."""
-    n = len(episodes)
-    falls = sum(bool(e["fell"]) for e in episodes)
-    rolls = np.concatenate([e["roll"] for e in episodes]) if n else np.zeros(0)
-    pitches = np.concatenate([e["pitch"] for e in episodes]) if n else np.zeros(0)
-    return Stats(
-        episodes=n,
-        fall_rate=falls / n if n else float("nan"),
-        fall_rate_ci95=wilson_interval(falls, n),
-        success_rate=sum(bool(e["success"]) for e in episodes) / n if n else float("nan"),
-        roll_deg=angle_stats(rolls),
-        pitch_deg=angle_stats(pitches),
-        mean_distance_m=float(np.mean([e["distance_m"] for e in episodes])) if n else float("nan"),
-    )
 
 
 def evaluate_spec(spec: ControllerSpec, env_kwargs: dict, seeds: Sequence[int], workers: int = 2) -> dict:

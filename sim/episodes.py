@@ -109,30 +109,32 @@ def angle_stats(samples: np.ndarray) -> dict:
     return {"mean": float(a.mean()), "p95": float(np.percentile(a, 95)), "max": float(a.max())}
 
 
+def summarise(episodes: list[dict]) -> Stats:
+    """The statistics of episodes from :func:`run_episode` with ``keep_series=True``."""
+    n = len(episodes)
+    falls = sum(bool(e["fell"]) for e in episodes)
+    rolls = np.concatenate([e["roll"] for e in episodes]) if n else np.zeros(0)
+    pitches = np.concatenate([e["pitch"] for e in episodes]) if n else np.zeros(0)
+    return Stats(
+        episodes=n,
+        fall_rate=falls / n if n else float("nan"),
+        fall_rate_ci95=wilson_interval(falls, n),
+        success_rate=sum(bool(e["success"]) for e in episodes) / n if n else float("nan"),
+        roll_deg=angle_stats(rolls),
+        pitch_deg=angle_stats(pitches),
+        mean_distance_m=float(np.mean([e["distance_m"] for e in episodes])) if n else float("nan"),
+    )
+
+
 def evaluate_controller(
     env: UnevenWalkEnv, controller: Controller | None, seeds: Sequence[int], progress: Callable | None = None
 ) -> tuple[Stats, list[dict]]:
-    """Run one episode per seed; return the statistics and the per-episode summaries."""
+    """Run one episode per seed; return the statistics and the per-episode summaries (with series)."""
     episodes = []
-    rolls, pitches = [], []
     for seed in seeds:
         ep = run_episode(env, controller, seed=seed, keep_series=True)
-        rolls.append(ep.pop("roll"))
-        pitches.append(ep.pop("pitch"))
-        ep.pop("t")
         ep["seed"] = seed
         episodes.append(ep)
         if progress is not None:
             progress(ep)
-    n = len(episodes)
-    falls = sum(bool(e["fell"]) for e in episodes)
-    stats = Stats(
-        episodes=n,
-        fall_rate=falls / n if n else float("nan"),
-        fall_rate_ci95=wilson_interval(falls, n),
-        success_rate=sum(e["success"] for e in episodes) / n if n else float("nan"),
-        roll_deg=angle_stats(np.concatenate(rolls) if rolls else np.zeros(0)),
-        pitch_deg=angle_stats(np.concatenate(pitches) if pitches else np.zeros(0)),
-        mean_distance_m=float(np.mean([e["distance_m"] for e in episodes])) if n else float("nan"),
-    )
-    return stats, episodes
+    return summarise(episodes), episodes

@@ -206,7 +206,8 @@ class WalkSession:
             w.command(traj.q[i], traj.qd[i])
             w.step(self.substeps)
             pos, quat, lin, ang = w.base_state()
-            if not all(np.all(np.isfinite(v)) for v in (pos, quat, lin, ang)) or not np.any(quat):
+            # one finiteness test per tick: NaN or inf in any entry makes the sum non-finite
+            if not math.isfinite(float(pos.sum() + quat.sum() + lin.sum() + ang.sum())) or not quat.any():
                 self.fell = True  # NaN/inf state: the physics diverged; keep the last finite readings
                 self.fall_reason = "sim_diverged"
                 return
@@ -247,10 +248,7 @@ class WalkSession:
 
     def _fall_reason(self, pos, roll, pitch, lin) -> str | None:
         cfg = self.config
-        if (
-            not (np.all(np.isfinite(pos)) and np.all(np.isfinite(lin)))
-            or float(np.abs(lin).max()) > cfg.max_speed
-        ):
+        if float(np.abs(lin).max()) > cfg.max_speed:  # the state is finite: _run checked it
             return "sim_diverged"
         if abs(roll) >= cfg.fall_tilt or abs(pitch) >= cfg.fall_tilt:
             return "tilt"

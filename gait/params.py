@@ -27,6 +27,16 @@ class GaitParams:
     step_height: float = 0.008
     """Peak height of the swing sole above the ground (m). Paper: 8 mm."""
 
+    swing_rise: float = 0.5
+    """Share of the swing time over which the sole rises to ``step_height`` (and, mirrored, comes down
+    before touch-down), in (0, 0.5]; 0.5 peaks at mid-swing with no hold at the top."""
+
+    swing_move_delay: float = 0.0
+    """Share of the swing time at each end with no horizontal sole motion, in [0, 0.5): the sole lifts
+    before it moves forward and lands vertically. With the default 0.25 and ``swing_rise`` 0.3 the sole
+    is 7.4 mm up before it moves, so its toe clears a 4 mm box in front of it and it does not touch a box
+    top while still moving (which stopped the foot short; docs/gait.md)."""
+
     single_support: float = 0.6
     """Duration of each single-support phase (s). Paper: 0.6 s."""
 
@@ -116,6 +126,10 @@ class GaitParams:
             )
         if not 0.0 <= self.com_lateral_ratio <= 1.5:
             raise InvalidParameter("com_lateral_ratio", self.com_lateral_ratio, "must be within [0, 1.5]")
+        if not 0.0 < self.swing_rise <= 0.5:
+            raise InvalidParameter("swing_rise", self.swing_rise, "must be within (0, 0.5]")
+        if not 0.0 <= self.swing_move_delay < 0.5:
+            raise InvalidParameter("swing_move_delay", self.swing_move_delay, "must be within [0, 0.5)")
         if abs(self.trunk_pitch) > 0.5:
             raise InvalidParameter("trunk_pitch", self.trunk_pitch, "must be within +-0.5 rad")
         if self.support_adjust > self.single_support:

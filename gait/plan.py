@@ -18,7 +18,7 @@ import numpy as np
 
 from gait.errors import GaitError
 from gait.params import GaitParams
-from gait.trajectories import cubic, cycloid, cycloid_accel, cycloid_rate, swing_height
+from gait.trajectories import cycloid, cycloid_accel, cycloid_rate, swing_height, swing_progress
 from kinematics.support import convex_hull, polygon_margin, rectangle_corners
 
 GRAVITY = 9.81
@@ -243,11 +243,11 @@ class GaitPlan:
         return np.array([foot.x, foot.y, 0.0])
 
     def _swing_position(self, step: Step, tau: float) -> np.ndarray:
+        p = self.params
         a, b = step.swing_from, step.swing_to
-        s = cubic(tau)
-        return np.array(
-            [a.x + (b.x - a.x) * s, a.y + (b.y - a.y) * s, self.params.step_height * swing_height(tau)]
-        )
+        s = swing_progress(tau, p.swing_move_delay)
+        z = p.step_height * swing_height(tau, p.swing_rise)
+        return np.array([a.x + (b.x - a.x) * s, a.y + (b.y - a.y) * s, z])
 
     # --- checks ---------------------------------------------------------------------------------
     def support_polygon_at(self, sample: TaskSample) -> np.ndarray:

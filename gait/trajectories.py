@@ -44,12 +44,18 @@ def cubic_rate(tau: float) -> float:
     return 6.0 * tau * (1.0 - tau)
 
 
-def swing_height(tau: float) -> float:
-    """Normalised swing-sole height: a cubic rise to 1 at mid-swing and a mirrored cubic fall, so lift-off
-    and touch-down have zero vertical velocity."""
-    return cubic(2.0 * tau) if tau <= 0.5 else cubic(2.0 * (1.0 - tau))
+def swing_height(tau: float, rise: float = 0.5) -> float:
+    """Normalised swing-sole height: a cubic rise to 1 over the first ``rise`` share of the swing, a hold,
+    and a mirrored cubic fall over the last ``rise`` share, so lift-off and touch-down have zero vertical
+    velocity (``rise`` in (0, 0.5]; 0.5 peaks at mid-swing with no hold)."""
+    if tau <= rise:
+        return cubic(tau / rise)
+    if tau >= 1.0 - rise:
+        return cubic((1.0 - tau) / rise)
+    return 1.0
 
 
-def swing_height_rate(tau: float) -> float:
-    """d/dtau of :func:`swing_height`."""
-    return 2.0 * cubic_rate(2.0 * tau) if tau <= 0.5 else -2.0 * cubic_rate(2.0 * (1.0 - tau))
+def swing_progress(tau: float, delay: float = 0.0) -> float:
+    """Normalised horizontal progress of the swing sole: still for the first and last ``delay`` share of
+    the swing (the sole only lifts or lowers), a cubic in between (``delay`` in [0, 0.5))."""
+    return cubic((tau - delay) / (1.0 - 2.0 * delay))

@@ -29,7 +29,7 @@ from sim.errors import SimulationError
 class PhysicsConfig:
     """Simulation and joint-servo settings."""
 
-    physics_rate: float = 1000.0
+    physics_rate: float = 500.0
     """Physics steps per second (Hz)."""
 
     position_gain: float = 0.1
@@ -38,7 +38,7 @@ class PhysicsConfig:
     velocity_gain: float = 1.0
     """PyBullet motor velocity gain (its normalised Kd), acting on the fed-forward target velocity."""
 
-    solver_iterations: int = 50
+    solver_iterations: int = 20
     """Constraint-solver iterations per physics step."""
 
     gui: bool = False

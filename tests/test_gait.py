@@ -11,7 +11,7 @@ from gait.errors import GaitError
 from gait.generator import GaitGenerator, JointTrajectory, plan_gait
 from gait.params import PRESETS, GaitParams, preset
 from gait.plan import GaitPlan
-from gait.trajectories import cubic, cycloid, swing_height
+from gait.trajectories import cubic, cycloid, swing_height, swing_progress
 from kinematics import LegGeometry, leg_forward, legs_inverse_world
 from kinematics.errors import InvalidParameter
 
@@ -28,6 +28,19 @@ def test_profiles_start_and_end_at_rest():
         assert f(0.0) == 0.0 and f(1.0) == pytest.approx(1.0)
         assert (f(1e-4) - f(0.0)) / 1e-4 < 1e-3  # zero slope at the ends
     assert swing_height(0.5) == pytest.approx(1.0) and swing_height(0.0) == swing_height(1.0) == 0.0
+
+
+def test_lift_then_move_swing_holds_the_sole_still_until_it_is_up():
+    rise, delay = 0.3, 0.25
+    assert swing_height(rise, rise) == pytest.approx(1.0) and swing_height(0.5, rise) == 1.0
+    assert swing_height(1.0 - rise / 2, rise) == pytest.approx(swing_height(rise / 2, rise))  # mirrored
+    assert swing_progress(delay, delay) == 0.0 and swing_progress(1.0 - delay, delay) == pytest.approx(1.0)
+    assert swing_height(delay, rise) > 0.9  # the sole is 90 % up before it moves forward
+    plan = GaitPlan(GaitParams(n_steps=3, swing_rise=rise, swing_move_delay=delay), FOOT)
+    step = plan.steps[1]
+    early = plan.sample(step.t_lift + 0.2 * (step.t_end - step.t_lift))
+    assert early.foot(step.swing)[0] == pytest.approx(step.swing_from.x)  # lifting, not moving yet
+    assert early.foot(step.swing)[2] > 0.5 * plan.params.step_height
 
 
 def test_defaults_keep_the_papers_step_and_the_paper_preset_its_timing():
@@ -142,6 +155,8 @@ def test_online_extension_matches_the_offline_plan():
         ({"n_steps": 0}, "n_steps"),
         ({"com_height": float("nan")}, "com_height"),
         ({"colour": 1}, "colour"),
+        ({"swing_rise": 0.0}, "swing_rise"),
+        ({"swing_move_delay": 0.5}, "swing_move_delay"),
     ],
 )
 def test_bad_parameters_name_the_field(changes, field):

@@ -38,8 +38,9 @@ class EnvSettings:
     observation: str = "phase"
     """"phase" (the paper's roll and pitch plus the next support side: the paper's two angles alone
     cannot tell which sole the CoM is about to move onto, docs/reproduction.md), "paper" or "extended"."""
-    reward: str = "paper"
-    """"paper" (-10 fall / +50 otherwise) or "shaped" (plus progress and tilt terms)."""
+    reward: str = "shaped"
+    """"shaped" (the paper's -10 fall / +50 otherwise plus progress and tilt terms: measured better in
+    docs/reproduction.md) or "paper"."""
 
     def kwargs(self) -> dict[str, Any]:
         """Keyword arguments for UnevenWalkEnv (None fields left to the env's defaults)."""

@@ -33,7 +33,12 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
     p.add_argument("--seed", type=integer, default=0, help="run seed (default 0)")
     p.add_argument("--out", type=Path, default=None, help="run directory (default runs/seed<SEED>)")
     p.add_argument("--config", type=Path, default=None, help="TOML file with [dqn] and [env] tables")
-    p.add_argument("--dqn-preset", choices=("paper", "tuned"), default="paper", help="base hyper-parameters")
+    p.add_argument(
+        "--dqn-preset",
+        choices=("paper", "tuned"),
+        default="tuned",
+        help="base hyper-parameters (default tuned; paper = Table 2)",
+    )
     p.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE", help="override a DQN field")
     p.add_argument("--resume", action="store_true", help="continue the run in --out from its checkpoint")
     p.add_argument("--workers", type=positive_int, default=None, help="processes collecting episodes")

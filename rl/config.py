@@ -243,15 +243,19 @@ def read_toml(path: Path) -> dict[str, Any]:
         raise ConfigError(path, None, reason=f"not valid TOML: {exc}") from None
 
 
-def load_config(path: str | PathLike[str]) -> DQNConfig:
-    """Read the ``[dqn]`` table of a TOML file (see the module docstring for the layout)."""
+def load_config(path: str | PathLike[str], base: DQNConfig | None = None) -> DQNConfig:
+    """Read the ``[dqn]`` table of a TOML file (see the module docstring for the layout); its fields
+    override ``base`` (default: the paper's :class:`DQNConfig`)."""
     path = Path(path)
     data = read_toml(path)
     for key, value in data.items():
         if not isinstance(value, dict):
             raise ConfigError(path, key, value, f"key outside any table; DQN fields go under [{TOML_TABLE}]")
     table = data.get(TOML_TABLE, {})
-    return config_from_dict(table, source=f"{path} [{TOML_TABLE}]")
+    source = f"{path} [{TOML_TABLE}]"
+    if base is None:
+        return config_from_dict(table, source=source)
+    return dataclasses.replace(base, **_validated(table, source))
 
 
 def _toml_value(value: object) -> str:

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from sim.env import UnevenWalkEnv
-from sim.episodes import run_episode, summarise
+from sim.episodes import evaluate_controller, summarise
 
 
 @dataclass(frozen=True)
@@ -66,12 +66,7 @@ def _episodes(task) -> list[dict]:
     controller, observation = spec.build()
     env = UnevenWalkEnv(**{**env_kwargs, "observation": observation})
     try:
-        out = []
-        for seed in seeds:
-            ep = run_episode(env, controller, seed=seed, keep_series=True)
-            ep["seed"] = seed
-            out.append(ep)
-        return out
+        return evaluate_controller(env, controller, seeds)[1]
     finally:
         env.close()
 

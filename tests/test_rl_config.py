@@ -57,6 +57,20 @@ def test_load_partial_table_other_tables_ignored_and_coercion(tmp_path):
     assert load_config(write(tmp_path, "[sim]\nx = 1\n", "other.toml")) == DQNConfig()
 
 
+def test_a_table_overrides_a_base_preset_and_is_still_checked(tmp_path):
+    from rl.presets import dqn_preset
+
+    tuned = dqn_preset("tuned")
+    path = tmp_path / "run.toml"
+    path.write_text("[dqn]\nlearning_rate = 0.0005\n[env]\nobstacle_height = 0.005\n")
+    cfg = load_config(path, base=tuned)
+    assert cfg.learning_rate == 0.0005 and cfg.double_dqn and cfg.n_step == tuned.n_step
+    assert load_config(path).n_step == DQNConfig().n_step  # no base: the paper's defaults
+    path.write_text("[dqn]\nn_step = 0\n")
+    with pytest.raises(ConfigError, match="n_step"):
+        load_config(path, base=tuned)
+
+
 def test_unknown_key_names_file_field_and_suggests(tmp_path):
     path = write(tmp_path, "[dqn]\nlerning_rate = 0.1\n")
     with pytest.raises(ConfigError) as err:

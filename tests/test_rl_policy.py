@@ -150,3 +150,19 @@ def test_export_of_a_broken_file_names_it(tmp_path):
     with pytest.raises(CheckpointError, match=r"bad\.pt"):
         export_torchscript(bad, tmp_path / "out.ts")
     assert not (tmp_path / "out.ts").exists()
+
+
+def test_eval_cli_reports_the_policy_and_a_baseline_on_the_same_seeds(tmp_path, capsys):
+    from steadystep.cli import main
+
+    path = tmp_path / "small.pt"
+    env = {"terrain": "flat", "n_steps": 1, "observation": "paper"}
+    save_policy(path, QNetwork(2, 64, (8,)), {"env": env})
+    argv = ["eval", "--policy", str(path), "--episodes", "2", "--baseline", "open-loop", "--json"]
+    assert main(argv) == 0
+    out = json.loads(capsys.readouterr().out)
+    keys = {"episodes", "fall_rate", "fall_rate_ci95", "success_rate", "roll_deg", "pitch_deg"}
+    assert keys <= set(out) and keys <= set(out["baseline"]) and out["baseline"]["name"] == "open-loop"
+    assert out["episodes"] == out["baseline"]["episodes"] == 2
+    assert out["baseline"]["fall_rate"] == 0.0 and out["baseline"]["success_rate"] == 1.0  # flat, one step
+    assert set(out["roll_deg"]) == {"mean", "p95", "max"}

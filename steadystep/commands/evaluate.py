@@ -7,7 +7,6 @@ import argparse
 import sys
 
 from sim.env import UnevenWalkEnv
-from sim.episodes import evaluate_controller
 from steadystep.commands.common import (
     check_policy_fits,
     non_negative,
@@ -35,40 +34,14 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
     p.add_argument("--density", type=non_negative, default=None, help="obstacles per metre of path")
     p.add_argument("--friction", type=number, default=None, help="friction coefficient")
     p.add_argument("--baseline", choices=("open-loop", "feedback"), default=None, help="also run a baseline")
+    p.add_argument("--workers", type=positive_int, default=2, help="processes running episodes (default 2)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(run=run)
     return p
 
 
-def baseline_controller(name: str):
-    """(controller, observation mode) of a named baseline."""
-    if name == "open-loop":
-        return None, "paper"
-    from sim.controllers import FeedbackController
-
-    controller = FeedbackController()
-    return controller.act, getattr(controller, "observation", "extended")
-
-
-def evaluate(controller, env_kwargs: dict, seeds: list[int], label: str, policy=None) -> dict:
-    env = UnevenWalkEnv(**env_kwargs)
-    try:
-        if policy is not None:
-            check_policy_fits(policy, env)
-
-        def progress(ep):
-            if sys.stderr.isatty():
-                sys.stderr.write(f"\r{label}: seed {ep['seed']} {'fell' if ep['fell'] else 'ok'}   ")
-
-        stats, _ = evaluate_controller(env, controller, seeds, progress)
-    finally:
-        env.close()
-    if sys.stderr.isatty():
-        sys.stderr.write("\n")
-    return stats.as_dict()
-
-
 def run(args: argparse.Namespace) -> int:
+    from rl.controllers import ControllerSpec, evaluate_spec
     from rl.policy import load_policy
 
     policy = load_policy(args.policy)
@@ -81,13 +54,20 @@ def run(args: argparse.Namespace) -> int:
     ):
         if value is not None:
             kwargs[key] = value
+    env = UnevenWalkEnv(**kwargs)  # bad terrain values and a policy that does not fit fail here, at once
+    try:
+        check_policy_fits(policy, env)
+    finally:
+        env.close()
     seeds = list(range(args.seed, args.seed + args.episodes))
-    result = evaluate(lambda obs, info: policy.act(obs), kwargs, seeds, "policy", policy)
+    say = sys.stderr.write if sys.stderr.isatty() else (lambda _: None)
+    say(f"policy: {len(seeds)} episodes in {args.workers} processes\n")
+    result = evaluate_spec(ControllerSpec("policy", path=str(args.policy)), kwargs, seeds, args.workers)
     if args.baseline:
-        controller, observation = baseline_controller(args.baseline)
+        say(f"{args.baseline}: the same {len(seeds)} seeds\n")
         result["baseline"] = {
             "name": args.baseline,
-            **evaluate(controller, {**kwargs, "observation": observation}, seeds, args.baseline),
+            **evaluate_spec(ControllerSpec(args.baseline), kwargs, seeds, args.workers),
         }
     if args.json:
         print_json(result)

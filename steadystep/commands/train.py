@@ -80,7 +80,8 @@ def resolve(args: argparse.Namespace) -> tuple[DQNConfig, EnvSettings, Path]:
         settings = load_env_settings(args.config) if args.config else EnvSettings()
     from rl.presets import dqn_preset
 
-    config = load_config(args.config) if args.config else dqn_preset(args.dqn_preset)
+    preset = dqn_preset(args.dqn_preset)
+    config = load_config(args.config, base=preset) if args.config else preset
     overrides = parse_overrides(args.set)
     overrides["seed"] = args.seed
     if args.workers is not None:

@@ -98,7 +98,7 @@ def best_constant_action(
     env_kwargs: dict,
     seeds: Sequence[int],
     workers: int = 2,
-    rounds: Sequence[int] = (1, 4, 8),
+    rounds: Sequence[int] = (1, 4, 16),
     keep: int = 4,
     candidates: Sequence[int] | None = None,
 ) -> tuple[int, list[dict]]:

@@ -153,7 +153,7 @@ def write_report(out: Path, summary: dict) -> Path:
         "| distance [mm] | training wall [s] |",
         "|---|---|---|---|---|---|---|",
         _row("open loop", ev["open_loop"]),
-        _row("feedback (PD on roll, pitch)", ev["feedback"]),
+        _row("feedback (dy = -0.3 m/rad x roll)", ev["feedback"]),
         _row("best constant action", ev["best_constant"]),
         _row("our DQN", ev["dqn"], str(tr.get("wall_s", "-"))),
     ]

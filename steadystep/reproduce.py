@@ -45,7 +45,7 @@ class ReproduceOptions:
     seed: int = 0
     workers: int = 2
     """Processes for training collection and evaluation."""
-    constant_search_rounds: tuple[int, ...] = (1, 4, 8)
+    constant_search_rounds: tuple[int, ...] = (1, 4, 16)
     """Successive-halving seeds per round for the best constant action (training seeds)."""
     constant_candidates: tuple[int, ...] | None = None
     """Actions the constant search considers (None: all 64)."""

@@ -33,9 +33,9 @@ class GaitParams:
 
     swing_move_delay: float = 0.0
     """Share of the swing time at each end with no horizontal sole motion, in [0, 0.5): the sole lifts
-    before it moves forward and lands vertically. With the default 0.25 and ``swing_rise`` 0.3 the sole
-    is 7.4 mm up before it moves, so its toe clears a 4 mm box in front of it and it does not touch a box
-    top while still moving (which stopped the foot short; docs/gait.md)."""
+    before it moves forward and lands vertically. With 0.25 and ``swing_rise`` 0.3 the sole is 7.4 mm up
+    before it moves, so its toe clears a 4 mm box in front of it; on boxes that did not lower the falls
+    (docs/regime.md), so the default 0 keeps the swing moving from lift-off."""
 
     single_support: float = 0.6
     """Duration of each single-support phase (s). Paper: 0.6 s."""

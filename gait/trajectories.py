@@ -37,13 +37,6 @@ def cubic(tau: float) -> float:
     return tau * tau * (3.0 - 2.0 * tau)
 
 
-def cubic_rate(tau: float) -> float:
-    """ds/dtau of :func:`cubic`."""
-    if tau <= 0.0 or tau >= 1.0:
-        return 0.0
-    return 6.0 * tau * (1.0 - tau)
-
-
 def swing_height(tau: float, rise: float = 0.5) -> float:
     """Normalised swing-sole height: a cubic rise to 1 over the first ``rise`` share of the swing, a hold,
     and a mirrored cubic fall over the last ``rise`` share, so lift-off and touch-down have zero vertical

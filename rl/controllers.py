@@ -14,7 +14,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from sim.env import UnevenWalkEnv
-from sim.episodes import evaluate_controller, summarise
+from sim.episodes import run_seeds, summarise
+
+CONSTANT_SEARCH_ROUNDS = (1, 4, 16)
+"""Seeds per successive-halving round of :func:`best_constant_action` (16 in the last: 8 picked an
+action that fell more often on unseen seeds than action 0)."""
 
 
 @dataclass(frozen=True)
@@ -66,7 +70,7 @@ def _episodes(task) -> list[dict]:
     controller, observation = spec.build()
     env = UnevenWalkEnv(**{**env_kwargs, "observation": observation})
     try:
-        return evaluate_controller(env, controller, seeds)[1]
+        return run_seeds(env, controller, seeds)
     finally:
         env.close()
 
@@ -98,7 +102,7 @@ def best_constant_action(
     env_kwargs: dict,
     seeds: Sequence[int],
     workers: int = 2,
-    rounds: Sequence[int] = (1, 4, 16),
+    rounds: Sequence[int] = CONSTANT_SEARCH_ROUNDS,
     keep: int = 4,
     candidates: Sequence[int] | None = None,
 ) -> tuple[int, list[dict]]:

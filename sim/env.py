@@ -51,7 +51,7 @@ class UnevenWalkEnv(gym.Env):
 
     Keyword arguments (SI units): ``terrain`` ("flat" | "uneven"), ``obstacle_height`` (m),
     ``obstacle_density`` (boxes per m of path), ``friction``, ``n_steps``, ``gait_preset``
-    ("default" | "paper"), ``observation`` ("paper" | "extended"), ``reward`` ("paper" | "shaped"),
+    ("default" | "paper"), ``observation`` ("paper" | "phase" | "extended"), ``reward`` ("paper" | "shaped"),
     ``progress_weight``, ``tilt_weight``, ``decisions_per_step`` (1: one CoM target per step, as in the
     paper, decided at the start of double support; 2: a second shift at lift-off, when the weight is on
     the new sole, the step's total shift clipped to +-15 mm per axis), ``max_decisions`` (time limit in

@@ -126,10 +126,10 @@ def summarise(episodes: list[dict]) -> Stats:
     )
 
 
-def evaluate_controller(
+def run_seeds(
     env: UnevenWalkEnv, controller: Controller | None, seeds: Sequence[int], progress: Callable | None = None
-) -> tuple[Stats, list[dict]]:
-    """Run one episode per seed; return the statistics and the per-episode summaries (with series)."""
+) -> list[dict]:
+    """One episode per seed: the per-episode summaries, with their series and ``seed``."""
     episodes = []
     for seed in seeds:
         ep = run_episode(env, controller, seed=seed, keep_series=True)
@@ -137,4 +137,12 @@ def evaluate_controller(
         episodes.append(ep)
         if progress is not None:
             progress(ep)
+    return episodes
+
+
+def evaluate_controller(
+    env: UnevenWalkEnv, controller: Controller | None, seeds: Sequence[int], progress: Callable | None = None
+) -> tuple[Stats, list[dict]]:
+    """Run one episode per seed; return the statistics and the per-episode summaries (with series)."""
+    episodes = run_seeds(env, controller, seeds, progress)
     return summarise(episodes), episodes

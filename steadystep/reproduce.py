@@ -20,7 +20,13 @@ import numpy as np
 
 from kinematics.files import atomic_path
 from rl.config import DQNConfig
-from rl.controllers import ControllerSpec, best_constant_action, evaluate_spec, run_many
+from rl.controllers import (
+    CONSTANT_SEARCH_ROUNDS,
+    ControllerSpec,
+    best_constant_action,
+    evaluate_spec,
+    run_many,
+)
 from rl.env_settings import EnvSettings
 from rl.episode import episode_seed
 from rl.presets import dqn_preset
@@ -45,11 +51,11 @@ class ReproduceOptions:
     seed: int = 0
     workers: int = 2
     """Processes for training collection and evaluation."""
-    constant_search_rounds: tuple[int, ...] = (1, 4, 16)
+    constant_search_rounds: tuple[int, ...] = CONSTANT_SEARCH_ROUNDS
     """Successive-halving seeds per round for the best constant action (training seeds)."""
     constant_candidates: tuple[int, ...] | None = None
     """Actions the constant search considers (None: all 64)."""
-    env: EnvSettings = field(default_factory=lambda: EnvSettings(reward="shaped"))
+    env: EnvSettings = field(default_factory=EnvSettings)
     """The training env: the "phase" observation and the shaped reward (measured best)."""
     dqn: DQNConfig = field(default_factory=lambda: dqn_preset("tuned"))
     """The "tuned" preset (rl/presets.py); ``--dqn-preset paper`` gives the paper's Table 2."""

@@ -195,3 +195,18 @@ def test_cli_json_and_bad_input(tmp_path):
                          capture_output=True, text=True)  # fmt: skip
     assert bad.returncode == 2 and "double_support" in bad.stderr and "Traceback" not in bad.stderr
     assert len(bad.stderr.strip().splitlines()) == 1 and not (tmp_path / "x.npz").exists()
+
+
+@pytest.mark.parametrize("rate", [100.0, 125.0])
+def test_offsets_accepted_until_the_step_starts_on_and_off_the_control_grid(rate):
+    # 125 Hz puts no sample on the 0.3 s start of step 0: the next sample's time is already past it
+    gen = GaitGenerator(GaitParams(n_steps=2, control_rate=rate))
+    gen.advance(gen.plan.steps[0].t_start - 1e-9)
+    gen.set_com_offset(0, (0.0, 0.005))
+    gen.advance_double_support(0)
+    gen.set_support_offset(0, (0.0, 0.002))
+    gen.advance(gen.plan.steps[0].t_lift + 0.05)
+    with pytest.raises(GaitError, match="step 0 already started"):
+        gen.set_com_offset(0, (0.0, 0.0))
+    with pytest.raises(GaitError, match="single support already started"):
+        gen.set_support_offset(0, (0.0, 0.0))

@@ -82,6 +82,12 @@ class GaitParams:
         return self.double_support + self.single_support
 
     @property
+    def course_length(self) -> float:
+        """Forward travel (m) of the planned walk: the last step brings the swing foot beside the other,
+        so the feet end ``n_steps - 1`` step lengths ahead of the start."""
+        return (self.n_steps - 1) * self.step_length
+
+    @property
     def cycle(self) -> float:
         """Walking cycle: two steps (s). Paper: T = 2 s."""
         return 2 * self.step_duration

@@ -104,7 +104,7 @@ class GaitPlan:
             support = SIDES[k % 2]
             swing = SIDES[1 - k % 2]
             last = k == p.n_steps - 1
-            target_x = feet[support].x if last else (k + 1) * p.step_length
+            target_x = p.course_length if last else (k + 1) * p.step_length
             swing_to = Footprint(target_x, feet[swing].y, swing)
             steps.append(
                 Step(

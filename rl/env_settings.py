@@ -32,7 +32,9 @@ class EnvSettings:
     friction: float = 1.0
     """Coulomb friction of ground, obstacles and soles."""
     n_steps: int | None = None
-    """Walking steps per episode; None: the gait default."""
+    """Walking steps of the course; None: the gait default (10)."""
+    extra_steps: int | None = None
+    """Steps the walk may take beyond ``n_steps`` to reach the goal line; None: the default (5)."""
     gait_preset: str = "default"
     """"default" or "paper" (the paper's 0.4 s double support)."""
     observation: str = "phase"
@@ -62,6 +64,7 @@ _TYPES = {
     "obstacle_density": (float, int, type(None)),
     "friction": (float, int),
     "n_steps": (int, type(None)),
+    "extra_steps": (int, type(None)),
     "gait_preset": (str,),
     "observation": (str,),
     "reward": (str,),

@@ -23,7 +23,10 @@ Reward (paper, Eq. 4): -10 when the robot falls (|roll| or |pitch| >= 60 deg, or
 tilt penalty (``tilt_weight`` per radian of the step's peak |roll| + |pitch|). ``info`` holds every
 term (``reward_survive``, ``reward_fall``, ``reward_progress``, ``reward_tilt``), which sum to the reward.
 
-A fall is ``terminated``; reaching the end of the course, or ``max_decisions``, is ``truncated``.
+A fall is ``terminated``; reaching the end of the course, or running out of steps, is ``truncated``
+(the walk could go on: the value bootstraps, so finishing early never costs the +50s of later steps).
+The walk has ``n_steps`` (the course) plus ``extra_steps`` (default 5) to make up ground lost to slips
+and scuffs; ``info["success"]`` says whether the trunk crossed the goal line without a fall.
 """
 
 from __future__ import annotations
@@ -50,12 +53,13 @@ class UnevenWalkEnv(gym.Env):
     """The biped walks the offline gait; the agent shifts the CoM target once per step.
 
     Keyword arguments (SI units): ``terrain`` ("flat" | "uneven"), ``obstacle_height`` (m),
-    ``obstacle_density`` (boxes per m of path), ``friction``, ``n_steps``, ``gait_preset``
+    ``obstacle_density`` (boxes per m of path), ``friction``, ``n_steps`` (steps of the course),
+    ``extra_steps`` (the step budget beyond them; None: :class:`sim.session.EpisodeConfig`'s), ``gait_preset``
     ("default" | "paper"), ``observation`` ("paper" | "phase" | "extended"), ``reward`` ("paper" | "shaped"),
     ``progress_weight``, ``tilt_weight``, ``decisions_per_step`` (1: one CoM target per step, as in the
     paper, decided at the start of double support; 2: a second shift at lift-off, when the weight is on
     the new sole, the step's total shift clipped to +-15 mm per axis), ``max_decisions`` (time limit in
-    decisions, default n_steps x decisions_per_step), ``gui`` (PyBullet GUI).
+    decisions, default (n_steps + extra_steps) x decisions_per_step), ``gui`` (PyBullet GUI).
     """
 
     metadata: ClassVar[dict] = {"render_modes": []}
@@ -67,6 +71,7 @@ class UnevenWalkEnv(gym.Env):
         obstacle_density: float | None = None,
         friction: float = 1.0,
         n_steps: int | None = None,
+        extra_steps: int | None = None,
         gait_preset: str = "default",
         observation: str = "paper",
         reward: str = "paper",
@@ -94,12 +99,13 @@ class UnevenWalkEnv(gym.Env):
             friction=friction,
         ).validated()
         physics = PhysicsConfig(gui=bool(gui))
-        self.session = WalkSession(EpisodeConfig(gait=gait, terrain=terrain_cfg, physics=physics))
+        budget = {} if extra_steps is None else {"extra_steps": extra_steps}
+        self.session = WalkSession(EpisodeConfig(gait=gait, terrain=terrain_cfg, physics=physics, **budget))
         self.observation_mode = observation
         self.reward_mode = reward
         self.progress_weight = float(progress_weight)
         self.tilt_weight = float(tilt_weight)
-        self.max_decisions = int(max_decisions or gait.n_steps * decisions_per_step)
+        self.max_decisions = int(max_decisions or self.session.n_decisions * decisions_per_step)
         self.action_space = spaces.Discrete(N_ACTIONS)
         half_pi = math.pi / 2
         if observation == "paper":
@@ -158,18 +164,13 @@ class UnevenWalkEnv(gym.Env):
         truncated = bool(not terminated and (result.finished or self._decisions >= self.max_decisions))
         info = {**self._info_base(), **terms, "action_shift_m": (dx, dy)}
         if terminated or truncated:
-            info["success"] = bool(result.finished and self.reached_end())
+            info["success"] = bool(result.reached_goal)
         return self._observe(), reward, terminated, truncated, info
 
     def close(self):
         self.session.close()
 
     # --- helpers ----------------------------------------------------------------------------------------
-    def reached_end(self) -> bool:
-        """The trunk covered at least the planned course less half a step (no stall or big slip)."""
-        s = self.session
-        return s.distance() >= s.course_length - s.config.gait.step_length / 2 - 0.01
-
     def _info_base(self) -> dict:
         info = self.session.summary()
         info["decision"] = self._decisions

@@ -24,6 +24,7 @@ SUMMARY_KEYS = (
     "fell",
     "fall_reason",
     "steps_completed",
+    "reached_goal",
     "distance_m",
     "max_abs_roll_deg",
     "max_abs_pitch_deg",

@@ -19,6 +19,7 @@ import numpy as np
 from gait.generator import GaitGenerator, JointTrajectory
 from gait.params import GaitParams
 from kinematics.attitude import roll_pitch_from_quaternion_xyzw as roll_pitch
+from kinematics.errors import InvalidParameter
 from kinematics.files import atomic_path
 from sim.terrain import TerrainConfig, generate_obstacles
 from sim.world import PhysicsConfig, World
@@ -40,6 +41,23 @@ class EpisodeConfig:
     """Trunk origin height (m) under which the robot has fallen (it stands at about 0.25 m)."""
     max_speed: float = 50.0
     """Trunk speed (m/s) above which the physics has diverged."""
+    extra_steps: int = 5
+    """Steps the walk may take beyond the gait's ``n_steps`` to reach the goal line when slips and
+    scuffs have lost ground; the walk ends at the first step that leaves the trunk past the goal line.
+    0: exactly the planned walk (the last step then brings the feet together)."""
+    goal_margin: float = 0.01
+    """The goal line lies half a step length plus this (m) short of the course's end."""
+
+    def validated(self) -> EpisodeConfig:
+        if (
+            isinstance(self.extra_steps, bool)
+            or not isinstance(self.extra_steps, int)
+            or self.extra_steps < 0
+        ):
+            raise InvalidParameter("extra_steps", self.extra_steps, "must be an integer >= 0")
+        self.gait.validated()
+        self.terrain.validated()
+        return self
 
 
 @dataclass
@@ -51,7 +69,9 @@ class StepResult:
     fell: bool
     fall_reason: str | None
     finished: bool
-    """The plan ran to its end (the robot stands at the end of the course) without a fall."""
+    """The walk is over without a fall: the trunk crossed the goal line, or the step budget ran out."""
+    reached_goal: bool
+    """The trunk is past the goal line (see :attr:`WalkSession.goal_distance`)."""
     info: dict
 
 
@@ -95,10 +115,12 @@ class WalkSession:
     """One PyBullet world reused across episodes of the offline gait plus per-step CoM offsets."""
 
     def __init__(self, config: EpisodeConfig | None = None, urdf_path: str | os.PathLike = BIPED_URDF):
-        self.config = config or EpisodeConfig()
-        self.config.terrain.validated()
+        self.config = (config or EpisodeConfig()).validated()
         self.urdf_path = Path(urdf_path)
-        self.generator = GaitGenerator(self.config.gait, self.urdf_path)
+        gait = self.config.gait
+        self.generator = GaitGenerator(
+            gait.replace(n_steps=gait.n_steps + self.config.extra_steps), self.urdf_path
+        )
         self.world = World(self.urdf_path, self.generator.joint_names, self.config.physics)
         self.world.set_friction(self.config.terrain.friction)
         self.substeps = max(1, round(self.config.physics.physics_rate / self.config.gait.control_rate))
@@ -119,8 +141,17 @@ class WalkSession:
 
     @property
     def course_length(self) -> float:
-        """Planned forward travel of the walk (m)."""
-        return self.generator.plan.steps[-1].swing_to.x
+        """Length of the course (m): the forward travel of the gait's ``n_steps``; obstacles lie on it."""
+        return self.config.gait.course_length
+
+    @property
+    def goal_distance(self) -> float:
+        """Trunk travel (m) that reaches the end of the course: the course less half a step and the
+        margin (a walk that stalled or slipped by more falls short)."""
+        return self.course_length - self.config.gait.step_length / 2 - self.config.goal_margin
+
+    def reached_goal(self) -> bool:
+        return self.distance() >= self.goal_distance
 
     def reset(self, seed: int | None = None, record: bool = False) -> np.ndarray:
         """New terrain from ``seed``, robot standing at the start; returns the (roll, pitch) observation."""
@@ -182,7 +213,7 @@ class WalkSession:
             self.recorder.actions.append(offset.copy())
         self._run(self.generator.advance_double_support(k))
         self.in_single_support = True
-        return StepResult(self.observation(), self.fell, self.fall_reason, False, self.summary())
+        return StepResult(self.observation(), self.fell, self.fall_reason, False, False, self.summary())
 
     def finish_step(self, support_offset=(0.0, 0.0)) -> StepResult:
         """Apply a support offset (dx, dy) m at lift-off and run the single support to the next step."""
@@ -197,8 +228,9 @@ class WalkSession:
         self._run(self.generator.advance_step(k))
         self.in_single_support = False
         self.step_index += 1
-        finished = not self.fell and self.step_index >= self.n_decisions
-        return StepResult(self.observation(), self.fell, self.fall_reason, finished, self.summary())
+        reached = not self.fell and self.reached_goal()
+        finished = not self.fell and (reached or self.step_index >= self.n_decisions)
+        return StepResult(self.observation(), self.fell, self.fall_reason, finished, reached, self.summary())
 
     def _run(self, traj: JointTrajectory) -> None:
         w = self.world
@@ -267,6 +299,7 @@ class WalkSession:
             "fell": self.fell,
             "fall_reason": self.fall_reason,
             "steps_completed": self.step_index,
+            "reached_goal": bool(not self.fell and self.reached_goal()),
             "distance_m": self.distance(),
             "max_abs_roll_deg": math.degrees(self.max_abs_roll),
             "max_abs_pitch_deg": math.degrees(self.max_abs_pitch),

@@ -53,7 +53,11 @@ def physics_and_loop(repeats: int = 3, n_steps: int = 4) -> tuple[float, float]:
     Same world, rate and solver settings; the loop includes gait sampling, IK at the control rate,
     joint commands, sensors, fall checks and a Q-network forward per decision.
     """
-    session = WalkSession(EpisodeConfig(gait=GaitParams(n_steps=n_steps), terrain=TerrainConfig(kind="flat")))
+    # no extra steps: the walk runs exactly the plan's ticks, n_physics below
+    config = EpisodeConfig(
+        gait=GaitParams(n_steps=n_steps), terrain=TerrainConfig(kind="flat"), extra_steps=0
+    )
+    session = WalkSession(config)
     net = QNetwork(2, 64, (64, 64))
     n_physics = session.generator.n_ticks * session.substeps
 

@@ -8,6 +8,7 @@ import pybullet as pb
 import pytest
 
 from gait.params import GaitParams
+from kinematics.errors import InvalidParameter
 from sim.actions import N_ACTIONS, action_to_shift
 from sim.controllers import ConstantController, FeedbackController
 from sim.session import EpisodeConfig, WalkSession
@@ -33,6 +34,50 @@ def test_flat_walk_upright_short_course():
     assert summary["max_abs_roll_deg"] < 2.0  # the paper: lateral within 2 deg on flat ground
     assert summary["max_abs_pitch_deg"] < 0.5  # the paper: fore-aft within 0.5 deg
     assert summary["distance_m"] > 0.03
+
+
+def test_flat_walk_ends_at_the_goal_line_without_using_the_extra_steps():
+    session = WalkSession(EpisodeConfig(gait=GaitParams(n_steps=3), terrain=TerrainConfig(kind="flat")))
+    try:
+        result = _walk(session, 0)
+    finally:
+        session.close()
+    assert session.n_decisions == 3 + EpisodeConfig().extra_steps
+    assert result.finished and result.reached_goal
+    assert session.step_index == 3  # a walk that lost no ground needs only the course's steps
+    assert session.summary()["reached_goal"]
+
+
+def test_walk_short_of_the_goal_takes_extra_steps_until_it_crosses():
+    # a goal line 40 mm past the course's end: the 3 planned steps cannot reach it, the budget can
+    config = EpisodeConfig(gait=GaitParams(n_steps=3), terrain=TerrainConfig(kind="flat"), goal_margin=-0.055)
+    session = WalkSession(config)
+    try:
+        result = _walk(session, 0)
+        steps = session.step_index
+    finally:
+        session.close()
+    assert result.reached_goal and not result.fell
+    assert 3 < steps < session.n_decisions
+
+
+def test_without_extra_steps_a_walk_short_of_the_goal_fails():
+    config = EpisodeConfig(
+        gait=GaitParams(n_steps=3), terrain=TerrainConfig(kind="flat"), goal_margin=-0.055, extra_steps=0
+    )
+    session = WalkSession(config)
+    try:
+        result = _walk(session, 0)
+    finally:
+        session.close()
+    assert result.finished and not result.reached_goal
+    assert session.step_index == 3
+
+
+@pytest.mark.parametrize("bad", [-1, 1.5, True, "2"])
+def test_extra_steps_must_be_a_non_negative_integer(bad):
+    with pytest.raises(InvalidParameter, match="extra_steps"):
+        EpisodeConfig(extra_steps=bad).validated()
 
 
 def test_terrain_reproducible_per_seed():

@@ -129,7 +129,11 @@ CLI_CASES = [
         "cartpole.pt: the policy takes 4",
     ),
     # eval
-    (["eval"], "the following arguments are required: --policy"),
+    (["eval"], "one of the arguments --policy --controller --constant-action is required"),
+    (["eval", "--controller", "open-loop", "--constant-action", "3"], "not allowed with argument"),
+    (["eval", "--constant-action", "64"], "--constant-action: 64 is not an action: choose 0-63"),
+    (["eval", "--controller", "open-loop", "--extra-steps", "-1"], "--extra-steps: -1 must be >= 0"),
+    (["walk", "--extra-steps", "x"], "--extra-steps: 'x' is not an integer"),
     (["eval", "--policy", "missing.pt"], "missing.pt: no such policy file"),
     (["eval", "--policy", "@truncated.pt"], "truncated.pt: truncated or corrupt policy file"),
     (

@@ -166,3 +166,14 @@ def test_eval_cli_reports_the_policy_and_a_baseline_on_the_same_seeds(tmp_path, 
     assert out["episodes"] == out["baseline"]["episodes"] == 2
     assert out["baseline"]["fall_rate"] == 0.0 and out["baseline"]["success_rate"] == 1.0  # flat, one step
     assert set(out["roll_deg"]) == {"mean", "p95", "max"}
+
+
+@pytest.mark.parametrize("who", [["--controller", "open-loop"], ["--constant-action", "9"]])
+def test_eval_cli_evaluates_a_baseline_without_a_policy(who, capsys):
+    from steadystep.cli import main
+
+    argv = ["eval", *who, "--terrain", "flat", "--steps", "2", "--episodes", "2", "--workers", "1", "--json"]
+    assert main(argv) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["episodes"] == 2 and out["fall_rate"] == 0.0 and out["success_rate"] == 1.0  # flat, 2 steps
+    assert 0.0 < out["roll_deg"]["max"] < 2.0 and out["mean_distance_m"] > 0.0

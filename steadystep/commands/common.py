@@ -33,6 +33,16 @@ def non_negative_int(text: str) -> int:
     return value
 
 
+def action_index(text: str) -> int:
+    """One of the 64 actions (sim/actions.py: index 8 * fore-aft + lateral)."""
+    from sim.actions import N_ACTIONS
+
+    value = integer(text)
+    if not 0 <= value < N_ACTIONS:
+        raise argparse.ArgumentTypeError(f"{value} is not an action: choose 0-{N_ACTIONS - 1}")
+    return value
+
+
 def number(text: str) -> float:
     try:
         value = float(text)
@@ -66,7 +76,7 @@ def print_json(obj) -> None:
 
 
 def add_terrain_arguments(parser: argparse.ArgumentParser) -> None:
-    """--terrain, --obstacle-height-mm, --density, --friction, --steps (the CLI takes mm as the paper)."""
+    """--terrain, --obstacle-height-mm, --density, --friction, --steps, --extra-steps (mm as the paper)."""
     parser.add_argument(
         "--terrain", choices=("flat", "uneven"), default="uneven", help="ground (default: uneven)"
     )
@@ -76,7 +86,16 @@ def add_terrain_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--density", type=non_negative, default=None, help="obstacles per metre of path")
     parser.add_argument("--friction", type=number, default=1.0, help="friction coefficient (default 1.0)")
     parser.add_argument(
-        "--steps", type=positive_int, default=None, help="walking steps (default: the gait's)"
+        "--steps",
+        type=positive_int,
+        default=None,
+        help="walking steps of the course (default: the gait's, 10)",
+    )
+    parser.add_argument(
+        "--extra-steps",
+        type=non_negative_int,
+        default=None,
+        help="steps the walk may add to reach the goal line after slips (default 5; 0: the plan only)",
     )
 
 
@@ -89,6 +108,8 @@ def env_kwargs_from_args(args: argparse.Namespace) -> dict:
         kwargs["obstacle_density"] = args.density
     if args.steps is not None:
         kwargs["n_steps"] = args.steps
+    if args.extra_steps is not None:
+        kwargs["extra_steps"] = args.extra_steps
     return kwargs
 
 

@@ -1,5 +1,5 @@
-"""``steadystep eval``: fall rate, success rate and attitude statistics of a policy on unseen seeds,
-optionally beside a baseline run on the same seeds."""
+"""``steadystep eval``: fall rate, success rate and attitude statistics of a policy (or a baseline
+controller) on unseen seeds, optionally beside a baseline run on the same seeds."""
 
 from __future__ import annotations
 
@@ -8,6 +8,7 @@ import sys
 
 from sim.env import UnevenWalkEnv
 from steadystep.commands.common import (
+    action_index,
     check_policy_fits,
     non_negative,
     non_negative_int,
@@ -24,15 +25,33 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
     p = subparsers.add_parser(
         "eval", help="evaluate a policy on unseen seeds", description=__doc__.splitlines()[0]
     )
-    p.add_argument("--policy", required=True, help="a policy.pt from `steadystep train`")
+    who = p.add_mutually_exclusive_group(required=True)
+    who.add_argument("--policy", help="a policy.pt from `steadystep train`")
+    who.add_argument(
+        "--controller", choices=("open-loop", "feedback"), help="evaluate a baseline instead of a policy"
+    )
+    who.add_argument(
+        "--constant-action", type=action_index, help="evaluate one of the 64 actions held for the whole walk"
+    )
     p.add_argument("--episodes", type=positive_int, default=100, help="episodes, one seed each (default 100)")
     p.add_argument(
         "--seed", type=non_negative_int, default=EVAL_SEED, help=f"first seed (default {EVAL_SEED})"
     )
-    p.add_argument("--terrain", choices=("flat", "uneven"), default=None, help="default: the policy's")
+    p.add_argument(
+        "--terrain", choices=("flat", "uneven"), default=None, help="default: the policy's (or uneven)"
+    )
     p.add_argument("--obstacle-height-mm", type=non_negative, default=None, help="obstacle thickness, mm")
     p.add_argument("--density", type=non_negative, default=None, help="obstacles per metre of path")
     p.add_argument("--friction", type=number, default=None, help="friction coefficient")
+    p.add_argument(
+        "--steps", type=positive_int, default=None, help="steps of the course (default: the policy's)"
+    )
+    p.add_argument(
+        "--extra-steps",
+        type=non_negative_int,
+        default=None,
+        help="step budget past the course (default: the policy's)",
+    )
     p.add_argument("--baseline", choices=("open-loop", "feedback"), default=None, help="also run a baseline")
     p.add_argument("--workers", type=positive_int, default=2, help="processes running episodes (default 2)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
@@ -44,25 +63,41 @@ def run(args: argparse.Namespace) -> int:
     from rl.controllers import ControllerSpec, evaluate_spec
     from rl.policy import load_policy
 
-    policy = load_policy(args.policy)
-    kwargs = policy_env_kwargs(policy)
+    if args.policy is not None:
+        policy = load_policy(args.policy)
+        kwargs = policy_env_kwargs(policy)
+        spec, name = ControllerSpec("policy", path=str(args.policy)), f"policy {args.policy}"
+    else:
+        from rl.env_settings import EnvSettings
+
+        policy, kwargs = None, EnvSettings().kwargs()  # the env `steadystep train` trains on
+        if args.controller is not None:
+            spec, name = ControllerSpec(args.controller), args.controller
+        else:
+            spec, name = (
+                ControllerSpec("constant", args.constant_action),
+                f"constant action {args.constant_action}",
+            )
     for key, value in (
         ("terrain", args.terrain),
         ("obstacle_height", None if args.obstacle_height_mm is None else args.obstacle_height_mm / 1000.0),
         ("obstacle_density", args.density),
         ("friction", args.friction),
+        ("n_steps", args.steps),
+        ("extra_steps", args.extra_steps),
     ):
         if value is not None:
             kwargs[key] = value
     env = UnevenWalkEnv(**kwargs)  # bad terrain values and a policy that does not fit fail here, at once
     try:
-        check_policy_fits(policy, env)
+        if policy is not None:
+            check_policy_fits(policy, env)
     finally:
         env.close()
     seeds = list(range(args.seed, args.seed + args.episodes))
     say = sys.stderr.write if sys.stderr.isatty() else (lambda _: None)
-    say(f"policy: {len(seeds)} episodes in {args.workers} processes\n")
-    result = evaluate_spec(ControllerSpec("policy", path=str(args.policy)), kwargs, seeds, args.workers)
+    say(f"{name}: {len(seeds)} episodes in {args.workers} processes\n")
+    result = evaluate_spec(spec, kwargs, seeds, args.workers)
     if args.baseline:
         say(f"{args.baseline}: the same {len(seeds)} seeds\n")
         result["baseline"] = {
@@ -73,7 +108,7 @@ def run(args: argparse.Namespace) -> int:
         print_json(result)
     else:
         lo, hi = result["fall_rate_ci95"]
-        print(f"policy {args.policy}: {result['episodes']} episodes from seed {args.seed}")
+        print(f"{name}: {result['episodes']} episodes from seed {args.seed}")
         print(
             f"  falls {result['fall_rate']:.1%} (95% CI {lo:.1%}-{hi:.1%}), "
             f"success {result['success_rate']:.1%}"

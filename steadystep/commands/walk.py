@@ -69,6 +69,8 @@ def run(args: argparse.Namespace) -> int:
         print_json(out)
     else:
         state = f"fell ({out['fall_reason']})" if out["fell"] else "upright"
+        if not out["fell"]:
+            state += ", at the end of the course" if out["reached_goal"] else ", short of the course's end"
         print(
             f"{args.terrain} seed {args.seed}: {state} after {out['steps_completed']} steps, "
             f"{out['distance_m'] * 1000:.0f} mm walked"

@@ -8,7 +8,9 @@ action, ``policy`` with a file) that each worker process turns into a callable
 from __future__ import annotations
 
 import multiprocessing as mp
-from collections.abc import Sequence
+import multiprocessing.pool
+from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
 from dataclasses import dataclass
 
 import numpy as np
@@ -75,19 +77,49 @@ def _episodes(task) -> list[dict]:
         env.close()
 
 
+_shared_pools: dict[int, mp.pool.Pool] = {}
+
+
+@contextmanager
+def shared_pool(workers: int) -> Iterator[None]:
+    """Inside the block, every evaluation with ``workers`` processes reuses one pool: a spawned worker
+    spends about 2.5 s importing torch, PyBullet and placo, which a run of many evaluations pays once."""
+    if workers <= 1 or workers in _shared_pools:
+        yield
+        return
+    pool = mp.get_context("spawn").Pool(workers)
+    _shared_pools[workers] = pool
+    try:
+        yield
+    finally:
+        del _shared_pools[workers]
+        pool.terminate()
+        pool.join()
+
+
 def _map(tasks: list, workers: int) -> list[list[dict]]:
-    """``_episodes`` over tasks, in ``workers`` spawned processes (in this process when 1)."""
+    """``_episodes`` over tasks, in ``workers`` spawned processes (in this process when 1); tasks are
+    handed out one at a time, so a worker that drew short episodes takes more."""
     if workers <= 1 or len(tasks) == 1:
         return [_episodes(t) for t in tasks]
+    if workers in _shared_pools:
+        return _shared_pools[workers].map(_episodes, tasks, chunksize=1)
     with mp.get_context("spawn").Pool(min(workers, len(tasks))) as pool:
-        return pool.map(_episodes, tasks)
+        return pool.map(_episodes, tasks, chunksize=1)
+
+
+CHUNKS_PER_WORKER = 4
+"""Seed chunks per worker in :func:`run_many`: falls end episodes early, and several chunks each
+balance the workers' loads (building a chunk's env costs about 0.06 s)."""
 
 
 def run_many(spec: ControllerSpec, env_kwargs: dict, seeds: Sequence[int], workers: int = 2) -> list[dict]:
-    """One episode per seed with ``spec``, split over ``workers`` processes; in seed order."""
+    """One episode per seed with ``spec``, split over ``workers`` processes; in seed order (the
+    episodes do not depend on the split: ``reset(seed)`` rebuilds the world)."""
     seeds = list(seeds)
     workers = max(1, min(workers, len(seeds)))
-    chunks = [seeds[i::workers] for i in range(workers)]
+    n_chunks = 1 if workers == 1 else min(len(seeds), workers * CHUNKS_PER_WORKER)
+    chunks = [seeds[i::n_chunks] for i in range(n_chunks)]
     results = _map([(spec, dict(env_kwargs), chunk) for chunk in chunks if chunk], workers)
     by_seed = {ep["seed"]: ep for chunk in results for ep in chunk}
     return [by_seed[s] for s in seeds]

@@ -26,6 +26,7 @@ from rl.controllers import (
     best_constant_action,
     evaluate_spec,
     run_many,
+    shared_pool,
 )
 from rl.env_settings import EnvSettings
 from rl.episode import episode_seed
@@ -80,6 +81,7 @@ def reproduce(options: ReproduceOptions, progress: Callable[[str], None] | None 
     """Run everything; write figures, summary.json, report.md and replay.html into ``options.out``."""
     from rl.policy import load_policy
     from rl.trainer import train
+    from steadystep.report import write_report
 
     say = progress or Progress()
     out = Path(options.out)
@@ -117,6 +119,23 @@ def reproduce(options: ReproduceOptions, progress: Callable[[str], None] | None 
         policy_path = Path(options.policy)
         load_policy(policy_path)  # fail early on a bad file
         summary["training"] = None
+
+    with shared_pool(options.workers):
+        _evaluate(options, summary, metrics, policy_path, say)
+    summary["total_wall_s"] = round(time.perf_counter() - t_start, 1)
+    _write_json(out / "summary.json", summary)
+    write_report(out, summary)
+    say(f"done in {summary['total_wall_s']:.0f} s: {out / 'report.md'}")
+    return summary
+
+
+def _evaluate(options: ReproduceOptions, summary: dict, metrics: list[dict], policy_path: Path, say) -> None:
+    """Scenarios, baselines, statistics, figures and replay into ``summary`` (one pool of workers)."""
+    from rl.policy import load_policy
+    from steadystep.report import write_figures
+
+    out = Path(options.out)
+    env_kwargs = options.env.kwargs()
     dqn = ControllerSpec("policy", path=str(policy_path))
     observation = load_policy(policy_path).metadata.get("env", {}).get("observation", "paper")
     summary["dqn_observation"] = observation
@@ -161,18 +180,10 @@ def reproduce(options: ReproduceOptions, progress: Callable[[str], None] | None 
         stats["sb3_dqn"] = _sb3_baseline(options, env_kwargs, seeds, say)
     summary["evaluation"] = {"seeds": [seeds[0], seeds[-1]], "terrain": env_kwargs, "results": stats}
 
-    # --- 4. figures, replay, report -------------------------------------------------------------------
+    # --- 4. figures and replay ------------------------------------------------------------------------
     say("figures and report")
-    from steadystep.report import write_figures, write_report
-
-    figures = write_figures(out, scenarios, metrics)
-    summary["figures"] = figures
+    summary["figures"] = write_figures(out, scenarios, metrics)
     summary["replay"] = _replay(out, dqn, uneven3, course)
-    summary["total_wall_s"] = round(time.perf_counter() - t_start, 1)
-    _write_json(out / "summary.json", summary)
-    write_report(out, summary)
-    say(f"done in {summary['total_wall_s']:.0f} s: {out / 'report.md'}")
-    return summary
 
 
 PAPER_RESULTS = {

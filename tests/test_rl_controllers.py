@@ -1,0 +1,39 @@
+"""Evaluation over many seeds in worker processes: the same episodes whatever the split or the pool."""
+
+import pytest
+
+from rl.controllers import ControllerSpec, best_constant_action, run_many, shared_pool
+
+SHORT = {"terrain": "uneven", "n_steps": 2, "extra_steps": 0, "obstacle_height": 0.004}
+SEEDS = [3, 4, 5, 6, 7]
+
+
+def _key(episodes):
+    return [
+        (e["seed"], e["fell"], round(e["distance_m"], 9), round(e["max_abs_roll_deg"], 9)) for e in episodes
+    ]
+
+
+@pytest.fixture(scope="module")
+def in_process():
+    return run_many(ControllerSpec("feedback"), SHORT, SEEDS, workers=1)
+
+
+def test_episodes_do_not_depend_on_the_workers_or_the_shared_pool(in_process):
+    assert [e["seed"] for e in in_process] == SEEDS
+    assert _key(run_many(ControllerSpec("feedback"), SHORT, SEEDS, workers=2)) == _key(in_process)
+    with shared_pool(2):
+        first = run_many(ControllerSpec("feedback"), SHORT, SEEDS, workers=2)
+        again = run_many(ControllerSpec("feedback"), SHORT, SEEDS, workers=2)
+    assert _key(first) == _key(again) == _key(in_process)
+
+
+def test_constant_search_returns_the_fewest_falls_among_its_candidates():
+    best, table = best_constant_action(
+        SHORT, SEEDS[:2], workers=1, rounds=(1, 2), keep=1, candidates=[0, 6, 9]
+    )
+    by_action = {row["action"]: row for row in table}
+    assert set(by_action) == {0, 6, 9} and best in by_action
+    finalists = [a for a, row in by_action.items() if row["seeds"] == 2]
+    assert sorted(finalists) == [0, 6, 9]  # keep=1: every candidate plays the last round
+    assert by_action[best]["falls"] == min(by_action[a]["falls"] for a in finalists)

@@ -55,6 +55,8 @@ class EpisodeConfig:
             or self.extra_steps < 0
         ):
             raise InvalidParameter("extra_steps", self.extra_steps, "must be an integer >= 0")
+        if not isinstance(self.goal_margin, (int, float)) or not math.isfinite(self.goal_margin):
+            raise InvalidParameter("goal_margin", self.goal_margin, "must be a finite number (m)")
         self.gait.validated()
         self.terrain.validated()
         return self

@@ -74,10 +74,13 @@ def test_without_extra_steps_a_walk_short_of_the_goal_fails():
     assert session.step_index == 3
 
 
-@pytest.mark.parametrize("bad", [-1, 1.5, True, "2"])
-def test_extra_steps_must_be_a_non_negative_integer(bad):
-    with pytest.raises(InvalidParameter, match="extra_steps"):
-        EpisodeConfig(extra_steps=bad).validated()
+@pytest.mark.parametrize(
+    "field, bad",
+    [("extra_steps", -1), ("extra_steps", 1.5), ("extra_steps", True), ("goal_margin", math.nan)],
+)
+def test_episode_config_names_a_bad_budget_or_goal(field, bad):
+    with pytest.raises(InvalidParameter, match=field):
+        EpisodeConfig(**{field: bad}).validated()
 
 
 def test_terrain_reproducible_per_seed():

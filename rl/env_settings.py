@@ -33,8 +33,11 @@ class EnvSettings:
     """Coulomb friction of ground, obstacles and soles."""
     n_steps: int | None = None
     """Walking steps of the course; None: the gait default (10)."""
-    extra_steps: int | None = None
-    """Steps the walk may take beyond ``n_steps`` to reach the goal line; None: the default (5)."""
+    extra_steps: int = 0
+    """Steps a training episode may take beyond ``n_steps`` to reach the goal line. 0: training
+    episodes end with the course's plan; evaluations (:func:`evaluation_kwargs`) add the walk's
+    budget of 5. Measured on the 100 evaluation seeds with the budget (docs/regime.md): the default run
+    trained with it (seed 0, 1 worker) fell in 43%; trained on the course (seed 0, 2 workers), in 1%."""
     gait_preset: str = "default"
     """"default" or "paper" (the paper's 0.4 s double support)."""
     observation: str = "phase"
@@ -64,11 +67,21 @@ _TYPES = {
     "obstacle_density": (float, int, type(None)),
     "friction": (float, int),
     "n_steps": (int, type(None)),
-    "extra_steps": (int, type(None)),
+    "extra_steps": (int,),
     "gait_preset": (str,),
     "observation": (str,),
     "reward": (str,),
 }
+
+
+def evaluation_kwargs(kwargs: dict[str, Any], extra_steps: int | None = None) -> dict[str, Any]:
+    """The env keyword arguments of an evaluation of a policy trained with ``kwargs``: the same terrain
+    and state, with the walk's step budget (``extra_steps``; None: the env's default, 5 steps) instead
+    of the training episodes'."""
+    out = {k: v for k, v in kwargs.items() if k != "extra_steps"}
+    if extra_steps is not None:
+        out["extra_steps"] = extra_steps
+    return out
 
 
 def settings_from_dict(values: dict[str, Any], source: str) -> EnvSettings:

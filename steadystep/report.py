@@ -146,7 +146,10 @@ def write_report(out: Path, summary: dict) -> Path:
         f"Terrain: `{summary['evaluation']['terrain']}`; seeds {summary['evaluation']['seeds'][0]}-"
         f"{summary['evaluation']['seeds'][1]}. The DQN observes `{summary['dqn_observation']}`. "
         f"Best constant action: {best['action']} (dx, dy = {best['shift_m'][0] * 1000:+.0f}, "
-        f"{best['shift_m'][1] * 1000:+.0f} mm), searched over the 64 on training seeds.",
+        f"{best['shift_m'][1] * 1000:+.0f} mm), searched over the 64 on training seeds. "
+        f"The course is {summary['evaluation']['course_steps']} steps; these walks may take "
+        f"{summary['evaluation']['extra_steps']} more to reach its end (training episodes: "
+        f"{summary['evaluation']['training_extra_steps']} more), and success means reaching it.",
         "",
         "| controller | falls (95% CI) | success | abs roll mean / p95 / max [deg] "
         "| abs pitch mean / p95 / max [deg] "

@@ -18,6 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
+from gait.params import GaitParams
 from kinematics.files import atomic_path
 from rl.config import DQNConfig
 from rl.controllers import (
@@ -28,10 +29,11 @@ from rl.controllers import (
     run_many,
     shared_pool,
 )
-from rl.env_settings import EnvSettings
+from rl.env_settings import EnvSettings, evaluation_kwargs
 from rl.episode import episode_seed
 from rl.presets import dqn_preset
 from sim.actions import action_to_shift
+from sim.session import EpisodeConfig
 
 PAPER_OBSTACLE_HEIGHT = 0.003  # m: scenario 2 and 3 of the paper (its obstacles are 3-4 mm)
 EVAL_SEED = 10_000
@@ -135,7 +137,7 @@ def _evaluate(options: ReproduceOptions, summary: dict, metrics: list[dict], pol
     from steadystep.report import write_figures
 
     out = Path(options.out)
-    env_kwargs = options.env.kwargs()
+    env_kwargs = evaluation_kwargs(options.env.kwargs())  # the walk's step budget, not training's
     dqn = ControllerSpec("policy", path=str(policy_path))
     observation = load_policy(policy_path).metadata.get("env", {}).get("observation", "paper")
     summary["dqn_observation"] = observation
@@ -178,7 +180,14 @@ def _evaluate(options: ReproduceOptions, summary: dict, metrics: list[dict], pol
     stats["open_loop_3mm"] = evaluate_spec(ControllerSpec("open-loop"), uneven3, seeds, options.workers)
     if options.sb3:
         stats["sb3_dqn"] = _sb3_baseline(options, env_kwargs, seeds, say)
-    summary["evaluation"] = {"seeds": [seeds[0], seeds[-1]], "terrain": env_kwargs, "results": stats}
+    summary["evaluation"] = {
+        "seeds": [seeds[0], seeds[-1]],
+        "terrain": env_kwargs,
+        "course_steps": options.env.n_steps or GaitParams().n_steps,
+        "extra_steps": env_kwargs.get("extra_steps", EpisodeConfig().extra_steps),
+        "training_extra_steps": options.env.extra_steps,
+        "results": stats,
+    }
 
     # --- 4. figures and replay ------------------------------------------------------------------------
     say("figures and report")

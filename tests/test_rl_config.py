@@ -158,3 +158,22 @@ def test_any_valid_config_round_trips_through_toml(tmp_path_factory, values):
     path = tmp_path_factory.mktemp("cfg") / "c.toml"
     path.write_text(to_toml(cfg))
     assert load_config(path) == cfg
+
+
+def test_training_episodes_end_with_the_course_and_evaluations_get_the_step_budget():
+    from rl.env_settings import EnvSettings, evaluation_kwargs
+    from sim.env import UnevenWalkEnv
+    from sim.session import EpisodeConfig
+
+    settings = EnvSettings(terrain="flat", n_steps=4)
+    train_env, eval_env = (
+        UnevenWalkEnv(**settings.kwargs()),
+        UnevenWalkEnv(**evaluation_kwargs(settings.kwargs())),
+    )
+    try:
+        assert train_env.session.n_decisions == 4
+        assert eval_env.session.n_decisions == 4 + EpisodeConfig().extra_steps
+    finally:
+        train_env.close()
+        eval_env.close()
+    assert evaluation_kwargs(settings.kwargs(), extra_steps=2)["extra_steps"] == 2

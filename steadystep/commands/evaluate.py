@@ -61,16 +61,17 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
 
 def run(args: argparse.Namespace) -> int:
     from rl.controllers import ControllerSpec, evaluate_spec
+    from rl.env_settings import evaluation_kwargs
     from rl.policy import load_policy
 
     if args.policy is not None:
         policy = load_policy(args.policy)
-        kwargs = policy_env_kwargs(policy)
+        kwargs = evaluation_kwargs(policy_env_kwargs(policy))  # the walk's step budget, not training's
         spec, name = ControllerSpec("policy", path=str(args.policy)), f"policy {args.policy}"
     else:
         from rl.env_settings import EnvSettings
 
-        policy, kwargs = None, EnvSettings().kwargs()  # the env `steadystep train` trains on
+        policy, kwargs = None, evaluation_kwargs(EnvSettings().kwargs())  # the terrain `train` uses
         if args.controller is not None:
             spec, name = ControllerSpec(args.controller), args.controller
         else:

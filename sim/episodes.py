@@ -78,6 +78,8 @@ class Stats:
     roll_deg: dict
     pitch_deg: dict
     mean_distance_m: float
+    mean_steps: float
+    """Walking steps per episode: the course's, plus the extra ones a walk took, less those a fall cut."""
 
     def as_dict(self) -> dict:
         return {
@@ -88,6 +90,7 @@ class Stats:
             "roll_deg": self.roll_deg,
             "pitch_deg": self.pitch_deg,
             "mean_distance_m": self.mean_distance_m,
+            "mean_steps": self.mean_steps,
         }
 
 
@@ -124,6 +127,7 @@ def summarise(episodes: list[dict]) -> Stats:
         roll_deg=angle_stats(rolls),
         pitch_deg=angle_stats(pitches),
         mean_distance_m=float(np.mean([e["distance_m"] for e in episodes])) if n else float("nan"),
+        mean_steps=float(np.mean([e["steps_completed"] for e in episodes])) if n else float("nan"),
     )
 
 

@@ -177,3 +177,4 @@ def test_eval_cli_evaluates_a_baseline_without_a_policy(who, capsys):
     out = json.loads(capsys.readouterr().out)
     assert out["episodes"] == 2 and out["fall_rate"] == 0.0 and out["success_rate"] == 1.0  # flat, 2 steps
     assert 0.0 < out["roll_deg"]["max"] < 2.0 and out["mean_distance_m"] > 0.0
+    assert out["mean_steps"] == 2.0  # flat: the course's steps reach its end, no extra ones

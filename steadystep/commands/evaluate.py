@@ -117,6 +117,9 @@ def run(args: argparse.Namespace) -> int:
         r, p = result["roll_deg"], result["pitch_deg"]
         print(f"  |roll| mean {r['mean']:.2f} p95 {r['p95']:.2f} max {r['max']:.2f} deg")
         print(f"  |pitch| mean {p['mean']:.2f} p95 {p['p95']:.2f} max {p['max']:.2f} deg")
+        print(
+            f"  {result['mean_distance_m'] * 1000:.0f} mm walked in {result['mean_steps']:.1f} steps (mean)"
+        )
         if "baseline" in result:
             b = result["baseline"]
             print(f"  baseline {b['name']}: falls {b['fall_rate']:.1%}, success {b['success_rate']:.1%}")

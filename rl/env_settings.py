@@ -47,6 +47,11 @@ class EnvSettings:
     """"shaped" (the paper's -10 fall / +50 otherwise plus progress and tilt terms: measured better in
     docs/reproduction.md) or "paper"."""
 
+    progress_weight: float | None = None
+    """Shaped reward per metre of forward progress; None: the env's default (100 per m)."""
+    tilt_weight: float | None = None
+    """Shaped reward penalty per radian of a step's peak |roll| + |pitch|; None: the env's (10 per rad)."""
+
     def kwargs(self) -> dict[str, Any]:
         """Keyword arguments for UnevenWalkEnv (None fields left to the env's defaults)."""
         return {k: v for k, v in dataclasses.asdict(self).items() if v is not None}
@@ -71,6 +76,8 @@ _TYPES = {
     "gait_preset": (str,),
     "observation": (str,),
     "reward": (str,),
+    "progress_weight": (float, int, type(None)),
+    "tilt_weight": (float, int, type(None)),
 }
 
 

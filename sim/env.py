@@ -88,6 +88,9 @@ class UnevenWalkEnv(gym.Env):
         if decisions_per_step not in (1, 2):
             raise InvalidParameter("decisions_per_step", decisions_per_step, "must be 1 or 2")
         self.decisions_per_step = decisions_per_step
+        for name, weight in (("progress_weight", progress_weight), ("tilt_weight", tilt_weight)):
+            if isinstance(weight, bool) or not isinstance(weight, (int, float)) or not math.isfinite(weight):
+                raise InvalidParameter(name, weight, "must be a finite number")
         gait = preset(gait_preset)
         if n_steps is not None:
             gait = gait.replace(n_steps=n_steps)

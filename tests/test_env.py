@@ -138,7 +138,8 @@ def test_terrain_reproducible_and_clear_of_the_start():
 @pytest.mark.parametrize(
     "kwargs, field",
     [({"terrain": "lava"}, "terrain"), ({"obstacle_height": -0.001}, "obstacle_height"),
-     ({"obstacle_density": -1}, "obstacle_density"), ({"observation": "vision"}, "observation")],
+     ({"obstacle_density": -1}, "obstacle_density"), ({"observation": "vision"}, "observation"),
+     ({"progress_weight": float("inf")}, "progress_weight"), ({"tilt_weight": "high"}, "tilt_weight")],
 )  # fmt: skip
 def test_bad_env_arguments(kwargs, field):
     with pytest.raises(InvalidParameter, match=field):

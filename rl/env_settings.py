@@ -33,11 +33,11 @@ class EnvSettings:
     """Coulomb friction of ground, obstacles and soles."""
     n_steps: int | None = None
     """Walking steps of the course; None: the gait default (10)."""
-    extra_steps: int = 0
-    """Steps a training episode may take beyond ``n_steps`` to reach the goal line. 0: training
-    episodes end with the course's plan; evaluations (:func:`evaluation_kwargs`) add the walk's
-    budget of 5. Measured on the 100 evaluation seeds with the budget (docs/regime.md): the default run
-    trained with it (seed 0, 1 worker) fell in 43%; trained on the course (seed 0, 2 workers), in 1%."""
+    extra_steps: int | None = None
+    """Steps a training episode may take beyond ``n_steps`` to reach the goal line; None: the env's
+    default (5), the budget evaluations walk with (:func:`evaluation_kwargs`). Measured on the 100
+    evaluation seeds (docs/regime.md, seed 0, 2 workers): trained with the budget the DQN fell in 14%,
+    trained with 0 in 28%."""
     gait_preset: str = "default"
     """"default" or "paper" (the paper's 0.4 s double support)."""
     observation: str = "phase"
@@ -72,7 +72,7 @@ _TYPES = {
     "obstacle_density": (float, int, type(None)),
     "friction": (float, int),
     "n_steps": (int, type(None)),
-    "extra_steps": (int,),
+    "extra_steps": (int, type(None)),
     "gait_preset": (str,),
     "observation": (str,),
     "reward": (str,),

@@ -185,7 +185,9 @@ def _evaluate(options: ReproduceOptions, summary: dict, metrics: list[dict], pol
         "terrain": env_kwargs,
         "course_steps": options.env.n_steps or GaitParams().n_steps,
         "extra_steps": env_kwargs.get("extra_steps", EpisodeConfig().extra_steps),
-        "training_extra_steps": options.env.extra_steps,
+        "training_extra_steps": EpisodeConfig().extra_steps
+        if options.env.extra_steps is None
+        else options.env.extra_steps,
         "results": stats,
     }
 

@@ -160,12 +160,13 @@ def test_any_valid_config_round_trips_through_toml(tmp_path_factory, values):
     assert load_config(path) == cfg
 
 
-def test_training_episodes_end_with_the_course_and_evaluations_get_the_step_budget():
+def test_evaluations_walk_with_the_step_budget_whatever_training_used():
     from rl.env_settings import EnvSettings, evaluation_kwargs
     from sim.env import UnevenWalkEnv
     from sim.session import EpisodeConfig
 
-    settings = EnvSettings(terrain="flat", n_steps=4)
+    assert EnvSettings().extra_steps is None  # by default training has the evaluations' budget
+    settings = EnvSettings(terrain="flat", n_steps=4, extra_steps=0)
     train_env, eval_env = (
         UnevenWalkEnv(**settings.kwargs()),
         UnevenWalkEnv(**evaluation_kwargs(settings.kwargs())),

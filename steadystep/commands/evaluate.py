@@ -50,7 +50,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
         "--extra-steps",
         type=non_negative_int,
         default=None,
-        help="step budget past the course (default: the policy's)",
+        help="steps a walk may add past the course (default 5, whatever the policy was trained with)",
     )
     p.add_argument("--baseline", choices=("open-loop", "feedback"), default=None, help="also run a baseline")
     p.add_argument("--workers", type=positive_int, default=2, help="processes running episodes (default 2)")

@@ -1,9 +1,9 @@
 """Soak: many short episodes in one process must not grow its resident memory (issue 9).
 
 Every ``reset`` rebuilds the PyBullet world (``resetSimulation`` then ``loadURDF``, sim/world.py
-World.rebuild), a known source of leaks. One episode of ``UnevenWalkEnv(n_steps=1)`` (reset + one
-walking step) takes about 1 s on this machine (less when it is idle), so the issue's 2000 take up to
-~35 min; the test runs ``SOAK_EPISODES`` (default 2000), every one a full reset + step.
+World.rebuild), a known source of leaks. One episode of ``UnevenWalkEnv(n_steps=1, extra_steps=0)``
+(reset + one walking step) takes about 1 s on this machine (less when it is idle), so the issue's
+2000 take up to ~35 min; the test runs ``SOAK_EPISODES`` (default 2000), every one a full reset + step.
 ``STEADYSTEP_SOAK_EPISODES=N`` runs fewer for a quick look.
 """
 
@@ -31,7 +31,7 @@ def _rss() -> int:
 def test_many_episodes_do_not_grow_resident_memory():
     from sim.env import UnevenWalkEnv
 
-    env = UnevenWalkEnv(n_steps=1, terrain="uneven")
+    env = UnevenWalkEnv(n_steps=1, extra_steps=0, terrain="uneven")  # no budget: one step is the episode
     samples: list[tuple[int, float]] = []
     t0 = time.perf_counter()
     try:

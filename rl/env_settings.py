@@ -37,7 +37,7 @@ class EnvSettings:
     """Steps a training episode may take beyond ``n_steps`` to reach the goal line; None: the env's
     default (5), the budget evaluations walk with (:func:`evaluation_kwargs`). Measured on the 100
     evaluation seeds (docs/regime.md, seed 0, 2 workers): trained with the budget the DQN fell in 14%,
-    trained with 0 in 28%."""
+    trained with 0 in 28%; one seed each, and at seed 1 the budget run fell in 48%."""
     gait_preset: str = "default"
     """"default" or "paper" (the paper's 0.4 s double support)."""
     observation: str = "phase"
@@ -46,7 +46,6 @@ class EnvSettings:
     reward: str = "shaped"
     """"shaped" (the paper's -10 fall / +50 otherwise plus progress and tilt terms: measured better in
     docs/reproduction.md) or "paper"."""
-
     progress_weight: float | None = None
     """Shaped reward per metre of forward progress; None: the env's default (100 per m)."""
     tilt_weight: float | None = None

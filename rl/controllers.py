@@ -77,22 +77,24 @@ def _episodes(task) -> list[dict]:
         env.close()
 
 
-_shared_pools: dict[int, mp.pool.Pool] = {}
+_shared: tuple[int, mp.pool.Pool] | None = None
+"""(workers, pool) while a :func:`shared_pool` block runs."""
 
 
 @contextmanager
 def shared_pool(workers: int) -> Iterator[None]:
     """Inside the block, every evaluation with ``workers`` processes reuses one pool: a spawned worker
     spends about 2.5 s importing torch, PyBullet and placo, which a run of many evaluations pays once."""
-    if workers <= 1 or workers in _shared_pools:
+    global _shared
+    if workers <= 1 or _shared is not None:
         yield
         return
     pool = mp.get_context("spawn").Pool(workers)
-    _shared_pools[workers] = pool
+    _shared = (workers, pool)
     try:
         yield
     finally:
-        del _shared_pools[workers]
+        _shared = None
         pool.terminate()
         pool.join()
 
@@ -102,8 +104,8 @@ def _map(tasks: list, workers: int) -> list[list[dict]]:
     handed out one at a time, so a worker that drew short episodes takes more."""
     if workers <= 1 or len(tasks) == 1:
         return [_episodes(t) for t in tasks]
-    if workers in _shared_pools:
-        return _shared_pools[workers].map(_episodes, tasks, chunksize=1)
+    if _shared is not None and _shared[0] == workers:
+        return _shared[1].map(_episodes, tasks, chunksize=1)
     with mp.get_context("spawn").Pool(min(workers, len(tasks))) as pool:
         return pool.map(_episodes, tasks, chunksize=1)
 

@@ -153,7 +153,8 @@ class WalkSession:
         return self.course_length - self.config.gait.step_length / 2 - self.config.goal_margin
 
     def reached_goal(self) -> bool:
-        return self.distance() >= self.goal_distance
+        """The trunk is past the goal line and the robot has not fallen."""
+        return not self.fell and self.distance() >= self.goal_distance
 
     def reset(self, seed: int | None = None, record: bool = False) -> np.ndarray:
         """New terrain from ``seed``, robot standing at the start; returns the (roll, pitch) observation."""
@@ -230,7 +231,7 @@ class WalkSession:
         self._run(self.generator.advance_step(k))
         self.in_single_support = False
         self.step_index += 1
-        reached = not self.fell and self.reached_goal()
+        reached = self.reached_goal()
         finished = not self.fell and (reached or self.step_index >= self.n_decisions)
         return StepResult(self.observation(), self.fell, self.fall_reason, finished, reached, self.summary())
 
@@ -301,7 +302,7 @@ class WalkSession:
             "fell": self.fell,
             "fall_reason": self.fall_reason,
             "steps_completed": self.step_index,
-            "reached_goal": bool(not self.fell and self.reached_goal()),
+            "reached_goal": self.reached_goal(),
             "distance_m": self.distance(),
             "max_abs_roll_deg": math.degrees(self.max_abs_roll),
             "max_abs_pitch_deg": math.degrees(self.max_abs_pitch),

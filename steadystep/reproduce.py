@@ -180,14 +180,13 @@ def _evaluate(options: ReproduceOptions, summary: dict, metrics: list[dict], pol
     stats["open_loop_3mm"] = evaluate_spec(ControllerSpec("open-loop"), uneven3, seeds, options.workers)
     if options.sb3:
         stats["sb3_dqn"] = _sb3_baseline(options, env_kwargs, seeds, say)
+    default_budget = EpisodeConfig().extra_steps  # what the env takes when extra_steps is not given
     summary["evaluation"] = {
         "seeds": [seeds[0], seeds[-1]],
         "terrain": env_kwargs,
         "course_steps": options.env.n_steps or GaitParams().n_steps,
-        "extra_steps": env_kwargs.get("extra_steps", EpisodeConfig().extra_steps),
-        "training_extra_steps": EpisodeConfig().extra_steps
-        if options.env.extra_steps is None
-        else options.env.extra_steps,
+        "extra_steps": env_kwargs.get("extra_steps", default_budget),
+        "training_extra_steps": options.env.kwargs().get("extra_steps", default_budget),
         "results": stats,
     }
 

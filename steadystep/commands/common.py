@@ -100,8 +100,13 @@ def add_terrain_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def env_kwargs_from_args(args: argparse.Namespace) -> dict:
-    """Keyword arguments of sim.env.UnevenWalkEnv from the terrain arguments (SI units)."""
-    kwargs: dict = {"terrain": args.terrain, "friction": args.friction}
+    """Keyword arguments of sim.env.UnevenWalkEnv from the terrain arguments (SI units); arguments left
+    at None are left out, so the caller's defaults (e.g. a policy's terrain) stand."""
+    kwargs: dict = {}
+    if args.terrain is not None:
+        kwargs["terrain"] = args.terrain
+    if args.friction is not None:
+        kwargs["friction"] = args.friction
     if args.obstacle_height_mm is not None:
         kwargs["obstacle_height"] = args.obstacle_height_mm / 1000.0
     if args.density is not None:

@@ -10,6 +10,7 @@ from sim.env import UnevenWalkEnv
 from steadystep.commands.common import (
     action_index,
     check_policy_fits,
+    env_kwargs_from_args,
     non_negative,
     non_negative_int,
     number,
@@ -18,6 +19,7 @@ from steadystep.commands.common import (
     print_json,
 )
 
+BASELINES = ("open-loop", "feedback")
 EVAL_SEED = 10_000  # training seeds of run seed s are s * 1000003 + episode: far from these
 
 
@@ -27,9 +29,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
     )
     who = p.add_mutually_exclusive_group(required=True)
     who.add_argument("--policy", help="a policy.pt from `steadystep train`")
-    who.add_argument(
-        "--controller", choices=("open-loop", "feedback"), help="evaluate a baseline instead of a policy"
-    )
+    who.add_argument("--controller", choices=BASELINES, help="evaluate a baseline instead of a policy")
     who.add_argument(
         "--constant-action", type=action_index, help="evaluate one of the 64 actions held for the whole walk"
     )
@@ -52,7 +52,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
         default=None,
         help="steps a walk may add past the course (default 5, whatever the policy was trained with)",
     )
-    p.add_argument("--baseline", choices=("open-loop", "feedback"), default=None, help="also run a baseline")
+    p.add_argument("--baseline", choices=BASELINES, default=None, help="also run a baseline")
     p.add_argument("--workers", type=positive_int, default=2, help="processes running episodes (default 2)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(run=run)
@@ -61,7 +61,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
 
 def run(args: argparse.Namespace) -> int:
     from rl.controllers import ControllerSpec, evaluate_spec
-    from rl.env_settings import evaluation_kwargs
+    from rl.env_settings import EnvSettings, evaluation_kwargs
     from rl.policy import load_policy
 
     if args.policy is not None:
@@ -69,8 +69,6 @@ def run(args: argparse.Namespace) -> int:
         kwargs = evaluation_kwargs(policy_env_kwargs(policy))  # the walk's step budget, not training's
         spec, name = ControllerSpec("policy", path=str(args.policy)), f"policy {args.policy}"
     else:
-        from rl.env_settings import EnvSettings
-
         policy, kwargs = None, evaluation_kwargs(EnvSettings().kwargs())  # the terrain `train` uses
         if args.controller is not None:
             spec, name = ControllerSpec(args.controller), args.controller
@@ -79,16 +77,7 @@ def run(args: argparse.Namespace) -> int:
                 ControllerSpec("constant", args.constant_action),
                 f"constant action {args.constant_action}",
             )
-    for key, value in (
-        ("terrain", args.terrain),
-        ("obstacle_height", None if args.obstacle_height_mm is None else args.obstacle_height_mm / 1000.0),
-        ("obstacle_density", args.density),
-        ("friction", args.friction),
-        ("n_steps", args.steps),
-        ("extra_steps", args.extra_steps),
-    ):
-        if value is not None:
-            kwargs[key] = value
+    kwargs.update(env_kwargs_from_args(args))
     env = UnevenWalkEnv(**kwargs)  # bad terrain values and a policy that does not fit fail here, at once
     try:
         if policy is not None:

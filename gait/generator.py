@@ -116,6 +116,20 @@ class JointTrajectory:
         return JointTrajectory(**kwargs)
 
 
+@dataclass(frozen=True)
+class GeneratorState:
+    """Everything :class:`GaitGenerator` changes while it runs (see :meth:`GaitGenerator.state`)."""
+
+    tick: int
+    q_prev: np.ndarray
+    ik_q: np.ndarray
+    ik_qd: np.ndarray
+    com_offsets: np.ndarray
+    """(steps, 2) CoM offsets (m, world) of every step."""
+    support_offsets: np.ndarray
+    """(steps, 2) support offsets (m, world) of every step."""
+
+
 class GaitGenerator:
     """Steps a gait plan forward in time through the whole-body IK.
 
@@ -145,6 +159,32 @@ class GaitGenerator:
         self.tick = 0
         self.q_prev = self.ik.joints()
         self._standing = self.q_prev.copy()
+
+    def state(self) -> GeneratorState:
+        """A copy of the generator's state: :meth:`restore` makes it produce the same targets again."""
+        q, qd = self.ik.configuration()
+        steps = self.plan.steps
+        return GeneratorState(
+            tick=self.tick,
+            q_prev=self.q_prev.copy(),
+            ik_q=q,
+            ik_qd=qd,
+            com_offsets=np.array([s.com_offset for s in steps]),
+            support_offsets=np.array([s.support_offset for s in steps]),
+        )
+
+    def restore(self, state: GeneratorState) -> None:
+        """Go back to a state from :meth:`state` of this generator."""
+        if len(state.com_offsets) != len(self.plan.steps):
+            raise GaitError(
+                f"a state of {len(state.com_offsets)} steps does not fit a {len(self.plan.steps)}-step plan"
+            )
+        self.tick = state.tick
+        self.q_prev = state.q_prev.copy()
+        self.ik.set_configuration(state.ik_q, state.ik_qd)
+        for step, com, support in zip(self.plan.steps, state.com_offsets, state.support_offsets, strict=True):
+            step.com_offset = com.copy()
+            step.support_offset = support.copy()
 
     @property
     def time(self) -> float:
@@ -224,6 +264,31 @@ class GaitGenerator:
             self.q_prev = q
             self.tick += 1
         return JointTrajectory(self.joint_names, footsteps=self.plan.footsteps(), **out)
+
+    def hold(self, duration: float) -> JointTrajectory:
+        """Targets that hold the last joint angles, at rest, for ``duration`` seconds past :attr:`time`
+        (the task-space fields repeat the plan's last sample). Used once a walk is over; the ticks
+        count on, so the times stay increasing."""
+        n = max(round(duration / self.dt), 0)
+        last = self.plan.sample(max(self.tick - 1, 0) * self.dt)
+        nj = len(self.joint_names)
+        t = (self.tick + np.arange(n)) * self.dt
+        self.tick += n
+        rows = np.ones((n, 1))
+        return JointTrajectory(
+            self.joint_names,
+            t=t,
+            q=rows * self.q_prev,
+            qd=np.zeros((n, nj)),
+            com=rows * last.com,
+            left_foot=rows * last.left_foot,
+            right_foot=rows * last.right_foot,
+            trunk=rows * self.ik.trunk_pose()[:3, 3],
+            support=np.full(n, SUPPORT_CODES["both"], dtype=np.int8),
+            step=np.full(n, last.step_index, dtype=np.int16),
+            ik_error=np.zeros(n),
+            footsteps=self.plan.footsteps(),
+        )
 
     def advance_step(self, step: int) -> JointTrajectory:
         """Targets from now to the start of step ``step + 1`` (the end of the walk for the last step)."""

@@ -75,6 +75,16 @@ class WholeBodyIK:
         """Current leg joint angles (rad, ``joint_names`` order)."""
         return np.array([self.robot.get_joint(n) for n in self.joint_names])
 
+    def configuration(self) -> tuple[np.ndarray, np.ndarray]:
+        """The solver's whole state: placo's configuration ``q`` (floating base included) and ``qd``."""
+        return self.robot.state.q.copy(), self.robot.state.qd.copy()
+
+    def set_configuration(self, q, qd) -> None:
+        """Restore a state from :meth:`configuration` (the next solve warm-starts from it)."""
+        self.robot.state.q = np.array(q, dtype=float)
+        self.robot.state.qd = np.array(qd, dtype=float)
+        self.robot.update_kinematics()
+
     def frame_position(self, frame: str) -> np.ndarray:
         """World position (m) of ``frame`` in the solver's current configuration."""
         return self.robot.get_T_world_frame(frame)[:3, 3].copy()

@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from gait.generator import GaitGenerator, JointTrajectory
+from gait.generator import GaitGenerator, GeneratorState, JointTrajectory
 from gait.params import GaitParams
 from kinematics.attitude import roll_pitch_from_quaternion_xyzw as roll_pitch
 from kinematics.errors import InvalidParameter
@@ -47,6 +47,10 @@ class EpisodeConfig:
     0: exactly the planned walk (the last step then brings the feet together)."""
     goal_margin: float = 0.01
     """The goal line lies half a step length plus this (m) short of the course's end."""
+    goal_hold: float = 0.5
+    """Seconds the robot must stand, holding its last joint targets, after the step that crosses the
+    goal line; a fall then is a fall. Without it a walk toppling over the line would count as
+    reaching the end (the lookahead reference of :mod:`sim.lookahead` found such walks)."""
 
     def validated(self) -> EpisodeConfig:
         if (
@@ -57,6 +61,9 @@ class EpisodeConfig:
             raise InvalidParameter("extra_steps", self.extra_steps, "must be an integer >= 0")
         if not isinstance(self.goal_margin, (int, float)) or not math.isfinite(self.goal_margin):
             raise InvalidParameter("goal_margin", self.goal_margin, "must be a finite number (m)")
+        hold = self.goal_hold
+        if isinstance(hold, bool) or not isinstance(hold, (int, float)) or not 0 <= hold <= 10:
+            raise InvalidParameter("goal_hold", hold, "must be a number of seconds in [0, 10]")
         self.gait.validated()
         self.terrain.validated()
         return self
@@ -75,6 +82,37 @@ class StepResult:
     reached_goal: bool
     """The trunk is past the goal line (see :attr:`WalkSession.goal_distance`)."""
     info: dict
+
+
+_RUN_STATE = (
+    "step_index",
+    "in_single_support",
+    "fell",
+    "fall_reason",
+    "crossed_goal",
+    "max_abs_roll",
+    "max_abs_pitch",
+    "sum_sq_roll",
+    "sum_sq_pitch",
+    "n_samples",
+    "_last_tilt",
+    "last_base",
+    "last_trajectory",
+)
+"""The :class:`WalkSession` attributes that change as a walk runs (a snapshot copies them)."""
+
+
+@dataclass(frozen=True)
+class SessionSnapshot:
+    """A point of a walk to come back to (:meth:`WalkSession.snapshot`); valid within its episode."""
+
+    episode: int
+    physics_state: int
+    generator: GeneratorState
+    values: dict
+    tilt_log_length: int
+    recorder_length: int
+    recorded_actions: tuple
 
 
 class Recorder:
@@ -129,6 +167,8 @@ class WalkSession:
         self._standing = self._standing_state()
         self.recorder: Recorder | None = None
         self.seed: int | None = None
+        self.episode = 0
+        """Counts resets: a snapshot belongs to one episode."""
 
     # --- episode ---------------------------------------------------------------------------------------
     def _standing_state(self):
@@ -153,12 +193,14 @@ class WalkSession:
         return self.course_length - self.config.gait.step_length / 2 - self.config.goal_margin
 
     def reached_goal(self) -> bool:
-        """The trunk is past the goal line and the robot has not fallen."""
-        return not self.fell and self.distance() >= self.goal_distance
+        """A step has ended with the trunk past the goal line, and the robot has not fallen (during the
+        :attr:`EpisodeConfig.goal_hold` either)."""
+        return not self.fell and self.crossed_goal
 
     def reset(self, seed: int | None = None, record: bool = False) -> np.ndarray:
         """New terrain from ``seed``, robot standing at the start; returns the (roll, pitch) observation."""
         self.seed = seed
+        self.episode += 1
         rng = np.random.default_rng(seed)
         boxes = generate_obstacles(self.config.terrain, self.course_length + 0.05, rng)
         self.world.rebuild()
@@ -174,6 +216,7 @@ class WalkSession:
         self.in_single_support = False
         self.fell = False
         self.fall_reason: str | None = None
+        self.crossed_goal = False
         self.max_abs_roll = 0.0
         self.max_abs_pitch = 0.0
         self.sum_sq_roll = 0.0
@@ -188,6 +231,44 @@ class WalkSession:
         # run the initial standing phase so the first decision sees the robot settled
         self._run(self.generator.advance(self.generator.plan.steps[0].t_start - 1e-9))
         return self.observation()
+
+    # --- snapshots -----------------------------------------------------------------------------------
+    def snapshot(self) -> SessionSnapshot:
+        """The walk's state now -- physics, gait generator, counters and logs -- to :meth:`restore` later
+        in this episode, e.g. to try several CoM offsets for the next step. :meth:`discard` frees it."""
+        values = {}
+        for name in _RUN_STATE:
+            value = getattr(self, name)
+            values[name] = value.copy() if isinstance(value, np.ndarray) else value
+        rec = self.recorder
+        return SessionSnapshot(
+            episode=self.episode,
+            physics_state=self.world.save_state(),
+            generator=self.generator.state(),
+            values=values,
+            tilt_log_length=len(self.tilt_log),
+            recorder_length=len(rec.rows["t"]) if rec is not None else 0,
+            recorded_actions=tuple(a.copy() for a in rec.actions) if rec is not None else (),
+        )
+
+    def restore(self, snap: SessionSnapshot) -> None:
+        """Go back to ``snap``: the walk continues exactly as it would have from that point."""
+        if snap.episode != self.episode:
+            raise RuntimeError("this snapshot belongs to an earlier episode: reset() rebuilt the world")
+        self.world.restore_state(snap.physics_state)
+        self.generator.restore(snap.generator)
+        for name, value in snap.values.items():
+            setattr(self, name, value.copy() if isinstance(value, np.ndarray) else value)
+        del self.tilt_log[snap.tilt_log_length :]
+        if self.recorder is not None:
+            for rows in self.recorder.rows.values():
+                del rows[snap.recorder_length :]
+            self.recorder.actions = [a.copy() for a in snap.recorded_actions]
+
+    def discard(self, snap: SessionSnapshot) -> None:
+        """Free the physics state ``snap`` holds (a snapshot of an earlier episode is already gone)."""
+        if snap.episode == self.episode:
+            self.world.remove_state(snap.physics_state)
 
     @property
     def n_decisions(self) -> int:
@@ -207,7 +288,7 @@ class WalkSession:
 
     def begin_step(self, com_offset=(0.0, 0.0)) -> StepResult:
         """Set the next step's CoM offset (dx, dy) m (world) and run its double support."""
-        if self.fell or self.step_index >= self.n_decisions or self.in_single_support:
+        if self.fell or self.crossed_goal or self.step_index >= self.n_decisions or self.in_single_support:
             raise RuntimeError("no step to begin: the episode is over or a step is under way")
         k = self.step_index
         offset = np.asarray(com_offset, dtype=float)
@@ -231,8 +312,12 @@ class WalkSession:
         self._run(self.generator.advance_step(k))
         self.in_single_support = False
         self.step_index += 1
+        if not self.fell and self.distance() >= self.goal_distance:
+            self.crossed_goal = True  # the walk ends here, whether or not it then stands
+            if self.config.goal_hold > 0:
+                self._run(self.generator.hold(self.config.goal_hold))  # a topple over the line is a fall
         reached = self.reached_goal()
-        finished = not self.fell and (reached or self.step_index >= self.n_decisions)
+        finished = not self.fell and (self.crossed_goal or self.step_index >= self.n_decisions)
         return StepResult(self.observation(), self.fell, self.fall_reason, finished, reached, self.summary())
 
     def _run(self, traj: JointTrajectory) -> None:

@@ -72,7 +72,10 @@ class World:
         pb.resetSimulation(physicsClientId=c)
         pb.setGravity(0, 0, -9.81, physicsClientId=c)
         pb.setPhysicsEngineParameter(
-            fixedTimeStep=self.dt, numSolverIterations=self.config.solver_iterations, physicsClientId=c
+            fixedTimeStep=self.dt,
+            numSolverIterations=self.config.solver_iterations,
+            deterministicOverlappingPairs=1,
+            physicsClientId=c,
         )
         plane = pb.createCollisionShape(pb.GEOM_PLANE, physicsClientId=c)
         self.ground = pb.createMultiBody(0, plane, physicsClientId=c)
@@ -179,6 +182,18 @@ class World:
     def step(self, n: int = 1) -> None:
         for _ in range(n):
             pb.stepSimulation(physicsClientId=self.client)
+
+    # --- snapshots ------------------------------------------------------------------------------------
+    def save_state(self) -> int:
+        """Keep the bodies' positions, velocities and contacts in memory; returns the state's id."""
+        return pb.saveState(physicsClientId=self.client)
+
+    def restore_state(self, state_id: int) -> None:
+        """Go back to a state from :meth:`save_state` (of the current world: :meth:`rebuild` drops them)."""
+        pb.restoreState(stateId=state_id, physicsClientId=self.client)
+
+    def remove_state(self, state_id: int) -> None:
+        pb.removeState(state_id, physicsClientId=self.client)
 
     # --- sensors -------------------------------------------------------------------------------------
     def base_state(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:

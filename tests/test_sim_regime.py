@@ -48,6 +48,23 @@ def test_flat_walk_ends_at_the_goal_line_without_using_the_extra_steps():
     assert session.summary()["reached_goal"]
 
 
+def test_a_walk_that_reaches_the_line_stands_there_for_the_hold():
+    def walk(hold):
+        config = EpisodeConfig(gait=GaitParams(n_steps=3), terrain=TerrainConfig(kind="flat"), goal_hold=hold)
+        session = WalkSession(config)
+        try:
+            result = _walk(session, 0)
+            return result, session.summary(), np.array(session.tilt_log)
+        finally:
+            session.close()
+
+    (r0, s0, log0), (r1, s1, log1) = walk(0.0), walk(0.5)
+    assert r0.reached_goal and r1.reached_goal and not r1.fell
+    assert s1["sim_time_s"] == pytest.approx(s0["sim_time_s"] + 0.5, abs=0.011)
+    assert np.all(np.diff(log1[:, 0]) > 0)  # the hold's times follow the walk's
+    assert np.array_equal(log1[: len(log0)], log0)  # the walk itself is the same
+
+
 def test_walk_short_of_the_goal_takes_extra_steps_until_it_crosses():
     # a goal line 40 mm past the course's end: the 3 planned steps cannot reach it, the budget can
     config = EpisodeConfig(gait=GaitParams(n_steps=3), terrain=TerrainConfig(kind="flat"), goal_margin=-0.055)
@@ -76,7 +93,15 @@ def test_without_extra_steps_a_walk_short_of_the_goal_fails():
 
 @pytest.mark.parametrize(
     "field, bad",
-    [("extra_steps", -1), ("extra_steps", 1.5), ("extra_steps", True), ("goal_margin", math.nan)],
+    [
+        ("extra_steps", -1),
+        ("extra_steps", 1.5),
+        ("extra_steps", True),
+        ("goal_margin", math.nan),
+        ("goal_hold", -0.1),
+        ("goal_hold", math.nan),
+        ("goal_hold", "1"),
+    ],
 )
 def test_episode_config_names_a_bad_budget_or_goal(field, bad):
     with pytest.raises(InvalidParameter, match=field):

@@ -25,8 +25,9 @@ action that fell more often on unseen seeds than action 0)."""
 
 @dataclass(frozen=True)
 class ControllerSpec:
-    """``kind`` is "open-loop", "feedback", "constant" (``action``), "policy" (``path`` of a policy.pt)
-    or "sb3" (``path`` of a Stable-Baselines3 model trained on the paper observation)."""
+    """``kind`` is "open-loop", "feedback", "constant" (``action``), "lookahead" (the privileged
+    reference of :mod:`sim.lookahead`), "policy" (``path`` of a policy.pt) or "sb3" (``path`` of a
+    Stable-Baselines3 model trained on the paper observation)."""
 
     kind: str
     action: int = 0
@@ -52,6 +53,10 @@ class ControllerSpec:
 
             controller = FeedbackController()
             return controller.act, getattr(controller, "observation", "extended")
+        if self.kind == "lookahead":
+            from sim.lookahead import LookaheadController
+
+            return LookaheadController(), "paper"  # bound to the env by _episodes
         if self.kind == "policy":
             from rl.policy import load_policy
 
@@ -71,6 +76,8 @@ def _episodes(task) -> list[dict]:
     spec, env_kwargs, seeds = task
     controller, observation = spec.build()
     env = UnevenWalkEnv(**{**env_kwargs, "observation": observation})
+    if hasattr(controller, "bind"):  # a controller that plays the env's own simulation
+        controller.bind(env)
     try:
         return run_seeds(env, controller, seeds)
     finally:

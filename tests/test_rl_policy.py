@@ -168,7 +168,9 @@ def test_eval_cli_reports_the_policy_and_a_baseline_on_the_same_seeds(tmp_path, 
     assert set(out["roll_deg"]) == {"mean", "p95", "max"}
 
 
-@pytest.mark.parametrize("who", [["--controller", "open-loop"], ["--constant-action", "9"]])
+@pytest.mark.parametrize(
+    "who", [["--controller", "open-loop"], ["--controller", "lookahead"], ["--constant-action", "9"]]
+)
 def test_eval_cli_evaluates_a_baseline_without_a_policy(who, capsys):
     from steadystep.cli import main
 

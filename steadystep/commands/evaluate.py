@@ -19,7 +19,9 @@ from steadystep.commands.common import (
     print_json,
 )
 
-BASELINES = ("open-loop", "feedback")
+BASELINES = ("open-loop", "feedback", "lookahead")
+"""Controllers without a policy file; "lookahead" is the privileged reference of sim.lookahead, which
+simulates each candidate shift before it acts (about 15 times the cost of a walk)."""
 EVAL_SEED = 10_000  # training seeds of run seed s are s * 1000003 + episode: far from these
 
 

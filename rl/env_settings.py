@@ -50,6 +50,8 @@ class EnvSettings:
     """Shaped reward per metre of forward progress; None: the env's default (100 per m)."""
     tilt_weight: float | None = None
     """Shaped reward penalty per radian of a step's peak |roll| + |pitch|; None: the env's (10 per rad)."""
+    base_controller: str = "none"
+    """"none", or "feedback": the policy's action adds to the feedback law's shift (a residual)."""
 
     def kwargs(self) -> dict[str, Any]:
         """Keyword arguments for UnevenWalkEnv (None fields left to the env's defaults)."""
@@ -77,6 +79,7 @@ _TYPES = {
     "reward": (str,),
     "progress_weight": (float, int, type(None)),
     "tilt_weight": (float, int, type(None)),
+    "base_controller": (str,),
 }
 
 

@@ -16,7 +16,10 @@ a policy can shift the CoM towards the inside of the sole it is about to stand o
 -1 right), 5 walk progress (steps done / steps), 6-7 contact centre (x, y) of the next support sole
 relative to its centre (m), 8 the share of the weight that sole carries (0-1).
 
-Action: ``Discrete(64)``, a CoM shift (dx, dy) for the step, see :mod:`sim.actions`.
+Action: ``Discrete(64)``, a CoM shift (dx, dy) for the step, see :mod:`sim.actions`. With
+``base_controller="feedback"`` the action is a residual: the step's shift is the feedback law's
+(:class:`sim.controllers.FeedbackController`, from the roll at the decision) plus the action's, clipped
+to +-15 mm per axis; ``info["action_shift_m"]`` is the shift applied.
 
 Reward (paper, Eq. 4): -10 when the robot falls (|roll| or |pitch| >= 60 deg, or the trunk drops),
 +50 otherwise. ``reward="shaped"`` adds a forward-progress term (``progress_weight`` per metre) and a
@@ -47,6 +50,7 @@ from sim.world import PhysicsConfig
 
 OBSERVATIONS = ("paper", "phase", "extended")
 REWARDS = ("paper", "shaped")
+BASE_CONTROLLERS = ("none", "feedback")
 
 
 class UnevenWalkEnv(gym.Env):
@@ -56,7 +60,8 @@ class UnevenWalkEnv(gym.Env):
     ``obstacle_density`` (boxes per m of path), ``friction``, ``n_steps`` (steps of the course),
     ``extra_steps`` (the step budget beyond them; None: :class:`sim.session.EpisodeConfig`'s), ``gait_preset``
     ("default" | "paper"), ``observation`` ("paper" | "phase" | "extended"), ``reward`` ("paper" | "shaped"),
-    ``progress_weight``, ``tilt_weight``, ``decisions_per_step`` (1: one CoM target per step, as in the
+    ``progress_weight``, ``tilt_weight``, ``base_controller`` ("none" | "feedback": the action adds to the
+    feedback law's shift), ``decisions_per_step`` (1: one CoM target per step, as in the
     paper, decided at the start of double support; 2: a second shift at lift-off, when the weight is on
     the new sole, the step's total shift clipped to +-15 mm per axis), ``max_decisions`` (time limit in
     decisions, default (n_steps + extra_steps) x decisions_per_step), ``gui`` (PyBullet GUI).
@@ -77,6 +82,7 @@ class UnevenWalkEnv(gym.Env):
         reward: str = "paper",
         progress_weight: float = 100.0,
         tilt_weight: float = 10.0,
+        base_controller: str = "none",
         decisions_per_step: int = 1,
         max_decisions: int | None = None,
         gui: bool = False,
@@ -85,6 +91,10 @@ class UnevenWalkEnv(gym.Env):
             raise InvalidParameter("observation", observation, f"choose from {', '.join(OBSERVATIONS)}")
         if reward not in REWARDS:
             raise InvalidParameter("reward", reward, f"choose from {', '.join(REWARDS)}")
+        if base_controller not in BASE_CONTROLLERS:
+            raise InvalidParameter(
+                "base_controller", base_controller, f"choose from {', '.join(BASE_CONTROLLERS)}"
+            )
         if decisions_per_step not in (1, 2):
             raise InvalidParameter("decisions_per_step", decisions_per_step, "must be 1 or 2")
         self.decisions_per_step = decisions_per_step
@@ -94,6 +104,11 @@ class UnevenWalkEnv(gym.Env):
         gait = preset(gait_preset)
         if n_steps is not None:
             gait = gait.replace(n_steps=n_steps)
+        self.base_controller = None
+        if base_controller == "feedback":
+            from sim.controllers import FeedbackController
+
+            self.base_controller = FeedbackController(decision_period=gait.step_duration)
         defaults = TerrainConfig()
         terrain_cfg = TerrainConfig(
             kind=terrain,
@@ -133,11 +148,17 @@ class UnevenWalkEnv(gym.Env):
         self.session.reset(terrain_seed, record=bool((options or {}).get("record", self.record)))
         self._decisions = 0
         self._prev_distance = self.session.distance()
+        if self.base_controller is not None:
+            self.base_controller.reset()
         return self._observe(), self._info_base()
 
     def step(self, action):
         dx, dy = action_to_shift(action)
         s = self.session
+        if self.base_controller is not None and not s.in_single_support:
+            # the residual: the feedback law's shift from the attitude now, plus the action's
+            bx, by = self.base_controller.shift(s.observation())
+            dx, dy = (float(np.clip(v, -MAX_SHIFT, MAX_SHIFT)) for v in (bx + dx, by + dy))
         roll0, pitch0 = s.max_abs_roll, s.max_abs_pitch
         s.max_abs_roll = s.max_abs_pitch = 0.0  # per-step peaks for the tilt penalty
         if self.decisions_per_step == 1:

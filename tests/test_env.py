@@ -139,11 +139,29 @@ def test_terrain_reproducible_and_clear_of_the_start():
     "kwargs, field",
     [({"terrain": "lava"}, "terrain"), ({"obstacle_height": -0.001}, "obstacle_height"),
      ({"obstacle_density": -1}, "obstacle_density"), ({"observation": "vision"}, "observation"),
-     ({"progress_weight": float("inf")}, "progress_weight"), ({"tilt_weight": "high"}, "tilt_weight")],
+     ({"progress_weight": float("inf")}, "progress_weight"), ({"tilt_weight": "high"}, "tilt_weight"),
+     ({"base_controller": "pid"}, "base_controller")],
 )  # fmt: skip
 def test_bad_env_arguments(kwargs, field):
     with pytest.raises(InvalidParameter, match=field):
         UnevenWalkEnv(**kwargs)
+
+
+def test_residual_actions_add_to_the_feedback_law():
+    from sim.controllers import FeedbackController
+
+    env = UnevenWalkEnv(n_steps=3, base_controller="feedback")
+    law = FeedbackController()
+    try:
+        env.reset(seed=4)
+        for action in (0, 3, 61):  # none, dy +15 mm, dx -15 mm with dy +5 mm
+            expected = np.clip(
+                np.add(law.shift(env.session.observation()), action_to_shift(action)), -0.015, 0.015
+            )
+            *_, info = env.step(action)
+            assert np.allclose(info["action_shift_m"], expected)
+    finally:
+        env.close()
 
 
 def test_walk_cli_flat_json_and_bad_input(tmp_path):

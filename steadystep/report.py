@@ -149,7 +149,8 @@ def write_report(out: Path, summary: dict) -> Path:
         f"{best['shift_m'][1] * 1000:+.0f} mm), searched over the 64 on training seeds. "
         f"The course is {summary['evaluation']['course_steps']} steps; these walks may take "
         f"{summary['evaluation']['extra_steps']} more to reach its end (training episodes: "
-        f"{summary['evaluation']['training_extra_steps']} more), and success means reaching it.",
+        f"{summary['evaluation']['training_extra_steps']} more), and success means reaching it and "
+        f"then standing {summary['evaluation'].get('goal_hold_s', 0.0):g} s without falling.",
         "",
         "| controller | falls (95% CI) | success | abs roll mean / p95 / max [deg] "
         "| abs pitch mean / p95 / max [deg] "

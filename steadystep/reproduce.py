@@ -187,6 +187,7 @@ def _evaluate(options: ReproduceOptions, summary: dict, metrics: list[dict], pol
         "course_steps": options.env.n_steps or GaitParams().n_steps,
         "extra_steps": env_kwargs.get("extra_steps", default_budget),
         "training_extra_steps": options.env.kwargs().get("extra_steps", default_budget),
+        "goal_hold_s": EpisodeConfig().goal_hold,
         "results": stats,
     }
 

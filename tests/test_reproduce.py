@@ -27,6 +27,7 @@ def test_reproduce_quick_writes_the_report(tmp_path):
     assert set(summary["scenarios"]) >= {"flat_open_loop", "uneven_open_loop", "uneven_dqn"}
     assert summary["scenarios"]["flat_open_loop"]["fell"] is False
     report = (out / "report.md").read_text()
+    assert f"standing {summary['evaluation']['goal_hold_s']:g} s without falling" in report
     for name in summary["figures"].values():
         image = mpimg.imread(out / name)
         assert image.shape[0] > 200 and np.std(image) > 0.01  # drawn, not blank

@@ -42,7 +42,8 @@ class EnvSettings:
     """"default" or "paper" (the paper's 0.4 s double support)."""
     observation: str = "phase"
     """"phase" (the paper's roll and pitch plus the next support side: the paper's two angles alone
-    cannot tell which sole the CoM is about to move onto, docs/reproduction.md), "paper" or "extended"."""
+    cannot tell which sole the CoM is about to move onto, docs/reproduction.md), "paper", "extended" or
+    "terrain" (phase plus the ground heights under the support sole and the next landing)."""
     reward: str = "shaped"
     """"shaped" (the paper's -10 fall / +50 otherwise plus progress and tilt terms: measured better in
     docs/reproduction.md) or "paper"."""

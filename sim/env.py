@@ -12,6 +12,10 @@ index      observation ("paper", the default)                     unit        ra
 
 ``observation="phase"`` appends the next support side (+1 left, -1 right): the smallest state from which
 a policy can shift the CoM towards the inside of the sole it is about to stand on.
+``observation="terrain"`` appends to the phase state what a robot with a depth camera would see: the
+tallest ground height (mm) under each cell of a 3 x 3 grid over the sole the CoM is about to move onto
+(where it is now; entries 3-11), then over the next swing's planned landing (12-20); heel to toe, right
+to left within a row (:func:`sim.terrain.sole_height_map`).
 ``observation="extended"`` appends instead: 2-3 roll and pitch rates (rad/s), 4 next support side (+1 left,
 -1 right), 5 walk progress (steps done / steps), 6-7 contact centre (x, y) of the next support sole
 relative to its centre (m), 8 the share of the weight that sole carries (0-1).
@@ -45,10 +49,12 @@ from gait.params import preset
 from kinematics.errors import InvalidParameter
 from sim.actions import MAX_SHIFT, N_ACTIONS, action_to_shift
 from sim.session import EpisodeConfig, WalkSession
-from sim.terrain import TerrainConfig
+from sim.terrain import TerrainConfig, sole_height_map
 from sim.world import PhysicsConfig
 
-OBSERVATIONS = ("paper", "phase", "extended")
+OBSERVATIONS = ("paper", "phase", "extended", "terrain")
+TERRAIN_GRID = 3
+"""Samples per sole side of the "terrain" observation (a 3 x 3 grid per sole)."""
 REWARDS = ("paper", "shaped")
 BASE_CONTROLLERS = ("none", "feedback")
 
@@ -130,9 +136,13 @@ class UnevenWalkEnv(gym.Env):
             low = np.full(2, -half_pi, dtype=np.float32)
         elif observation == "phase":
             low = np.array([-half_pi, -half_pi, -1], dtype=np.float32)
+        elif observation == "terrain":
+            low = np.array([-half_pi, -half_pi, -1] + [0.0] * 2 * TERRAIN_GRID**2, dtype=np.float32)
         else:
             low = np.array([-half_pi, -half_pi, -20, -20, -1, 0, -0.1, -0.1, 0], dtype=np.float32)
         high = -low
+        if observation == "terrain":
+            high[3:] = 1000.0 * terrain_cfg.obstacle_height if terrain_cfg.kind == "uneven" else 0.0
         if observation == "extended":
             high[5], high[8] = 1.0, 1.0
         self.observation_space = spaces.Box(low, high, dtype=np.float32)
@@ -200,6 +210,23 @@ class UnevenWalkEnv(gym.Env):
         info["decision"] = self._decisions
         return info
 
+    def _terrain_observation(self, roll: float, pitch: float, side: int, k: int) -> np.ndarray:
+        s = self.session
+        length, width = s.generator.plan.foot_size
+        name = ("left", "right")[side]
+        sole = s.world.foot_positions()[name]
+        heading = s.world.foot_headings()[side]
+        landing = s.generator.plan.steps[k].swing_to
+        boxes = s.world.obstacles
+        maps = [
+            sole_height_map(boxes, sole[0], sole[1], heading, length, width, TERRAIN_GRID),
+            sole_height_map(boxes, landing.x, landing.y, 0.0, length, width, TERRAIN_GRID),
+        ]
+        heights_mm = 1000.0 * np.concatenate([m.ravel() for m in maps])
+        obs = np.concatenate([[roll, pitch, 1.0 if side == 0 else -1.0], heights_mm]).astype(np.float32)
+        obs = np.nan_to_num(obs, nan=0.0)
+        return np.clip(obs, self.observation_space.low, self.observation_space.high)
+
     def _observe(self) -> np.ndarray:
         s = self.session
         roll, pitch = s.observation()
@@ -209,6 +236,8 @@ class UnevenWalkEnv(gym.Env):
         side = 0 if k % 2 == 0 else 1
         if self.observation_mode == "phase":
             return np.array([roll, pitch, 1.0 if side == 0 else -1.0], dtype=np.float32)
+        if self.observation_mode == "terrain":
+            return self._terrain_observation(roll, pitch, side, k)
         _, _, _, ang = s.world.base_state()
         centres, forces = s.world.foot_contact_centres()
         total = forces.sum()

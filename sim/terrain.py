@@ -103,3 +103,44 @@ def generate_obstacles(config: TerrainConfig, course_length: float, rng: np.rand
     out[:, 3] = out[:, 4] = config.obstacle_size
     out[:, 5] = config.obstacle_height
     return out[np.argsort(out[:, 0])]
+
+
+def heights_at(boxes: np.ndarray, points_xy: np.ndarray) -> np.ndarray:
+    """Ground height (m) at each world point (N, 2): the tallest box whose (yawed) footprint holds it,
+    0 where none does. ``boxes`` is :func:`generate_obstacles`' (M, 6) array."""
+    points = np.asarray(points_xy, dtype=float).reshape(-1, 2)
+    out = np.zeros(len(points))
+    boxes = np.asarray(boxes, dtype=float).reshape(-1, 6)
+    if len(boxes) == 0 or len(points) == 0:
+        return out
+    d = points[:, None, :] - boxes[None, :, :2]  # (N, M, 2) from each box centre
+    c, s = np.cos(boxes[:, 2]), np.sin(boxes[:, 2])
+    u = c * d[..., 0] + s * d[..., 1]  # into each box's own axes
+    v = -s * d[..., 0] + c * d[..., 1]
+    inside = (np.abs(u) <= boxes[:, 3] / 2) & (np.abs(v) <= boxes[:, 4] / 2)
+    return np.where(inside, boxes[:, 5], 0.0).max(axis=1)
+
+
+def sole_height_map(
+    boxes: np.ndarray,
+    x: float,
+    y: float,
+    yaw: float,
+    length: float,
+    width: float,
+    cells: int = 3,
+    samples: tuple[int, int] = (12, 8),
+) -> np.ndarray:
+    """(cells, cells) tallest ground height (m) under each cell of a sole centred at (x, y) m with
+    heading ``yaw`` rad: rows heel to toe, columns right to left. Sampled on a ``samples`` grid over the
+    whole sole (spacing about 8 mm for a 100 x 60 mm sole, finer than a 10 mm box)."""
+    nx, ny = samples
+    fx = ((np.arange(nx) + 0.5) / nx - 0.5) * length
+    fy = ((np.arange(ny) + 0.5) / ny - 0.5) * width
+    gx, gy = np.meshgrid(fx, fy, indexing="ij")
+    c, s = math.cos(yaw), math.sin(yaw)
+    points = np.stack([(x + c * gx - s * gy).ravel(), (y + s * gx + c * gy).ravel()], axis=1)
+    h = heights_at(boxes, points).reshape(nx, ny)
+    rows = np.array_split(np.arange(nx), cells)
+    cols = np.array_split(np.arange(ny), cells)
+    return np.array([[h[np.ix_(r, q)].max() for q in cols] for r in rows])

@@ -44,7 +44,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
     p.add_argument("--workers", type=positive_int, default=None, help="processes collecting episodes")
     p.add_argument(
         "--observation",
-        choices=("paper", "phase", "extended"),
+        choices=("paper", "phase", "extended", "terrain"),
         default=None,
         help="the policy's state (sim.env)",
     )

@@ -87,6 +87,12 @@ class LookaheadController:
         """Each candidate's score at the last decision."""
 
     def bind(self, env_or_session) -> LookaheadController:
+        if getattr(env_or_session, "decisions_per_step", 1) != 1:
+            raise InvalidParameter(
+                "decisions_per_step",
+                env_or_session.decisions_per_step,
+                "the lookahead decides once per step: use 1",
+            )
         self.session = getattr(env_or_session, "session", env_or_session)
         return self
 

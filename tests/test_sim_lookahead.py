@@ -86,9 +86,15 @@ def test_lookahead_walks_a_course_the_open_loop_falls_on():
     assert not looked["fell"] and looked["steps_completed"] == 5
 
 
-def test_lookahead_needs_its_env():
+def test_lookahead_needs_its_env_with_one_decision_per_step():
     with pytest.raises(RuntimeError, match="bind"):
         LookaheadController().act(np.zeros(2))
+    env = UnevenWalkEnv(n_steps=2, decisions_per_step=2)
+    try:
+        with pytest.raises(InvalidParameter, match="decisions_per_step"):
+            LookaheadController().bind(env)
+    finally:
+        env.close()
 
 
 @pytest.mark.parametrize(

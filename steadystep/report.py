@@ -165,6 +165,8 @@ def write_report(out: Path, summary: dict) -> Path:
         lines.append(
             _row("Stable-Baselines3 DQN", ev["sb3_dqn"], str(ev["sb3_dqn"].get("training_wall_s", "-")))
         )
+    if "lookahead" in ev:
+        lines.append(_row("lookahead reference (privileged: simulates each shift)", ev["lookahead"]))
     until = tr.get("episodes_until_fall_rate_under_5pct")
     lines += [
         "",

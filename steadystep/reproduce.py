@@ -64,6 +64,9 @@ class ReproduceOptions:
     """The "tuned" preset (rl/presets.py); ``--dqn-preset paper`` gives the paper's Table 2."""
     sb3: bool = True
     """Also train Stable-Baselines3's DQN when it is installed."""
+    lookahead: bool = False
+    """Also evaluate the privileged lookahead reference (:mod:`sim.lookahead`), the ceiling of a
+    per-step CoM shift; about 15 times the cost of another controller's evaluation."""
 
 
 class Progress:
@@ -180,6 +183,11 @@ def _evaluate(options: ReproduceOptions, summary: dict, metrics: list[dict], pol
     stats["open_loop_3mm"] = evaluate_spec(ControllerSpec("open-loop"), uneven3, seeds, options.workers)
     if options.sb3:
         stats["sb3_dqn"] = _sb3_baseline(options, env_kwargs, seeds, say)
+    if options.lookahead:
+        say(
+            f"evaluating the lookahead reference on {len(seeds)} unseen seeds (slow: it simulates each shift)"
+        )
+        stats["lookahead"] = evaluate_spec(ControllerSpec("lookahead"), env_kwargs, seeds, options.workers)
     default_budget = EpisodeConfig().extra_steps  # what the env takes when extra_steps is not given
     summary["evaluation"] = {
         "seeds": [seeds[0], seeds[-1]],

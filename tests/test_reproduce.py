@@ -11,7 +11,7 @@ import numpy as np
 
 def test_reproduce_quick_writes_the_report(tmp_path):
     out = tmp_path / "report"
-    cmd = ["reproduce", "--quick", "--no-sb3", "--workers", "1", "--out", str(out)]
+    cmd = ["reproduce", "--quick", "--no-sb3", "--lookahead", "--workers", "1", "--out", str(out)]
     run = subprocess.run(
         [sys.executable, "-m", "steadystep", *cmd], capture_output=True, text=True, timeout=600
     )
@@ -21,13 +21,16 @@ def test_reproduce_quick_writes_the_report(tmp_path):
         summary
     )
     results = summary["evaluation"]["results"]
-    assert {"open_loop", "feedback", "best_constant", "dqn", "dqn_3mm", "open_loop_3mm"} <= set(results)
+    assert {"open_loop", "feedback", "best_constant", "dqn", "dqn_3mm", "open_loop_3mm", "lookahead"} <= set(
+        results
+    )
     for r in results.values():
         assert {"episodes", "fall_rate", "fall_rate_ci95", "success_rate", "roll_deg", "pitch_deg"} <= set(r)
     assert set(summary["scenarios"]) >= {"flat_open_loop", "uneven_open_loop", "uneven_dqn"}
     assert summary["scenarios"]["flat_open_loop"]["fell"] is False
     report = (out / "report.md").read_text()
     assert f"standing {summary['evaluation']['goal_hold_s']:g} s without falling" in report
+    assert "| lookahead reference" in report
     for name in summary["figures"].values():
         image = mpimg.imread(out / name)
         assert image.shape[0] > 200 and np.std(image) > 0.01  # drawn, not blank

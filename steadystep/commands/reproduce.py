@@ -20,6 +20,9 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
     p.add_argument("--seed", type=non_negative_int, default=0, help="run seed")
     p.add_argument("--workers", type=positive_int, default=2, help="processes (default 2)")
     p.add_argument("--no-sb3", action="store_true", help="skip Stable-Baselines3's DQN")
+    p.add_argument(
+        "--lookahead", action="store_true", help="also evaluate the privileged lookahead reference (slow)"
+    )
     p.add_argument("--dqn-preset", choices=("tuned", "paper"), default="tuned", help="hyper-parameters")
     p.add_argument("--quick", action="store_true", help="a tiny budget to check the pipeline (not the paper)")
     p.set_defaults(run=run)
@@ -32,6 +35,7 @@ def run(args: argparse.Namespace) -> int:
     options = ReproduceOptions(
         out=args.out, policy=args.policy, episodes_train=args.episodes_train,
         episodes_eval=args.episodes_eval, seed=args.seed, workers=args.workers, sb3=not args.no_sb3,
+        lookahead=args.lookahead,
     )  # fmt: skip
     from rl.presets import dqn_preset
 

@@ -64,8 +64,9 @@ class UnevenWalkEnv(gym.Env):
 
     Keyword arguments (SI units): ``terrain`` ("flat" | "uneven"), ``obstacle_height`` (m),
     ``obstacle_density`` (boxes per m of path), ``friction``, ``n_steps`` (steps of the course),
-    ``extra_steps`` (the step budget beyond them; None: :class:`sim.session.EpisodeConfig`'s), ``gait_preset``
-    ("default" | "paper"), ``observation`` ("paper" | "phase" | "extended"), ``reward`` ("paper" | "shaped"),
+    ``extra_steps`` (the step budget beyond them; None: :class:`sim.session.EpisodeConfig`'s),
+    ``gait_preset`` ("default" | "paper"), ``observation`` ("paper" | "phase" | "extended" | "terrain"),
+    ``reward`` ("paper" | "shaped"),
     ``progress_weight``, ``tilt_weight``, ``base_controller`` ("none" | "feedback": the action adds to the
     feedback law's shift), ``decisions_per_step`` (1: one CoM target per step, as in the
     paper, decided at the start of double support; 2: a second shift at lift-off, when the weight is on

@@ -20,7 +20,6 @@ shifts, horizon 1) a walk costs about 15 times an open-loop one.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -133,14 +132,3 @@ class LookaheadController:
         peak = float(np.abs(log[:, 1]).max() + np.abs(log[:, 2]).max()) if len(log) else 0.0
         score = cfg.progress_weight * (s.distance() - start_distance) - cfg.tilt_weight * peak
         return score + (GOAL_SCORE if s.reached_goal() else 0.0)
-
-
-def lookahead_candidates(spec: Sequence[int] | str) -> tuple[int, ...]:
-    """Candidate actions from a list of indices, or the names "lateral" (the default seven) or "all"."""
-    if isinstance(spec, str):
-        if spec == "lateral":
-            return LATERAL_CANDIDATES
-        if spec == "all":
-            return tuple(range(N_ACTIONS))
-        raise InvalidParameter("candidates", spec, 'choose "lateral", "all" or a list of action indices')
-    return tuple(int(a) for a in spec)

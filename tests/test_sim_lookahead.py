@@ -9,7 +9,7 @@ from kinematics.errors import InvalidParameter
 from sim.actions import action_to_shift
 from sim.env import UnevenWalkEnv
 from sim.episodes import run_episode
-from sim.lookahead import LATERAL_CANDIDATES, LookaheadConfig, LookaheadController, lookahead_candidates
+from sim.lookahead import LATERAL_CANDIDATES, LookaheadConfig, LookaheadController
 from sim.session import EpisodeConfig, WalkSession
 
 SHIFTS = [(0.0, -0.01), (0.005, 0.01), (0.0, 0.0), (0.0, -0.015)]
@@ -112,10 +112,8 @@ def test_lookahead_config_names_the_bad_field(field, bad):
         LookaheadConfig(**{field: bad}).validated()
 
 
-def test_candidate_names():
-    assert lookahead_candidates("lateral") == LATERAL_CANDIDATES
-    assert lookahead_candidates("all") == tuple(range(64))
-    assert lookahead_candidates([3, 5]) == (3, 5)
-    assert [action_to_shift(a)[0] for a in LATERAL_CANDIDATES] == [0.0] * 7
-    with pytest.raises(InvalidParameter, match="candidates"):
-        lookahead_candidates("some")
+def test_default_candidates_are_the_seven_lateral_shifts():
+    shifts = [action_to_shift(a) for a in LATERAL_CANDIDATES]
+    assert [dx for dx, _ in shifts] == [0.0] * 7
+    assert sorted(round(dy * 1000) for _, dy in shifts) == [-15, -10, -5, 0, 5, 10, 15]
+    assert LATERAL_CANDIDATES[0] == 0  # ties go to no shift

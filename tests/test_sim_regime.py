@@ -162,9 +162,12 @@ def test_controllers_return_valid_actions():
 
 @pytest.mark.slow
 def test_default_uneven_terrain_fells_open_loop_gait_often():
+    # The open loop falls in 44% (35%-54%) of the 100 evaluation seeds (docs/reproduction.md), and in
+    # 21 of these 40 session seeds; 20-seed samples ranged from 6 to 10 falls. At least a quarter
+    # holds with a wide margin and fails if the terrain stops felling the gait (e.g. boxes misplaced).
     session = WalkSession(EpisodeConfig())
     try:
-        falls = sum(_walk(session, seed).fell for seed in range(20))
+        falls = sum(_walk(session, seed).fell for seed in range(10_000, 10_040))
     finally:
         session.close()
     assert falls >= 10

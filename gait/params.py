@@ -6,10 +6,9 @@ Units are SI: metres, seconds, radians, hertz. The CLI converts from the paper's
 from __future__ import annotations
 
 import dataclasses
-import math
 from dataclasses import dataclass
 
-from kinematics.errors import InvalidParameter
+from kinematics.errors import InvalidParameter, is_finite_number
 
 
 @dataclass(frozen=True)
@@ -107,7 +106,7 @@ class GaitParams:
                 if isinstance(value, bool) or not isinstance(value, int):
                     raise InvalidParameter(f.name, value, "must be an integer")
                 continue
-            if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+            if not is_finite_number(value):
                 raise InvalidParameter(f.name, value, "must be a finite number")
         positive = (
             "single_support",

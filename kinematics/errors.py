@@ -7,6 +7,7 @@ define their own subclasses in their own ``errors`` modules.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Iterable
 
 
@@ -21,6 +22,11 @@ class InvalidParameter(SteadystepError, ValueError):
         self.name = name
         self.value = value
         super().__init__(f"{name}={value!r}: {reason}")
+
+
+def is_finite_number(value: object) -> bool:
+    """``value`` is an int or float (not a bool) and finite: the test behind every numeric parameter."""
+    return not isinstance(value, bool) and isinstance(value, (int, float)) and math.isfinite(value)
 
 
 class RobotModelError(SteadystepError):

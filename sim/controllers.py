@@ -20,12 +20,10 @@ support sole's centre when the trunk already leans towards that side -- and no f
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from gait.params import GaitParams
-from kinematics.errors import InvalidParameter
+from kinematics.errors import InvalidParameter, is_finite_number
 from sim.actions import MAX_SHIFT, N_ACTIONS, shift_to_action
 
 OBSERVATIONS = ("paper", "extended")
@@ -73,7 +71,7 @@ class FeedbackController:
         self.observation = observation
         gains = {"kp_roll": kp_roll, "kd_roll": kd_roll, "kp_pitch": kp_pitch, "kd_pitch": kd_pitch}
         for name, value in gains.items():
-            if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+            if not is_finite_number(value):
                 raise InvalidParameter(name, value, "must be a finite number")
         if not decision_period > 0:
             raise InvalidParameter("decision_period", decision_period, "must be > 0")

@@ -46,7 +46,7 @@ import numpy as np
 from gymnasium import spaces
 
 from gait.params import preset
-from kinematics.errors import InvalidParameter
+from kinematics.errors import InvalidParameter, is_finite_number
 from sim.actions import MAX_SHIFT, N_ACTIONS, action_to_shift
 from sim.session import EpisodeConfig, WalkSession
 from sim.terrain import TerrainConfig, sole_height_map
@@ -106,7 +106,7 @@ class UnevenWalkEnv(gym.Env):
             raise InvalidParameter("decisions_per_step", decisions_per_step, "must be 1 or 2")
         self.decisions_per_step = decisions_per_step
         for name, weight in (("progress_weight", progress_weight), ("tilt_weight", tilt_weight)):
-            if isinstance(weight, bool) or not isinstance(weight, (int, float)) or not math.isfinite(weight):
+            if not is_finite_number(weight):
                 raise InvalidParameter(name, weight, "must be a finite number")
         gait = preset(gait_preset)
         if n_steps is not None:
@@ -215,8 +215,7 @@ class UnevenWalkEnv(gym.Env):
         s = self.session
         length, width = s.generator.plan.foot_size
         name = ("left", "right")[side]
-        sole = s.world.foot_positions()[name]
-        heading = s.world.foot_headings()[side]
+        sole, heading = s.world.foot_pose(name)
         landing = s.generator.plan.steps[k].swing_to
         boxes = s.world.obstacles
         maps = [
@@ -224,8 +223,11 @@ class UnevenWalkEnv(gym.Env):
             sole_height_map(boxes, landing.x, landing.y, 0.0, length, width, TERRAIN_GRID),
         ]
         heights_mm = 1000.0 * np.concatenate([m.ravel() for m in maps])
-        obs = np.concatenate([[roll, pitch, 1.0 if side == 0 else -1.0], heights_mm]).astype(np.float32)
-        obs = np.nan_to_num(obs, nan=0.0)
+        return self._bounded(np.concatenate([[roll, pitch, 1.0 if side == 0 else -1.0], heights_mm]))
+
+    def _bounded(self, obs) -> np.ndarray:
+        """``obs`` as float32 inside the observation space (diverged physics: NaN entries become 0)."""
+        obs = np.nan_to_num(np.asarray(obs, dtype=np.float32), nan=0.0)
         return np.clip(obs, self.observation_space.low, self.observation_space.high)
 
     def _observe(self) -> np.ndarray:
@@ -254,5 +256,4 @@ class UnevenWalkEnv(gym.Env):
             centres[side][1],
             share,
         ]
-        obs = np.nan_to_num(np.array(obs, dtype=np.float32), nan=0.0)  # diverged physics: keep it finite
-        return np.clip(obs, self.observation_space.low, self.observation_space.high)
+        return self._bounded(obs)

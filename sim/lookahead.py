@@ -19,12 +19,11 @@ shifts, horizon 1) a walk costs about 15 times an open-loop one.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
 
-from kinematics.errors import InvalidParameter
+from kinematics.errors import InvalidParameter, is_finite_number
 from sim.actions import N_ACTIONS, action_to_shift, shift_to_action
 from sim.session import WalkSession
 
@@ -64,7 +63,7 @@ class LookaheadConfig:
             raise InvalidParameter("horizon", self.horizon, "must be an integer >= 0")
         for name in ("progress_weight", "tilt_weight"):
             value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+            if not is_finite_number(value):
                 raise InvalidParameter(name, value, "must be a finite number")
         return self
 

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from kinematics.errors import InvalidParameter
+from kinematics.errors import InvalidParameter, is_finite_number
 
 TERRAIN_KINDS = ("flat", "uneven")
 
@@ -62,7 +62,7 @@ class TerrainConfig:
             "friction": (self.friction, 0.05, 5.0),
         }
         for name, (value, lo, hi) in checks.items():
-            if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+            if not is_finite_number(value):
                 raise InvalidParameter(name, value, "must be a finite number")
             if not lo <= value <= hi:
                 raise InvalidParameter(name, value, f"must be within [{lo:g}, {hi:g}]")

@@ -223,14 +223,10 @@ class World:
             out[side] = np.array(state[4])
         return out
 
-    def foot_headings(self) -> np.ndarray:
-        """Heading (yaw about world z, rad) of the (left, right) sole."""
-        c = self.client
-        out = np.zeros(2)
-        for i, side in enumerate(("left", "right")):
-            quat = pb.getLinkState(self.robot, self.link_index[f"{side}_foot"], physicsClientId=c)[5]
-            out[i] = pb.getEulerFromQuaternion(quat)[2]
-        return out
+    def foot_pose(self, side: str) -> tuple[np.ndarray, float]:
+        """Sole-centre position (m, world) and heading (yaw about world z, rad) of the ``side`` sole."""
+        state = pb.getLinkState(self.robot, self.link_index[f"{side}_foot"], physicsClientId=self.client)
+        return np.array(state[4]), pb.getEulerFromQuaternion(state[5])[2]
 
     def foot_forces(self) -> np.ndarray:
         """Total normal contact force (N) on the (left, right) sole."""

@@ -150,7 +150,7 @@ def write_report(out: Path, summary: dict) -> Path:
         f"The course is {summary['evaluation']['course_steps']} steps; these walks may take "
         f"{summary['evaluation']['extra_steps']} more to reach its end (training episodes: "
         f"{summary['evaluation']['training_extra_steps']} more), and success means reaching it and "
-        f"then standing {summary['evaluation'].get('goal_hold_s', 0.0):g} s without falling.",
+        f"then standing {summary['evaluation']['goal_hold_s']:g} s without falling.",
         "",
         "| controller | falls (95% CI) | success | abs roll mean / p95 / max [deg] "
         "| abs pitch mean / p95 / max [deg] "

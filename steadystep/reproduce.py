@@ -188,14 +188,14 @@ def _evaluate(options: ReproduceOptions, summary: dict, metrics: list[dict], pol
             f"evaluating the lookahead reference on {len(seeds)} unseen seeds (slow: it simulates each shift)"
         )
         stats["lookahead"] = evaluate_spec(ControllerSpec("lookahead"), env_kwargs, seeds, options.workers)
-    default_budget = EpisodeConfig().extra_steps  # what the env takes when extra_steps is not given
+    episode = EpisodeConfig()  # what the env takes when extra_steps is not given
     summary["evaluation"] = {
         "seeds": [seeds[0], seeds[-1]],
         "terrain": env_kwargs,
         "course_steps": options.env.n_steps or GaitParams().n_steps,
-        "extra_steps": env_kwargs.get("extra_steps", default_budget),
-        "training_extra_steps": options.env.kwargs().get("extra_steps", default_budget),
-        "goal_hold_s": EpisodeConfig().goal_hold,
+        "extra_steps": env_kwargs.get("extra_steps", episode.extra_steps),
+        "training_extra_steps": options.env.kwargs().get("extra_steps", episode.extra_steps),
+        "goal_hold_s": episode.goal_hold,
         "results": stats,
     }
 

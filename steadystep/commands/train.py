@@ -16,6 +16,7 @@ from rl.config import DQNConfig, load_config
 from rl.env_settings import EnvSettings, load_env_settings, to_toml
 from rl.errors import ConfigError
 from rl.serialization import atomic_write_bytes
+from sim.env import OBSERVATIONS
 from steadystep.commands.common import integer, positive_int, print_json
 
 try:
@@ -44,7 +45,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
     p.add_argument("--workers", type=positive_int, default=None, help="processes collecting episodes")
     p.add_argument(
         "--observation",
-        choices=("paper", "phase", "extended", "terrain"),
+        choices=OBSERVATIONS,
         default=None,
         help="the policy's state (sim.env)",
     )

@@ -72,12 +72,20 @@ class ControllerSpec:
         raise ValueError(f"unknown controller kind {self.kind!r}")
 
 
+def controller_env(spec: ControllerSpec, env_kwargs: dict, **env_options) -> tuple:
+    """(controller, env): ``spec``'s controller and an :class:`~sim.env.UnevenWalkEnv` built from
+    ``env_kwargs`` with the observation the controller needs; a controller that plays the env's own
+    simulation (the lookahead) comes bound to it. ``env_options`` go to the env too (e.g. ``gui``)."""
+    controller, observation = spec.build()
+    env = UnevenWalkEnv(**{**env_kwargs, "observation": observation}, **env_options)
+    if hasattr(controller, "bind"):
+        controller.bind(env)
+    return controller, env
+
+
 def _episodes(task) -> list[dict]:
     spec, env_kwargs, seeds = task
-    controller, observation = spec.build()
-    env = UnevenWalkEnv(**{**env_kwargs, "observation": observation})
-    if hasattr(controller, "bind"):  # a controller that plays the env's own simulation
-        controller.bind(env)
+    controller, env = controller_env(spec, env_kwargs)
     try:
         return run_seeds(env, controller, seeds)
     finally:

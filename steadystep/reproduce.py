@@ -34,9 +34,9 @@ from rl.episode import episode_seed
 from rl.presets import dqn_preset
 from sim.actions import action_to_shift
 from sim.session import EpisodeConfig
+from steadystep.commands.common import EVAL_SEED
 
 PAPER_OBSTACLE_HEIGHT = 0.003  # m: scenario 2 and 3 of the paper (its obstacles are 3-4 mm)
-EVAL_SEED = 10_000
 SCENARIO_SEED_OFFSET = 5_000
 
 

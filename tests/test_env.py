@@ -164,6 +164,18 @@ def test_residual_actions_add_to_the_feedback_law():
         env.close()
 
 
+def test_walk_cli_controller_names_are_eval_s():
+    """open-loop, its older name none, and constant action 0 (no shift) walk the same course alike."""
+    exe = [sys.executable, "-m", "steadystep", "walk", "--steps", "2", "--seed", "3", "--json"]
+    walks = []
+    for who in (["--controller", "open-loop"], ["--controller", "none"], ["--constant-action", "0"]):
+        out = subprocess.run([*exe, *who], capture_output=True, text=True, check=True)
+        walks.append({k: v for k, v in json.loads(out.stdout).items() if k != "wall_time_s"})
+    assert walks[0] == walks[1] == walks[2] and walks[0]["steps_completed"] == 2
+    shifted = subprocess.run([*exe, "--constant-action", "15"], capture_output=True, text=True, check=True)
+    assert json.loads(shifted.stdout)["max_abs_roll_deg"] != walks[0]["max_abs_roll_deg"]
+
+
 def test_walk_cli_flat_json_and_bad_input(tmp_path):
     exe = [sys.executable, "-m", "steadystep", "walk"]
     rec = tmp_path / "ep.npz"

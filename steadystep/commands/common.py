@@ -7,6 +7,14 @@ import json
 import sys
 from pathlib import Path
 
+BASELINES = ("open-loop", "feedback", "lookahead")
+"""Controllers of ``walk --controller`` and ``eval --controller/--baseline`` that need no policy file;
+"lookahead" is the privileged reference of :mod:`sim.lookahead`, which simulates each candidate shift
+before it acts (about 15 times the cost of a walk)."""
+EVAL_SEED = 10_000
+"""First seed of the unseen evaluation courses (``eval``, ``reproduce``): the training seeds of run
+seed s are ``s * 1000003 + episode``, far from these."""
+
 
 def positive_int(text: str) -> int:
     try:

@@ -8,6 +8,8 @@ import sys
 
 from sim.env import UnevenWalkEnv
 from steadystep.commands.common import (
+    BASELINES,
+    EVAL_SEED,
     action_index,
     check_policy_fits,
     env_kwargs_from_args,
@@ -18,11 +20,6 @@ from steadystep.commands.common import (
     positive_int,
     print_json,
 )
-
-BASELINES = ("open-loop", "feedback", "lookahead")
-"""Controllers without a policy file; "lookahead" is the privileged reference of sim.lookahead, which
-simulates each candidate shift before it acts (about 15 times the cost of a walk)."""
-EVAL_SEED = 10_000  # training seeds of run seed s are s * 1000003 + episode: far from these
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:

@@ -1,13 +1,15 @@
-"""``steadystep walk``: one walking episode in PyBullet, open loop, with the feedback baseline, or with a
-learned policy; prints a summary (or one JSON object) and can record the episode for the viewer."""
+"""``steadystep walk``: one walking episode in PyBullet, open loop, with a baseline controller (the names
+of ``steadystep eval``), a constant action or a learned policy; prints a summary (or one JSON object) and
+can record the episode for the viewer."""
 
 from __future__ import annotations
 
 import argparse
 
-from sim.env import UnevenWalkEnv
 from sim.episodes import SUMMARY_KEYS, run_episode
 from steadystep.commands.common import (
+    BASELINES,
+    action_index,
     add_terrain_arguments,
     check_policy_fits,
     env_kwargs_from_args,
@@ -26,10 +28,15 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
     )
     add_terrain_arguments(p)
     p.add_argument("--seed", type=non_negative_int, default=0, help="terrain seed (default 0)")
-    p.add_argument(
-        "--controller", choices=("none", "feedback"), default="none", help="none = open loop (default)"
+    who = p.add_mutually_exclusive_group()
+    who.add_argument(
+        "--controller",
+        choices=(*BASELINES, "none"),
+        default="open-loop",
+        help="a baseline (default open-loop; none is the same); lookahead is privileged, 15x slower",
     )
-    p.add_argument("--policy", default=None, help="a policy.pt from `steadystep train`")
+    who.add_argument("--constant-action", type=action_index, help="hold one of the 64 actions all walk")
+    who.add_argument("--policy", default=None, help="a policy.pt from `steadystep train`")
     p.add_argument("--record", type=lambda s: output_path(s, ".npz"), default=None, help="record to NPZ")
     p.add_argument("--gui", action="store_true", help="open PyBullet's GUI (needs a display)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
@@ -37,27 +44,28 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
     return p
 
 
-def make_controller(args: argparse.Namespace, env_kwargs: dict):
-    """(controller, env kwargs, policy or None) for --controller/--policy; a policy brings the
-    observation it was trained on."""
+def controller_spec(args: argparse.Namespace):
+    """The :class:`rl.controllers.ControllerSpec` of --controller / --constant-action / --policy."""
+    from rl.controllers import ControllerSpec
+
     if args.policy is not None:
-        from rl.policy import load_policy
-
-        policy = load_policy(args.policy)
-        env_kwargs = {**env_kwargs, "observation": policy_env_kwargs(policy).get("observation", "paper")}
-        return (lambda obs, info: policy.act(obs)), env_kwargs, policy
-    if args.controller == "feedback":
-        from sim.controllers import FeedbackController
-
-        controller = FeedbackController()
-        observation = getattr(controller, "observation", "extended")
-        return controller.act, {**env_kwargs, "observation": observation}, None
-    return None, env_kwargs, None
+        return ControllerSpec("policy", path=str(args.policy))
+    if args.constant_action is not None:
+        return ControllerSpec("constant", args.constant_action)
+    return ControllerSpec("open-loop" if args.controller == "none" else args.controller)
 
 
 def run(args: argparse.Namespace) -> int:
-    controller, kwargs, policy = make_controller(args, env_kwargs_from_args(args))
-    env = UnevenWalkEnv(**kwargs, gui=args.gui) if args.gui else UnevenWalkEnv(**kwargs)
+    from rl.controllers import controller_env
+
+    env_kwargs, policy = env_kwargs_from_args(args), None
+    if args.policy is not None:
+        from rl.policy import load_policy
+
+        policy = load_policy(args.policy)  # a bad file fails here with its name, before any env exists
+        policy_env_kwargs(policy)  # and so does bad [env] metadata in it
+    options = {"gui": True} if args.gui else {}
+    controller, env = controller_env(controller_spec(args), env_kwargs, **options)
     try:
         if policy is not None:
             check_policy_fits(policy, env)

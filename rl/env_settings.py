@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import dataclasses
 import functools
+import typing
 from dataclasses import dataclass
 from os import PathLike
 from pathlib import Path
@@ -68,20 +69,14 @@ class EnvSettings:
         return settings_from_dict({**dataclasses.asdict(self), **changes}, "EnvSettings")
 
 
-_TYPES = {
-    "terrain": (str,),
-    "obstacle_height": (float, int, type(None)),
-    "obstacle_density": (float, int, type(None)),
-    "friction": (float, int),
-    "n_steps": (int, type(None)),
-    "extra_steps": (int, type(None)),
-    "gait_preset": (str,),
-    "observation": (str,),
-    "reward": (str,),
-    "progress_weight": (float, int, type(None)),
-    "tilt_weight": (float, int, type(None)),
-    "base_controller": (str,),
-}
+def _accepted_types(hint) -> tuple[type, ...]:
+    """The value types a field annotated ``hint`` takes from TOML (an integer where a float goes)."""
+    types = typing.get_args(hint) or (hint,)
+    return (*types, int) if float in types else types
+
+
+_TYPES = {name: _accepted_types(hint) for name, hint in typing.get_type_hints(EnvSettings).items()}
+"""Each field's accepted types, from its annotation."""
 
 
 def evaluation_kwargs(kwargs: dict[str, Any], extra_steps: int | None = None) -> dict[str, Any]:

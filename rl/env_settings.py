@@ -52,8 +52,13 @@ class EnvSettings:
     """Shaped reward per metre of forward progress; None: the env's default (100 per m)."""
     tilt_weight: float | None = None
     """Shaped reward penalty per radian of a step's peak |roll| + |pitch|; None: the env's (10 per rad)."""
+    shift_weight: float | None = None
+    """Shaped reward penalty per metre of the action's |dx| + |dy|; None: the env's (0)."""
     base_controller: str = "none"
     """"none", or "feedback": the policy's action adds to the feedback law's shift (a residual)."""
+    stabilizer: str = "none"
+    """"none", or "ankle": trunk-roll feedback on the ankle-roll targets at every control tick
+    (:mod:`sim.stabilizer`), under whatever the policy does once per step."""
 
     def kwargs(self) -> dict[str, Any]:
         """Keyword arguments for UnevenWalkEnv (None fields left to the env's defaults)."""

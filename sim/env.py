@@ -27,8 +27,10 @@ to +-15 mm per axis; ``info["action_shift_m"]`` is the shift applied.
 
 Reward (paper, Eq. 4): -10 when the robot falls (|roll| or |pitch| >= 60 deg, or the trunk drops),
 +50 otherwise. ``reward="shaped"`` adds a forward-progress term (``progress_weight`` per metre) and a
-tilt penalty (``tilt_weight`` per radian of the step's peak |roll| + |pitch|). ``info`` holds every
-term (``reward_survive``, ``reward_fall``, ``reward_progress``, ``reward_tilt``), which sum to the reward.
+tilt penalty (``tilt_weight`` per radian of the step's peak |roll| + |pitch|) and an action cost
+(``shift_weight`` per metre of the action's |dx| + |dy|, default 0: with a base controller it keeps the
+residual at zero unless a shift pays). ``info`` holds every term (``reward_survive``, ``reward_fall``,
+``reward_progress``, ``reward_tilt``, ``reward_shift``), which sum to the reward.
 
 A fall is ``terminated``; reaching the end of the course, or running out of steps, is ``truncated``
 (the walk could go on: the value bootstraps, so finishing early never costs the +50s of later steps).
@@ -49,6 +51,7 @@ from gait.params import preset
 from kinematics.errors import InvalidParameter, is_finite_number
 from sim.actions import MAX_SHIFT, N_ACTIONS, action_to_shift
 from sim.session import EpisodeConfig, WalkSession
+from sim.stabilizer import STABILIZERS
 from sim.terrain import TerrainConfig, sole_height_map
 from sim.world import PhysicsConfig
 
@@ -66,9 +69,10 @@ class UnevenWalkEnv(gym.Env):
     ``obstacle_density`` (boxes per m of path), ``friction``, ``n_steps`` (steps of the course),
     ``extra_steps`` (the step budget beyond them; None: :class:`sim.session.EpisodeConfig`'s),
     ``gait_preset`` ("default" | "paper"), ``observation`` ("paper" | "phase" | "extended" | "terrain"),
-    ``reward`` ("paper" | "shaped"),
-    ``progress_weight``, ``tilt_weight``, ``base_controller`` ("none" | "feedback": the action adds to the
-    feedback law's shift), ``decisions_per_step`` (1: one CoM target per step, as in the
+    ``reward`` ("paper" | "shaped"), ``progress_weight``, ``tilt_weight``, ``shift_weight``,
+    ``base_controller`` ("none" | "feedback": the action adds to the feedback law's shift),
+    ``stabilizer`` ("none" | "ankle": in-step trunk-roll feedback on the ankle-roll targets,
+    :mod:`sim.stabilizer`), ``decisions_per_step`` (1: one CoM target per step, as in the
     paper, decided at the start of double support; 2: a second shift at lift-off, when the weight is on
     the new sole, the step's total shift clipped to +-15 mm per axis), ``max_decisions`` (time limit in
     decisions, default (n_steps + extra_steps) x decisions_per_step), ``gui`` (PyBullet GUI).
@@ -89,7 +93,9 @@ class UnevenWalkEnv(gym.Env):
         reward: str = "paper",
         progress_weight: float = 100.0,
         tilt_weight: float = 10.0,
+        shift_weight: float = 0.0,
         base_controller: str = "none",
+        stabilizer: str = "none",
         decisions_per_step: int = 1,
         max_decisions: int | None = None,
         gui: bool = False,
@@ -102,10 +108,17 @@ class UnevenWalkEnv(gym.Env):
             raise InvalidParameter(
                 "base_controller", base_controller, f"choose from {', '.join(BASE_CONTROLLERS)}"
             )
+        if stabilizer not in STABILIZERS:
+            raise InvalidParameter("stabilizer", stabilizer, f"choose from {', '.join(STABILIZERS)}")
         if decisions_per_step not in (1, 2):
             raise InvalidParameter("decisions_per_step", decisions_per_step, "must be 1 or 2")
         self.decisions_per_step = decisions_per_step
-        for name, weight in (("progress_weight", progress_weight), ("tilt_weight", tilt_weight)):
+        weights = {
+            "progress_weight": progress_weight,
+            "tilt_weight": tilt_weight,
+            "shift_weight": shift_weight,
+        }
+        for name, weight in weights.items():
             if not is_finite_number(weight):
                 raise InvalidParameter(name, weight, "must be a finite number")
         gait = preset(gait_preset)
@@ -125,11 +138,20 @@ class UnevenWalkEnv(gym.Env):
         ).validated()
         physics = PhysicsConfig(gui=bool(gui))
         budget = {} if extra_steps is None else {"extra_steps": extra_steps}
-        self.session = WalkSession(EpisodeConfig(gait=gait, terrain=terrain_cfg, physics=physics, **budget))
+        self.session = WalkSession(
+            EpisodeConfig(
+                gait=gait,
+                terrain=terrain_cfg,
+                physics=physics,
+                stabilizer=STABILIZERS[stabilizer],
+                **budget,
+            )
+        )
         self.observation_mode = observation
         self.reward_mode = reward
         self.progress_weight = float(progress_weight)
         self.tilt_weight = float(tilt_weight)
+        self.shift_weight = float(shift_weight)
         self.max_decisions = int(max_decisions or self.session.n_decisions * decisions_per_step)
         self.action_space = spaces.Discrete(N_ACTIONS)
         half_pi = math.pi / 2
@@ -165,6 +187,7 @@ class UnevenWalkEnv(gym.Env):
 
     def step(self, action):
         dx, dy = action_to_shift(action)
+        action_size = abs(dx) + abs(dy)  # m, before any base controller adds to it
         s = self.session
         if self.base_controller is not None and not s.in_single_support:
             # the residual: the feedback law's shift from the attitude now, plus the action's
@@ -184,7 +207,9 @@ class UnevenWalkEnv(gym.Env):
         step_peak = s.max_abs_roll + s.max_abs_pitch
         s.max_abs_roll, s.max_abs_pitch = max(roll0, s.max_abs_roll), max(pitch0, s.max_abs_pitch)
         self._decisions += 1
-        terms = {"reward_survive": 0.0, "reward_fall": 0.0, "reward_progress": 0.0, "reward_tilt": 0.0}
+        terms = dict.fromkeys(
+            ("reward_survive", "reward_fall", "reward_progress", "reward_tilt", "reward_shift"), 0.0
+        )
         if result.fell:
             terms["reward_fall"] = -10.0
         else:
@@ -193,6 +218,7 @@ class UnevenWalkEnv(gym.Env):
             distance = s.distance()
             terms["reward_progress"] = self.progress_weight * (distance - self._prev_distance)
             terms["reward_tilt"] = -self.tilt_weight * step_peak
+            terms["reward_shift"] = -self.shift_weight * action_size
             self._prev_distance = distance
         reward = float(sum(terms.values()))
         terminated = bool(result.fell)

@@ -21,6 +21,7 @@ from gait.params import GaitParams
 from kinematics.attitude import roll_pitch_from_quaternion_xyzw as roll_pitch
 from kinematics.errors import InvalidParameter
 from kinematics.files import atomic_path
+from sim.stabilizer import ANKLE_ROLL_SUFFIX, AnkleStabilizer
 from sim.terrain import TerrainConfig, generate_obstacles
 from sim.world import PhysicsConfig, World
 from urdf import BIPED_URDF
@@ -47,6 +48,9 @@ class EpisodeConfig:
     0: exactly the planned walk (the last step then brings the feet together)."""
     goal_margin: float = 0.01
     """The goal line lies half a step length plus this (m) short of the course's end."""
+    stabilizer: AnkleStabilizer | None = None
+    """In-step trunk-roll feedback on the ankle-roll targets (:mod:`sim.stabilizer`); None: the joint
+    targets are the gait's alone."""
     goal_hold: float = 0.5
     """Seconds the robot must stand, holding its last joint targets, after the step that crosses the
     goal line; a fall then is a fall. Without it a walk toppling over the line would count as
@@ -66,6 +70,8 @@ class EpisodeConfig:
             raise InvalidParameter("goal_hold", hold, "must be a number of seconds in [0, 10]")
         self.gait.validated()
         self.terrain.validated()
+        if self.stabilizer is not None:
+            self.stabilizer.validated()
         return self
 
 
@@ -96,6 +102,7 @@ _RUN_STATE = (
     "sum_sq_pitch",
     "n_samples",
     "_last_tilt",
+    "_previous_roll",
     "last_base",
     "last_trajectory",
 )
@@ -164,6 +171,13 @@ class WalkSession:
         self.world = World(self.urdf_path, self.generator.joint_names, self.config.physics)
         self.world.set_friction(self.config.terrain.friction)
         self.substeps = max(1, round(self.config.physics.physics_rate / self.config.gait.control_rate))
+        self._ankle_rolls = [
+            i for i, name in enumerate(self.generator.joint_names) if name.endswith(ANKLE_ROLL_SUFFIX)
+        ]
+        if self.config.stabilizer is not None and not self._ankle_rolls:
+            raise InvalidParameter(
+                "stabilizer", self.config.stabilizer, f"the robot has no joint named *{ANKLE_ROLL_SUFFIX}"
+            )
         self._standing = self._standing_state()
         self.recorder: Recorder | None = None
         self.seed: int | None = None
@@ -225,6 +239,7 @@ class WalkSession:
         self.tilt_log: list[tuple[float, float, float]] = []
         """(t s, roll rad, pitch rad) at every control tick: cheap, always kept."""
         self._last_tilt = (0.0, 0.0)
+        self._previous_roll = 0.0  # the stabilizer's roll one control tick ago
         self.last_base = self._standing[0].copy()  # until the first tick (a diverged one keeps it)
         self.recorder = Recorder() if record else None
         self.last_trajectory: JointTrajectory | None = None
@@ -322,8 +337,15 @@ class WalkSession:
 
     def _run(self, traj: JointTrajectory) -> None:
         w = self.world
+        stabilizer, tick = self.config.stabilizer, 1.0 / self.config.gait.control_rate
         for i in range(len(traj)):
-            w.command(traj.q[i], traj.qd[i])
+            q = traj.q[i]
+            if stabilizer is not None:
+                roll = self._last_tilt[0]
+                q = q.copy()
+                q[self._ankle_rolls] += stabilizer.offset(roll, self._previous_roll, tick)
+                self._previous_roll = roll
+            w.command(q, traj.qd[i])
             w.step(self.substeps)
             pos, quat, lin, ang = w.base_state()
             # one finiteness test per tick: NaN or inf in any entry makes the sum non-finite

@@ -97,14 +97,16 @@ def test_same_seed_same_actions_bitwise_identical(env):
 
 
 def test_reward_terms_sum_and_terminated_vs_truncated():
-    e = UnevenWalkEnv(n_steps=2, terrain="flat", reward="shaped")
+    e = UnevenWalkEnv(n_steps=2, terrain="flat", reward="shaped", shift_weight=200.0)
     e.reset(seed=0)
-    done = False
-    while not done:
-        _, reward, terminated, truncated, info = e.step(0)
-        terms = [info[k] for k in ("reward_survive", "reward_fall", "reward_progress", "reward_tilt")]
-        assert reward == pytest.approx(sum(terms))
+    done, names = False, ("reward_survive", "reward_fall", "reward_progress", "reward_tilt", "reward_shift")
+    for action in (18, 0, 0):  # 18: dx, dy = +10, +10 mm (sim/actions.py), then no shift
+        _, reward, terminated, truncated, info = e.step(action)
+        assert reward == pytest.approx(sum(info[k] for k in names))
+        assert info["reward_shift"] == pytest.approx(-200.0 * 0.02 if action == 18 else 0.0)
         done = terminated or truncated
+        if done:
+            break
     assert truncated and not terminated and info["success"]
     e.close()
 
@@ -140,7 +142,8 @@ def test_terrain_reproducible_and_clear_of_the_start():
     [({"terrain": "lava"}, "terrain"), ({"obstacle_height": -0.001}, "obstacle_height"),
      ({"obstacle_density": -1}, "obstacle_density"), ({"observation": "vision"}, "observation"),
      ({"progress_weight": float("inf")}, "progress_weight"), ({"tilt_weight": "high"}, "tilt_weight"),
-     ({"base_controller": "pid"}, "base_controller")],
+     ({"shift_weight": "x"}, "shift_weight"),
+     ({"base_controller": "pid"}, "base_controller"), ({"stabilizer": "hip"}, "stabilizer")],
 )  # fmt: skip
 def test_bad_env_arguments(kwargs, field):
     with pytest.raises(InvalidParameter, match=field):

@@ -11,6 +11,7 @@ from sim.env import UnevenWalkEnv
 from sim.episodes import run_episode
 from sim.lookahead import LATERAL_CANDIDATES, LookaheadConfig, LookaheadController
 from sim.session import EpisodeConfig, WalkSession
+from sim.stabilizer import AnkleStabilizer
 
 SHIFTS = [(0.0, -0.01), (0.005, 0.01), (0.0, 0.0), (0.0, -0.015)]
 
@@ -33,6 +34,19 @@ def session():
 
 
 def test_restore_gives_back_the_walk_exactly(session):
+    _check_restore_is_exact(session)
+
+
+def test_restore_is_exact_with_the_stabilizer_too():
+    """The stabilizer's state (the roll one tick ago) is part of the snapshot."""
+    s = WalkSession(EpisodeConfig(gait=GaitParams(n_steps=4), stabilizer=AnkleStabilizer()))
+    try:
+        _check_restore_is_exact(s)
+    finally:
+        s.close()
+
+
+def _check_restore_is_exact(session):
     session.reset(10003)
     reference = _trace(session, SHIFTS)
     log = list(session.tilt_log)

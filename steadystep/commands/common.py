@@ -84,7 +84,8 @@ def print_json(obj) -> None:
 
 
 def add_terrain_arguments(parser: argparse.ArgumentParser) -> None:
-    """--terrain, --obstacle-height-mm, --density, --friction, --steps, --extra-steps (mm as the paper)."""
+    """--terrain, --obstacle-height-mm, --density, --friction, --steps, --extra-steps (mm as the paper),
+    --stabilizer."""
     parser.add_argument(
         "--terrain", choices=("flat", "uneven"), default="uneven", help="ground (default: uneven)"
     )
@@ -105,6 +106,12 @@ def add_terrain_arguments(parser: argparse.ArgumentParser) -> None:
         default=None,
         help="steps the walk may add to reach the goal line after slips (default 5; 0: the plan only)",
     )
+    parser.add_argument(
+        "--stabilizer",
+        choices=("none", "ankle"),
+        default=None,
+        help="in-step trunk-roll feedback on the ankles (default: the policy's, or none)",
+    )
 
 
 def env_kwargs_from_args(args: argparse.Namespace) -> dict:
@@ -123,6 +130,8 @@ def env_kwargs_from_args(args: argparse.Namespace) -> dict:
         kwargs["n_steps"] = args.steps
     if args.extra_steps is not None:
         kwargs["extra_steps"] = args.extra_steps
+    if args.stabilizer is not None:
+        kwargs["stabilizer"] = args.stabilizer
     return kwargs
 
 

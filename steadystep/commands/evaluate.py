@@ -51,6 +51,12 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
         default=None,
         help="steps a walk may add past the course (default 5, whatever the policy was trained with)",
     )
+    p.add_argument(
+        "--stabilizer",
+        choices=("none", "ankle"),
+        default=None,
+        help="in-step trunk-roll feedback on the ankles (default: the policy's, or none)",
+    )
     p.add_argument("--baseline", choices=BASELINES, default=None, help="also run a baseline")
     p.add_argument("--workers", type=positive_int, default=2, help="processes running episodes (default 2)")
     p.add_argument("--json", action="store_true", help="print one JSON object")

@@ -56,3 +56,17 @@ def test_flat_walk_stays_inside_the_papers_bounds():
     finally:
         env.close()
     assert out["success"] and out["max_abs_roll_deg"] < 2.0 and out["max_abs_pitch_deg"] < 0.5
+
+
+def test_it_keeps_the_robot_up_on_a_course_the_open_loop_falls_on():
+    """Seed 14, 4 steps on the default terrain (found by a search over seeds 0-39: 14 and 27 qualify)."""
+    plain = UnevenWalkEnv(n_steps=4, extra_steps=0)
+    steadied = UnevenWalkEnv(n_steps=4, extra_steps=0, stabilizer="ankle")
+    try:
+        fell = run_episode(plain, None, seed=14)
+        kept = run_episode(steadied, None, seed=14)
+    finally:
+        plain.close()
+        steadied.close()
+    assert fell["fell"] and fell["fall_reason"] == "tilt"
+    assert kept["success"] and kept["max_abs_roll_deg"] < 5.0

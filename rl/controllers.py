@@ -23,6 +23,10 @@ CONSTANT_SEARCH_ROUNDS = (1, 4, 16)
 action that fell more often on unseen seeds than action 0)."""
 
 
+LEARNED_KINDS = ("policy", "sb3")
+"""Controller kinds that were trained on their env, base controller included."""
+
+
 @dataclass(frozen=True)
 class ControllerSpec:
     """``kind`` is "open-loop", "feedback", "constant" (``action``), "lookahead" (the privileged
@@ -75,9 +79,16 @@ class ControllerSpec:
 def controller_env(spec: ControllerSpec, env_kwargs: dict, **env_options) -> tuple:
     """(controller, env): ``spec``'s controller and an :class:`~sim.env.UnevenWalkEnv` built from
     ``env_kwargs`` with the observation the controller needs; a controller that plays the env's own
-    simulation (the lookahead) comes bound to it. ``env_options`` go to the env too (e.g. ``gui``)."""
+    simulation (the lookahead) comes bound to it. ``env_options`` go to the env too (e.g. ``gui``).
+
+    A baseline walks on the policy's terrain and robot, the ankle stabilizer included (low-level control,
+    like the servo gains), but without its ``base_controller``: the open loop is then the gait alone and
+    a constant action a constant shift, not a residual over the feedback law."""
     controller, observation = spec.build()
-    env = UnevenWalkEnv(**{**env_kwargs, "observation": observation}, **env_options)
+    kwargs = {**env_kwargs, "observation": observation}
+    if spec.kind not in LEARNED_KINDS:
+        kwargs["base_controller"] = "none"  # a residual policy's base law is part of it, not of the robot
+    env = UnevenWalkEnv(**kwargs, **env_options)
     if hasattr(controller, "bind"):
         controller.bind(env)
     return controller, env

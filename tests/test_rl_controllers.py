@@ -2,7 +2,7 @@
 
 import pytest
 
-from rl.controllers import ControllerSpec, best_constant_action, run_many, shared_pool
+from rl.controllers import ControllerSpec, best_constant_action, controller_env, run_many, shared_pool
 
 SHORT = {"terrain": "uneven", "n_steps": 2, "extra_steps": 0, "obstacle_height": 0.004}
 SEEDS = [3, 4, 5, 6, 7]
@@ -37,3 +37,16 @@ def test_constant_search_returns_the_fewest_falls_among_its_candidates():
     finalists = [a for a, row in by_action.items() if row["seeds"] == 2]
     assert sorted(finalists) == [0, 6, 9]  # keep=1: every candidate plays the last round
     assert by_action[best]["falls"] == min(by_action[a]["falls"] for a in finalists)
+
+
+def test_baselines_walk_without_a_residual_policys_base_controller():
+    """On a residual policy's env the open loop is still the gait alone, and the stabilizer stays."""
+    residual = {**SHORT, "base_controller": "feedback", "stabilizer": "ankle"}
+    for kind in ("open-loop", "feedback", "constant", "lookahead"):
+        _, env = controller_env(ControllerSpec(kind), residual)
+        try:
+            assert env.base_controller is None and env.session.config.stabilizer is not None
+        finally:
+            env.close()
+    plain = run_many(ControllerSpec("open-loop"), {**SHORT, "stabilizer": "ankle"}, SEEDS, workers=1)
+    assert _key(run_many(ControllerSpec("open-loop"), residual, SEEDS, workers=1)) == _key(plain)

@@ -180,3 +180,23 @@ def test_eval_cli_evaluates_a_baseline_without_a_policy(who, capsys):
     assert out["episodes"] == 2 and out["fall_rate"] == 0.0 and out["success_rate"] == 1.0  # flat, 2 steps
     assert 0.0 < out["roll_deg"]["max"] < 2.0 and out["mean_distance_m"] > 0.0
     assert out["mean_steps"] == 2.0  # flat: the course's steps reach its end, no extra ones
+
+
+def test_walk_cli_takes_the_policys_stabilizer(tmp_path, capsys):
+    """A policy trained with the stabilizer walks with it; --stabilizer overrides the file's choice."""
+    from steadystep.cli import main
+
+    net = QNetwork(3, 64, (8,))
+    paths = {}
+    for name in ("none", "ankle"):
+        paths[name] = tmp_path / f"{name}.pt"
+        save_policy(paths[name], net, {"env": {"observation": "phase", "stabilizer": name}})
+
+    def walk(*extra):
+        assert main(["walk", "--steps", "2", "--seed", "3", "--json", *extra]) == 0
+        out = json.loads(capsys.readouterr().out)
+        return {k: v for k, v in out.items() if k != "wall_time_s"}
+
+    steadied = walk("--policy", str(paths["ankle"]))
+    assert walk("--policy", str(paths["none"]), "--stabilizer", "ankle") == steadied
+    assert walk("--policy", str(paths["none"]))["max_abs_roll_deg"] != steadied["max_abs_roll_deg"]

@@ -106,9 +106,16 @@ def add_terrain_arguments(parser: argparse.ArgumentParser) -> None:
         default=None,
         help="steps the walk may add to reach the goal line after slips (default 5; 0: the plan only)",
     )
+    add_stabilizer_argument(parser)
+
+
+def add_stabilizer_argument(parser: argparse.ArgumentParser) -> None:
+    """--stabilizer: the in-step ankle feedback of sim.stabilizer (None when not given)."""
+    from sim.stabilizer import STABILIZERS
+
     parser.add_argument(
         "--stabilizer",
-        choices=("none", "ankle"),
+        choices=tuple(STABILIZERS),
         default=None,
         help="in-step trunk-roll feedback on the ankles (default: the policy's, or none)",
     )

@@ -11,6 +11,7 @@ from steadystep.commands.common import (
     BASELINES,
     EVAL_SEED,
     action_index,
+    add_stabilizer_argument,
     check_policy_fits,
     env_kwargs_from_args,
     non_negative,
@@ -51,12 +52,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
         default=None,
         help="steps a walk may add past the course (default 5, whatever the policy was trained with)",
     )
-    p.add_argument(
-        "--stabilizer",
-        choices=("none", "ankle"),
-        default=None,
-        help="in-step trunk-roll feedback on the ankles (default: the policy's, or none)",
-    )
+    add_stabilizer_argument(p)
     p.add_argument("--baseline", choices=BASELINES, default=None, help="also run a baseline")
     p.add_argument("--workers", type=positive_int, default=2, help="processes running episodes (default 2)")
     p.add_argument("--json", action="store_true", help="print one JSON object")

@@ -60,10 +60,12 @@ def run(args: argparse.Namespace) -> int:
 
     env_kwargs, policy = env_kwargs_from_args(args), None
     if args.policy is not None:
+        from rl.env_settings import evaluation_kwargs
         from rl.policy import load_policy
 
         policy = load_policy(args.policy)  # a bad file fails here with its name, before any env exists
-        policy_env_kwargs(policy)  # and so does bad [env] metadata in it
+        # the policy's robot side (stabilizer, base controller, state) with this walk's course and budget
+        env_kwargs = {**evaluation_kwargs(policy_env_kwargs(policy)), **env_kwargs}
     options = {"gui": True} if args.gui else {}
     controller, env = controller_env(controller_spec(args), env_kwargs, **options)
     try:

@@ -38,3 +38,24 @@ def test_reproduce_quick_writes_the_report(tmp_path):
     assert {"fig6a", "fig6b", "fig7a", "fig7b", "fig8", "returns"} <= set(summary["figures"])
     assert (out / "replay.html").stat().st_size > 100_000
     assert "[" in run.stderr  # the progress display goes to stderr
+
+
+def test_reproduce_with_a_policy_evaluates_it_on_its_own_env(tmp_path):
+    """A residual policy's report runs over its base law and stabilizer, not the default env."""
+    from rl.policy import save_policy
+    from rl.q_network import QNetwork
+    from steadystep.cli import build_parser
+    from steadystep.commands.reproduce import options_from_args
+
+    env = {
+        "observation": "phase",
+        "base_controller": "feedback",
+        "stabilizer": "ankle",
+        "shift_weight": 200.0,
+    }
+    path = save_policy(tmp_path / "residual.pt", QNetwork(3, 64, (8,)), {"env": env})
+    args = build_parser().parse_args(["reproduce", "--policy", str(path), "--quick", "--out", str(tmp_path)])
+    options = options_from_args(args)
+    assert options.env.kwargs() | env == options.env.kwargs() and options.env.n_steps == 3
+    default = options_from_args(build_parser().parse_args(["reproduce", "--quick"]))
+    assert default.env.base_controller == "none" and default.env.stabilizer == "none"

@@ -98,7 +98,7 @@ def add_terrain_arguments(parser: argparse.ArgumentParser) -> None:
         "--steps",
         type=positive_int,
         default=None,
-        help="walking steps of the course (default: the gait's, 10)",
+        help="walking steps of the course (default: the policy's, or the gait's 10)",
     )
     parser.add_argument(
         "--extra-steps",

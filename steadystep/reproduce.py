@@ -8,6 +8,7 @@ Statistics run on unseen seeds of the training terrain, and at 3 mm for the pape
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import sys
@@ -34,7 +35,7 @@ from rl.episode import episode_seed
 from rl.presets import dqn_preset
 from sim.actions import action_to_shift
 from sim.session import EpisodeConfig
-from steadystep.commands.common import EVAL_SEED
+from steadystep.commands.common import EVAL_SEED, policy_env_settings
 
 PAPER_OBSTACLE_HEIGHT = 0.003  # m: scenario 2 and 3 of the paper (its obstacles are 3-4 mm)
 SCENARIO_SEED_OFFSET = 5_000
@@ -58,8 +59,9 @@ class ReproduceOptions:
     """Successive-halving seeds per round for the best constant action (training seeds)."""
     constant_candidates: tuple[int, ...] | None = None
     """Actions the constant search considers (None: all 64)."""
-    env: EnvSettings = field(default_factory=EnvSettings)
-    """The training env: the "phase" observation and the shaped reward (measured best)."""
+    env: EnvSettings | None = None
+    """The training env; None: the defaults (the "phase" observation and the shaped reward, measured
+    best) or, with ``policy``, the policy's own (:func:`resolved_env`)."""
     dqn: DQNConfig = field(default_factory=lambda: dqn_preset("tuned"))
     """The "tuned" preset (rl/presets.py); ``--dqn-preset paper`` gives the paper's Table 2."""
     sb3: bool = True
@@ -82,16 +84,27 @@ class Progress:
             sys.stderr.flush()
 
 
+def resolved_env(options: ReproduceOptions) -> EnvSettings:
+    """``options.env``, or when it is None the env of ``options.policy`` (its file's ``[env]``: terrain,
+    state, stabilizer, base controller; a residual policy is then evaluated over its base law and the
+    baselines on its robot) or, without a policy, the defaults."""
+    if options.env is not None:
+        return options.env
+    if options.policy is None:
+        return EnvSettings()
+    from rl.policy import load_policy
+
+    return policy_env_settings(load_policy(options.policy))
+
+
 def reproduce(options: ReproduceOptions, progress: Callable[[str], None] | None = None) -> dict:
     """Run everything; write figures, summary.json, report.md and replay.html into ``options.out``."""
-    from rl.policy import load_policy
     from rl.trainer import train
     from steadystep.report import write_report
 
     say = progress or Progress()
     out = Path(options.out)
-    if options.policy is not None:
-        load_policy(options.policy)  # a bad file fails before the output folder exists
+    options = dataclasses.replace(options, env=resolved_env(options))  # a bad policy fails before out/
     out.mkdir(parents=True, exist_ok=True)
     t_start = time.perf_counter()
     env_kwargs = options.env.kwargs()
@@ -122,7 +135,6 @@ def reproduce(options: ReproduceOptions, progress: Callable[[str], None] | None 
         }
     else:
         policy_path = Path(options.policy)
-        load_policy(policy_path)  # fail early on a bad file
         summary["training"] = None
 
     with shared_pool(options.workers):

@@ -142,16 +142,21 @@ def env_kwargs_from_args(args: argparse.Namespace) -> dict:
     return kwargs
 
 
-def policy_env_kwargs(policy) -> dict:
-    """The env keyword arguments a policy file records (its metadata's ``env`` table), validated:
-    CheckpointError/ConfigError naming the file instead of a TypeError deep in the env."""
+def policy_env_settings(policy):
+    """The :class:`rl.env_settings.EnvSettings` a policy file records (its metadata's ``env`` table),
+    validated: CheckpointError/ConfigError naming the file instead of a TypeError deep in the env."""
     from rl.env_settings import settings_from_dict
     from rl.errors import CheckpointError
 
     env = policy.metadata.get("env", {})
     if not isinstance(env, dict):
         raise CheckpointError(policy.path, f"metadata 'env' is {env!r}, expected a table of env settings")
-    return settings_from_dict(env, f"{policy.path} (metadata env)").kwargs()
+    return settings_from_dict(env, f"{policy.path} (metadata env)")
+
+
+def policy_env_kwargs(policy) -> dict:
+    """The env keyword arguments of :func:`policy_env_settings`."""
+    return policy_env_settings(policy).kwargs()
 
 
 def check_policy_fits(policy, env) -> None:

@@ -6,7 +6,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from steadystep.commands.common import non_negative_int, policy_env_kwargs, positive_int
+from steadystep.commands.common import non_negative_int, positive_int
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
@@ -38,9 +38,8 @@ def run(args: argparse.Namespace) -> int:
 
 def options_from_args(args: argparse.Namespace):
     """The :class:`steadystep.reproduce.ReproduceOptions` of the command line. With ``--policy`` the
-    environment is the policy's own (its file's ``[env]`` metadata: terrain, state, stabilizer, base
-    controller), so a residual policy is evaluated over its base law and the baselines on its robot."""
-    from steadystep.reproduce import ReproduceOptions
+    environment is the policy's own (:func:`steadystep.reproduce.resolved_env`)."""
+    from steadystep.reproduce import ReproduceOptions, resolved_env
 
     options = ReproduceOptions(
         out=args.out, policy=args.policy, episodes_train=args.episodes_train,
@@ -50,12 +49,7 @@ def options_from_args(args: argparse.Namespace):
     from rl.presets import dqn_preset
 
     options.dqn = dqn_preset(args.dqn_preset)
-    if args.policy is not None:
-        from rl.env_settings import settings_from_dict
-        from rl.policy import load_policy
-
-        policy = load_policy(args.policy)  # a bad file fails here, before the output folder exists
-        options.env = settings_from_dict(policy_env_kwargs(policy), f"{args.policy} (metadata env)")
+    options.env = resolved_env(options)  # a bad policy file fails here, before the output folder exists
     if args.quick:
         from rl.config import DQNConfig
 

@@ -102,7 +102,6 @@ _RUN_STATE = (
     "sum_sq_pitch",
     "n_samples",
     "_last_tilt",
-    "_previous_roll",
     "last_base",
     "last_trajectory",
 )
@@ -239,7 +238,6 @@ class WalkSession:
         self.tilt_log: list[tuple[float, float, float]] = []
         """(t s, roll rad, pitch rad) at every control tick: cheap, always kept."""
         self._last_tilt = (0.0, 0.0)
-        self._previous_roll = 0.0  # the stabilizer's roll one control tick ago
         self.last_base = self._standing[0].copy()  # until the first tick (a diverged one keeps it)
         self.recorder = Recorder() if record else None
         self.last_trajectory: JointTrajectory | None = None
@@ -340,11 +338,12 @@ class WalkSession:
         stabilizer, tick = self.config.stabilizer, 1.0 / self.config.gait.control_rate
         for i in range(len(traj)):
             q = traj.q[i]
-            if stabilizer is not None:
-                roll = self._last_tilt[0]
+            if stabilizer is not None:  # the trunk roll at the last two ticks (0 before the first)
+                log = self.tilt_log
+                roll = log[-1][1] if log else 0.0
+                previous = log[-2][1] if len(log) > 1 else 0.0
                 q = q.copy()
-                q[self._ankle_rolls] += stabilizer.offset(roll, self._previous_roll, tick)
-                self._previous_roll = roll
+                q[self._ankle_rolls] += stabilizer.offset(roll, previous, tick)
             w.command(q, traj.qd[i])
             w.step(self.substeps)
             pos, quat, lin, ang = w.base_state()

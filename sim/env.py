@@ -72,10 +72,12 @@ class UnevenWalkEnv(gym.Env):
     ``reward`` ("paper" | "shaped"), ``progress_weight``, ``tilt_weight``, ``shift_weight``,
     ``base_controller`` ("none" | "feedback": the action adds to the feedback law's shift),
     ``stabilizer`` ("none" | "ankle": in-step trunk-roll feedback on the ankle-roll targets,
-    :mod:`sim.stabilizer`), ``decisions_per_step`` (1: one CoM target per step, as in the
-    paper, decided at the start of double support; 2: a second shift at lift-off, when the weight is on
-    the new sole, the step's total shift clipped to +-15 mm per axis), ``max_decisions`` (time limit in
-    decisions, default (n_steps + extra_steps) x decisions_per_step), ``gui`` (PyBullet GUI).
+    :mod:`sim.stabilizer`), ``com_bias`` ((dx, dy) m added to every step's CoM offset, a perturbation
+    probe: :attr:`sim.session.EpisodeConfig.com_bias`), ``decisions_per_step`` (1: one CoM target per
+    step, as in the paper, decided at the start of double support; 2: a second shift at lift-off, when
+    the weight is on the new sole, the step's total shift clipped to +-15 mm per axis),
+    ``max_decisions`` (time limit in decisions, default (n_steps + extra_steps) x decisions_per_step),
+    ``gui`` (PyBullet GUI).
     """
 
     metadata: ClassVar[dict] = {"render_modes": []}
@@ -96,6 +98,7 @@ class UnevenWalkEnv(gym.Env):
         shift_weight: float = 0.0,
         base_controller: str = "none",
         stabilizer: str = "none",
+        com_bias: tuple[float, float] = (0.0, 0.0),
         decisions_per_step: int = 1,
         max_decisions: int | None = None,
         gui: bool = False,
@@ -144,6 +147,7 @@ class UnevenWalkEnv(gym.Env):
                 terrain=terrain_cfg,
                 physics=physics,
                 stabilizer=STABILIZERS[stabilizer],
+                com_bias=tuple(com_bias) if isinstance(com_bias, (list, tuple)) else com_bias,
                 **budget,
             )
         )

@@ -151,3 +151,33 @@ def evaluate_controller(
     """Run one episode per seed; return the statistics and the per-episode summaries (with series)."""
     episodes = run_seeds(env, controller, seeds, progress)
     return summarise(episodes), episodes
+
+
+def outcome(episode: dict) -> str:
+    """ "fell", "success" (reached the end and stood) or "short" (stopped short without falling)."""
+    if episode["fell"]:
+        return "fell"
+    return "success" if episode["success"] else "short"
+
+
+def outcome_flips(reference: Sequence[dict], perturbed: Sequence[dict]) -> dict:
+    """How many walks change outcome (:func:`outcome`) between two runs of the same seeds, in order:
+    ``flips`` (any change) with its rate and Wilson interval, ``fall_flips`` (fell in one run only),
+    and the perturbed run's ``fall_rate`` and ``success_rate``."""
+    if len(reference) != len(perturbed):
+        raise ValueError(f"{len(reference)} reference walks against {len(perturbed)} perturbed ones")
+    pairs = list(zip(reference, perturbed, strict=True))
+    for a, b in pairs:
+        if "seed" in a and "seed" in b and a["seed"] != b["seed"]:
+            raise ValueError(f"seed {a['seed']} compared with seed {b['seed']}")
+    n = len(pairs)
+    flips = sum(outcome(a) != outcome(b) for a, b in pairs)
+    return {
+        "episodes": n,
+        "flips": flips,
+        "flip_rate": flips / n if n else float("nan"),
+        "flip_rate_ci95": list(wilson_interval(flips, n)),
+        "fall_flips": sum(bool(a["fell"]) != bool(b["fell"]) for a, b in pairs),
+        "fall_rate": sum(bool(b["fell"]) for b in perturbed) / n if n else float("nan"),
+        "success_rate": sum(bool(b["success"]) for b in perturbed) / n if n else float("nan"),
+    }

@@ -19,7 +19,7 @@ import numpy as np
 from gait.generator import GaitGenerator, GeneratorState, JointTrajectory
 from gait.params import GaitParams
 from kinematics.attitude import roll_pitch_from_quaternion_xyzw as roll_pitch
-from kinematics.errors import InvalidParameter
+from kinematics.errors import InvalidParameter, is_finite_number
 from kinematics.files import atomic_path
 from sim.stabilizer import ANKLE_ROLL_SUFFIX, AnkleStabilizer
 from sim.terrain import TerrainConfig, generate_obstacles
@@ -27,6 +27,8 @@ from sim.world import PhysicsConfig, World
 from urdf import BIPED_URDF
 
 FALL_TILT = math.radians(60.0)  # the paper's rule: |roll| or |pitch| >= 60 deg is a fall
+MAX_COM_BIAS = 0.015
+"""Limit of each component of :attr:`EpisodeConfig.com_bias` (m), the action grid's largest shift."""
 
 
 @dataclass(frozen=True)
@@ -51,6 +53,10 @@ class EpisodeConfig:
     stabilizer: AnkleStabilizer | None = None
     """In-step trunk-roll feedback on the ankle-roll targets (:mod:`sim.stabilizer`); None: the joint
     targets are the gait's alone."""
+    com_bias: tuple[float, float] = (0.0, 0.0)
+    """A constant (dx, dy) in m (world) added to every step's CoM offset: a perturbation probe, far
+    below what the action grid resolves when it is a fraction of a millimetre (see
+    ``steadystep eval --sensitivity-mm``); (0, 0) leaves the walk as it is."""
     goal_hold: float = 0.5
     """Seconds the robot must stand, holding its last joint targets, after the step that crosses the
     goal line; a fall then is a fall. Without it a walk toppling over the line would count as
@@ -68,6 +74,15 @@ class EpisodeConfig:
         hold = self.goal_hold
         if isinstance(hold, bool) or not isinstance(hold, (int, float)) or not 0 <= hold <= 10:
             raise InvalidParameter("goal_hold", hold, "must be a number of seconds in [0, 10]")
+        bias = self.com_bias
+        if (
+            not isinstance(bias, (tuple, list))
+            or len(bias) != 2
+            or not all(is_finite_number(v) and abs(v) <= MAX_COM_BIAS for v in bias)
+        ):
+            raise InvalidParameter(
+                "com_bias", bias, f"must be two numbers (dx, dy) in m, each within +-{MAX_COM_BIAS:g}"
+            )
         self.gait.validated()
         self.terrain.validated()
         if self.stabilizer is not None:
@@ -177,6 +192,7 @@ class WalkSession:
             raise InvalidParameter(
                 "stabilizer", self.config.stabilizer, f"the robot has no joint named *{ANKLE_ROLL_SUFFIX}"
             )
+        self._com_bias = np.asarray(self.config.com_bias, dtype=float)
         self._standing = self._standing_state()
         self.recorder: Recorder | None = None
         self.seed: int | None = None
@@ -304,7 +320,7 @@ class WalkSession:
         if self.fell or self.crossed_goal or self.step_index >= self.n_decisions or self.in_single_support:
             raise RuntimeError("no step to begin: the episode is over or a step is under way")
         k = self.step_index
-        offset = np.asarray(com_offset, dtype=float)
+        offset = np.asarray(com_offset, dtype=float) + self._com_bias
         self.generator.set_com_offset(k, offset)
         if self.recorder is not None:
             self.recorder.actions.append(offset.copy())

@@ -146,6 +146,9 @@ CLI_CASES = [
     (["eval", "--policy", "@small.pt", "--episodes", "0"], "--episodes: 0 must be >= 1"),
     (["eval", "--policy", "@small.pt", "--seed", "-3"], "--seed: -3 must be >= 0"),
     (["eval", "--policy", "@small.pt", "--friction", "9"], "friction=9.0: must be within [0.05, 5]"),
+    (["eval", "--controller", "open-loop", "--sensitivity-mm", "0.3"], "is not two numbers DX,DY in mm"),
+    (["eval", "--controller", "open-loop", "--sensitivity-mm", "0,x"], "'x' is not a number"),
+    (["eval", "--controller", "open-loop", "--sensitivity-mm", "0,20"], "within +-15 mm"),
     # train (each fails before a run directory exists; see test_failed_train_leaves_no_run_directory)
     (["train", "--config", "missing.toml"], "missing.toml: no such config file"),
     (["train", "--config", "@not_toml.toml"], "not_toml.toml: not valid TOML"),

@@ -68,6 +68,17 @@ def non_negative(text: str) -> float:
     return value
 
 
+def mm_pair(text: str) -> tuple[float, float]:
+    """ "DX,DY" in millimetres (e.g. "0,-0.3"), each within the action grid's +-15 mm."""
+    parts = text.split(",")
+    if len(parts) != 2:
+        raise argparse.ArgumentTypeError(f"{text!r} is not two numbers DX,DY in mm (e.g. 0,-0.3)")
+    values = tuple(number(part.strip()) for part in parts)
+    if any(abs(v) > 15.0 for v in values):
+        raise argparse.ArgumentTypeError(f"{text!r}: each of DX, DY must lie within +-15 mm")
+    return values
+
+
 def output_path(text: str, *suffixes: str) -> Path:
     """A file to write: its folder must exist and, when suffixes are given, its suffix must be one."""
     path = Path(text)

@@ -7,6 +7,7 @@ import argparse
 import sys
 
 from sim.env import UnevenWalkEnv
+from sim.episodes import outcome_flips, summarise
 from steadystep.commands.common import (
     BASELINES,
     EVAL_SEED,
@@ -14,6 +15,7 @@ from steadystep.commands.common import (
     add_stabilizer_argument,
     check_policy_fits,
     env_kwargs_from_args,
+    mm_pair,
     non_negative,
     non_negative_int,
     number,
@@ -54,6 +56,14 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
     )
     add_stabilizer_argument(p)
     p.add_argument("--baseline", choices=BASELINES, default=None, help="also run a baseline")
+    p.add_argument(
+        "--sensitivity-mm",
+        type=mm_pair,
+        default=None,
+        metavar="DX,DY",
+        help="also run the same controller with every step's CoM target moved by DX,DY mm (e.g. 0,-0.3) "
+        "and count the seeds whose outcome (fell, reached the end, stopped short) changes",
+    )
     p.add_argument("--workers", type=positive_int, default=2, help="processes running episodes (default 2)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(run=run)
@@ -61,7 +71,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
 
 
 def run(args: argparse.Namespace) -> int:
-    from rl.controllers import ControllerSpec, evaluate_spec
+    from rl.controllers import ControllerSpec, evaluate_spec, run_many, shared_pool
     from rl.env_settings import EnvSettings, evaluation_kwargs
     from rl.policy import load_policy
 
@@ -88,13 +98,21 @@ def run(args: argparse.Namespace) -> int:
     seeds = list(range(args.seed, args.seed + args.episodes))
     say = sys.stderr.write if sys.stderr.isatty() else (lambda _: None)
     say(f"{name}: {len(seeds)} episodes in {args.workers} processes\n")
-    result = evaluate_spec(spec, kwargs, seeds, args.workers)
-    if args.baseline:
-        say(f"{args.baseline}: the same {len(seeds)} seeds\n")
-        result["baseline"] = {
-            "name": args.baseline,
-            **evaluate_spec(ControllerSpec(args.baseline), kwargs, seeds, args.workers),
-        }
+    with shared_pool(args.workers):
+        episodes = run_many(spec, kwargs, seeds, args.workers)
+        result = summarise(episodes).as_dict()
+        if args.baseline:
+            say(f"{args.baseline}: the same {len(seeds)} seeds\n")
+            result["baseline"] = {
+                "name": args.baseline,
+                **evaluate_spec(ControllerSpec(args.baseline), kwargs, seeds, args.workers),
+            }
+        if args.sensitivity_mm is not None:
+            dx, dy = args.sensitivity_mm
+            say(f"{name} with the CoM target moved by ({dx:g}, {dy:g}) mm: the same {len(seeds)} seeds\n")
+            biased = {**kwargs, "com_bias": (dx / 1000.0, dy / 1000.0)}
+            perturbed = run_many(spec, biased, seeds, args.workers)
+            result["sensitivity"] = {"com_bias_mm": [dx, dy], **outcome_flips(episodes, perturbed)}
     if args.json:
         print_json(result)
     else:
@@ -113,4 +131,12 @@ def run(args: argparse.Namespace) -> int:
         if "baseline" in result:
             b = result["baseline"]
             print(f"  baseline {b['name']}: falls {b['fall_rate']:.1%}, success {b['success_rate']:.1%}")
+        if "sensitivity" in result:
+            s = result["sensitivity"]
+            (dx, dy), (lo, hi) = s["com_bias_mm"], s["flip_rate_ci95"]
+            print(
+                f"  CoM moved by ({dx:g}, {dy:g}) mm: falls {s['fall_rate']:.1%}, "
+                f"success {s['success_rate']:.1%}; {s['flips']} of {s['episodes']} walks change outcome "
+                f"({s['flip_rate']:.1%}, 95% CI {lo:.1%}-{hi:.1%}), {s['fall_flips']} fall in one run only"
+            )
     return 0

@@ -154,7 +154,8 @@ def evaluate_controller(
 
 
 def outcome(episode: dict) -> str:
-    """ "fell", "success" (reached the end and stood) or "short" (stopped short without falling)."""
+    """A walk's outcome: "fell", "success" (reached the end and stood) or "short" (stopped short of the
+    end without falling)."""
     if episode["fell"]:
         return "fell"
     return "success" if episode["success"] else "short"

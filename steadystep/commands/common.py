@@ -69,13 +69,16 @@ def non_negative(text: str) -> float:
 
 
 def mm_pair(text: str) -> tuple[float, float]:
-    """ "DX,DY" in millimetres (e.g. "0,-0.3"), each within the action grid's +-15 mm."""
+    """Two millimetre values written "DX,DY" (e.g. "0,-0.3"), each within sim.session.MAX_COM_BIAS."""
+    from sim.session import MAX_COM_BIAS
+
     parts = text.split(",")
     if len(parts) != 2:
         raise argparse.ArgumentTypeError(f"{text!r} is not two numbers DX,DY in mm (e.g. 0,-0.3)")
     values = tuple(number(part.strip()) for part in parts)
-    if any(abs(v) > 15.0 for v in values):
-        raise argparse.ArgumentTypeError(f"{text!r}: each of DX, DY must lie within +-15 mm")
+    limit = MAX_COM_BIAS * 1000.0
+    if any(abs(v) > limit for v in values):
+        raise argparse.ArgumentTypeError(f"{text!r}: each of DX, DY must lie within +-{limit:g} mm")
     return values
 
 

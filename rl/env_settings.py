@@ -59,6 +59,10 @@ class EnvSettings:
     stabilizer: str = "none"
     """"none", or "ankle": trunk-roll feedback on the ankle-roll targets at every control tick
     (:mod:`sim.stabilizer`), under whatever the policy does once per step."""
+    decisions_per_step: int | None = None
+    """1 (None: the env's default): one CoM shift per step, at the start of its double support, as in
+    the paper; 2: a second one at lift-off, when the weight is on the new sole (the "extended"
+    observation tells the two apart by the load share)."""
 
     def kwargs(self) -> dict[str, Any]:
         """Keyword arguments for UnevenWalkEnv (None fields left to the env's defaults)."""

@@ -280,6 +280,7 @@ def test_unreachable_gaits_raise_gait_error_not_a_solver_error(changes, needle):
         ({"n_steps": 2.5}, "n_steps", "wrong type float"),
         ({"friction": True}, "friction", "wrong type bool"),
         ({"terrain": 1}, "terrain", "wrong type int"),
+        ({"decisions_per_step": 2.0}, "decisions_per_step", "wrong type float"),
     ],
 )
 def test_env_settings_name_source_field_and_value(values, field, needle):

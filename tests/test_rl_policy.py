@@ -200,3 +200,25 @@ def test_walk_cli_takes_the_policys_stabilizer(tmp_path, capsys):
     steadied = walk("--policy", str(paths["ankle"]))
     assert walk("--policy", str(paths["none"]), "--stabilizer", "ankle") == steadied
     assert walk("--policy", str(paths["none"]))["max_abs_roll_deg"] != steadied["max_abs_roll_deg"]
+
+
+def test_a_policy_trained_with_two_decisions_per_step_is_walked_with_two(tmp_path):
+    """``[env] decisions_per_step = 2`` travels in the policy file: eval and walk decide at lift-off too."""
+    from rl.controllers import ControllerSpec, controller_env
+    from rl.env_settings import evaluation_kwargs
+    from rl.policy import load_policy
+    from sim.episodes import run_episode
+    from steadystep.commands.common import policy_env_kwargs
+
+    torch.manual_seed(0)  # the network's weights pick the shifts: the same walk every run
+    path = tmp_path / "twice.pt"
+    env = {"terrain": "flat", "n_steps": 2, "observation": "extended", "decisions_per_step": 2}
+    save_policy(path, QNetwork(9, 64, (8,)), {"env": env})
+    kwargs = evaluation_kwargs(policy_env_kwargs(load_policy(path)))
+    controller, walk_env = controller_env(ControllerSpec("policy", path=str(path)), kwargs)
+    try:
+        out = run_episode(walk_env, controller, seed=0)
+        assert walk_env.decisions_per_step == 2 and not out["fell"] and out["steps_completed"] >= 2
+        assert walk_env._decisions == 2 * out["steps_completed"]  # two decisions in every step
+    finally:
+        walk_env.close()

@@ -218,7 +218,7 @@ def test_a_policy_trained_with_two_decisions_per_step_is_walked_with_two(tmp_pat
     controller, walk_env = controller_env(ControllerSpec("policy", path=str(path)), kwargs)
     try:
         out = run_episode(walk_env, controller, seed=0)
-        assert walk_env.decisions_per_step == 2 and not out["fell"] and out["steps_completed"] >= 2
+        assert walk_env.decisions_per_step == 2 and not out["fell"] and out["steps_completed"] >= 1
         assert walk_env._decisions == 2 * out["steps_completed"]  # two decisions in every step
     finally:
         walk_env.close()

@@ -147,7 +147,7 @@ class UnevenWalkEnv(gym.Env):
                 terrain=terrain_cfg,
                 physics=physics,
                 stabilizer=STABILIZERS[stabilizer],
-                com_bias=tuple(com_bias) if isinstance(com_bias, (list, tuple)) else com_bias,
+                com_bias=com_bias,
                 **budget,
             )
         )

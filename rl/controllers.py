@@ -171,17 +171,22 @@ def best_constant_action(
     Round r plays every surviving action on the first ``rounds[r]`` seeds; after each round the
     ``keep``-fold best (fewest falls, then largest distance) go on. ``candidates`` limits the search
     (default: all 64). Returns the winner and the table of every action's result in its last round.
+
+    Each walk is simulated once: a survivor's earlier rounds already played its first seeds, and the
+    actions that differ only in the sign of a zero (+0 and -0 mm) walk identically, bit for bit.
     """
-    from sim.actions import N_ACTIONS
+    from sim.actions import N_ACTIONS, action_to_shift
 
     seeds = list(seeds)
     alive = list(range(N_ACTIONS)) if candidates is None else list(candidates)
+    shift_of = {a: tuple(v + 0.0 for v in action_to_shift(a)) for a in alive}  # + 0.0 turns -0 into +0
+    played: dict[tuple[tuple[float, float], int], dict] = {}  # (shift, seed) -> episode
     table: dict[int, dict] = {}
     for r, n_seeds in enumerate(rounds):
         subset = seeds[: min(n_seeds, len(seeds))]
-        tasks = [(ControllerSpec("constant", a), dict(env_kwargs), subset) for a in alive]
-        results = _map(tasks, workers)
-        for a, eps in zip(alive, results, strict=True):
+        _play_constants(alive, shift_of, subset, played, env_kwargs, workers)
+        for a in alive:
+            eps = [played[shift_of[a], s] for s in subset]
             table[a] = {
                 "action": a,
                 "seeds": len(eps),
@@ -191,3 +196,26 @@ def best_constant_action(
         ranked = sorted(alive, key=lambda a: (table[a]["falls"], -table[a]["mean_distance_m"]))
         alive = ranked[: max(1, len(ranked) // keep)] if r < len(rounds) - 1 else ranked
     return alive[0], [table[a] for a in sorted(table)]
+
+
+SEARCH_CHUNK = 4
+"""Seeds per task of the constant search (a task builds its env once)."""
+
+
+def _play_constants(actions, shift_of, seeds, played, env_kwargs, workers) -> None:
+    """Walk the distinct shifts of ``actions`` on those of ``seeds`` not yet in ``played``; add them."""
+    todo: dict[tuple[float, float], tuple[int, list[int]]] = {}
+    for a in actions:
+        shift = shift_of[a]
+        if shift not in todo:
+            todo[shift] = (a, [s for s in seeds if (shift, s) not in played])
+    tasks = [
+        (ControllerSpec("constant", a), dict(env_kwargs), missing[i : i + SEARCH_CHUNK])
+        for a, missing in todo.values()
+        for i in range(0, len(missing), SEARCH_CHUNK)
+    ]
+    if not tasks:
+        return
+    for (spec, _, _), eps in zip(tasks, _map(tasks, workers), strict=True):
+        for ep in eps:
+            played[shift_of[spec.action], ep["seed"]] = ep

@@ -39,6 +39,30 @@ def test_constant_search_returns_the_fewest_falls_among_its_candidates():
     assert by_action[best]["falls"] == min(by_action[a]["falls"] for a in finalists)
 
 
+def test_constant_search_walks_each_distinct_shift_and_seed_once(monkeypatch):
+    """Actions 0, 4 and 32 are all (0, 0) (+0 or -0 mm): one walk per seed serves the three, and a
+    later round plays only its new seeds; the table is what walking every action would give."""
+    import rl.controllers as controllers
+
+    walked = []
+    real = controllers._episodes
+
+    def counting(task):
+        walked.extend((task[0].action, s) for s in task[2])
+        return real(task)
+
+    monkeypatch.setattr(controllers, "_episodes", counting)
+    _, table = best_constant_action(
+        SHORT, SEEDS[:2], workers=1, rounds=(1, 2), keep=1, candidates=[0, 4, 32, 6, 9]
+    )
+    assert sorted(walked) == sorted((a, s) for a in (0, 6, 9) for s in SEEDS[:2])
+    rows = {row["action"]: {k: v for k, v in row.items() if k != "action"} for row in table}
+    assert rows[0] == rows[4] == rows[32]
+    direct = run_many(ControllerSpec("constant", 6), SHORT, SEEDS[:2], workers=1)
+    assert rows[6]["falls"] == sum(e["fell"] for e in direct)
+    assert rows[6]["mean_distance_m"] == pytest.approx(sum(e["distance_m"] for e in direct) / 2, abs=1e-12)
+
+
 def test_baselines_walk_without_a_residual_policys_base_controller():
     """On a residual policy's env the open loop is still the gait alone, and the stabilizer stays."""
     residual = {**SHORT, "base_controller": "feedback", "stabilizer": "ankle"}

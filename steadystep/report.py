@@ -104,6 +104,23 @@ def _row(label: str, r: dict, wall: str = "-") -> str:
     )
 
 
+def _timing_line(summary: dict) -> str:
+    """Where the wall time went (the stages overlap when the baselines walk in the background)."""
+    timing, tr = summary.get("timing") or {}, summary.get("training") or {}
+    workers = summary["options"]["workers"]
+    parts = [f"Time: {summary['total_wall_s']:.0f} s in all, with {workers} worker process(es)"]
+    if "training_done_s" in timing:
+        beside = (
+            " beside the baselines' walks, which ran at the lowest CPU priority"
+            if tr.get("beside_background_baselines")
+            else ""
+        )
+        parts.append(f"training took {tr['measured_wall_s']:.0f} s{beside}")
+    if "baselines_done_s" in timing:
+        parts.append(f"the baselines' walks were done {timing['baselines_done_s']:.0f} s after the start")
+    return "; ".join(parts) + "."
+
+
 def write_report(out: Path, summary: dict) -> Path:
     """report.md: the figures, the comparison with the paper and the statistics table."""
     sc = summary["scenarios"]
@@ -174,6 +191,8 @@ def write_report(out: Path, summary: dict) -> Path:
         f"{until if until else 'not reached'}.",
         "",
         "`replay.html` replays scenario 3 in meshcat (open it in a browser, no server needed).",
+        "",
+        _timing_line(summary),
         "",
     ]
     path = out / "report.md"

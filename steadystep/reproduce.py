@@ -8,6 +8,7 @@ Statistics run on unseen seeds of the training terrain, and at 3 mm for the pape
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import json
 import math
@@ -72,15 +73,17 @@ class ReproduceOptions:
 
 
 class Progress:
-    """One line per stage on stderr, with the elapsed time."""
+    """One line per stage on stderr, with the time elapsed since ``t0`` (a ``time.perf_counter()``
+    reading, which on Linux is the same clock in every process; default: now)."""
 
-    def __init__(self, enabled: bool = True):
+    def __init__(self, enabled: bool = True, t0: float | None = None, prefix: str = ""):
         self.enabled = enabled
-        self.t0 = time.perf_counter()
+        self.t0 = time.perf_counter() if t0 is None else t0
+        self.prefix = prefix
 
     def __call__(self, message: str) -> None:
         if self.enabled:
-            sys.stderr.write(f"[{time.perf_counter() - self.t0:6.1f} s] {message}\n")
+            sys.stderr.write(f"[{time.perf_counter() - self.t0:6.1f} s] {self.prefix}{message}\n")
             sys.stderr.flush()
 
 
@@ -98,8 +101,15 @@ def resolved_env(options: ReproduceOptions) -> EnvSettings:
 
 
 def reproduce(options: ReproduceOptions, progress: Callable[[str], None] | None = None) -> dict:
-    """Run everything; write figures, summary.json, report.md and replay.html into ``options.out``."""
+    """Run everything; write figures, summary.json, report.md and replay.html into ``options.out``.
+
+    With more than one worker, the walks that do not depend on the DQN (scenarios 1 and 2, the
+    constant search, the baselines' statistics: :func:`baseline_walks`) run from the start in a
+    background process at the lowest CPU priority, in the cycles training leaves idle; the DQN's own
+    evaluations then run at normal priority. The figures are the same either way.
+    """
     from rl.trainer import train
+    from steadystep.background import LowPriorityJob
     from steadystep.report import write_report
 
     say = progress or Progress()
@@ -109,45 +119,123 @@ def reproduce(options: ReproduceOptions, progress: Callable[[str], None] | None 
     t_start = time.perf_counter()
     env_kwargs = options.env.kwargs()
     summary: dict = {"options": _jsonable(options), "paper": PAPER_RESULTS}
+    timing: dict = {}
 
-    # --- 1. the DQN ------------------------------------------------------------------------------
-    metrics: list[dict] = []
-    if options.policy is None:
-        say(f"training the DQN for {options.episodes_train} episodes ({options.workers} workers)")
-        run_dir = out / "run"
-        config = options.dqn.replace(seed=options.seed, workers=options.workers)
-        t0 = time.perf_counter()
-        result = train(
-            options.env.env_fn(), config, episodes=options.episodes_train, run_dir=run_dir,
-            resume=(run_dir / "checkpoint.pt").exists(), progress=sys.stderr.isatty(),
-        )  # fmt: skip
-        from rl.policy import save_policy
+    with contextlib.ExitStack() as stack:
+        baselines = None
+        if options.workers > 1:
+            say("walking the baselines in the background, at the lowest CPU priority")
+            verbose = not isinstance(say, Progress) or say.enabled
+            baselines = stack.enter_context(
+                LowPriorityJob(baseline_walks, options, t_start, verbose, name="steadystep-baselines")
+            )
 
-        meta = {"episodes": result.episodes, "env": env_kwargs, "config": result.config.to_dict()}
-        policy_path = save_policy(run_dir / "policy.pt", result.agent, meta)
-        metrics = result.metrics
-        summary["training"] = {
-            "episodes": result.episodes,
-            "env_steps": result.global_step,
-            "wall_s": round(result.wall_s, 1),
-            "measured_wall_s": round(time.perf_counter() - t0, 1),
-            "episodes_until_fall_rate_under_5pct": episodes_until(metrics, 0.05),
-        }
-    else:
-        policy_path = Path(options.policy)
-        summary["training"] = None
+        # --- 1. the DQN ----------------------------------------------------------------------------
+        metrics: list[dict] = []
+        if options.policy is None:
+            say(f"training the DQN for {options.episodes_train} episodes ({options.workers} workers)")
+            run_dir = out / "run"
+            config = options.dqn.replace(seed=options.seed, workers=options.workers)
+            t0 = time.perf_counter()
+            result = train(
+                options.env.env_fn(), config, episodes=options.episodes_train, run_dir=run_dir,
+                resume=(run_dir / "checkpoint.pt").exists(), progress=sys.stderr.isatty(),
+            )  # fmt: skip
+            from rl.policy import save_policy
 
-    with shared_pool(options.workers):
-        _evaluate(options, summary, metrics, policy_path, say)
+            meta = {"episodes": result.episodes, "env": env_kwargs, "config": result.config.to_dict()}
+            policy_path = save_policy(run_dir / "policy.pt", result.agent, meta)
+            metrics = result.metrics
+            summary["training"] = {
+                "episodes": result.episodes,
+                "env_steps": result.global_step,
+                "wall_s": round(result.wall_s, 1),
+                "measured_wall_s": round(time.perf_counter() - t0, 1),
+                "episodes_until_fall_rate_under_5pct": episodes_until(metrics, 0.05),
+                "beside_background_baselines": baselines is not None,
+            }
+            timing["training_done_s"] = round(time.perf_counter() - t_start, 1)
+        else:
+            policy_path = Path(options.policy)
+            summary["training"] = None
+
+        with shared_pool(options.workers):
+            _evaluate(options, summary, metrics, policy_path, say, baselines, timing, t_start)
     summary["total_wall_s"] = round(time.perf_counter() - t_start, 1)
+    summary["timing"] = timing
     _write_json(out / "summary.json", summary)
     write_report(out, summary)
     say(f"done in {summary['total_wall_s']:.0f} s: {out / 'report.md'}")
     return summary
 
 
-def _evaluate(options: ReproduceOptions, summary: dict, metrics: list[dict], policy_path: Path, say) -> None:
-    """Scenarios, baselines, statistics, figures and replay into ``summary`` (one pool of workers)."""
+def baseline_walks(options: ReproduceOptions, t0: float | None = None, verbose: bool = True) -> dict:
+    """Everything that does not depend on the DQN: scenarios 1 and 2 (open loop, flat and 3 mm, on the
+    scenario course), the best constant action's search on training seeds and the statistics of the
+    open loop, the feedback law and that constant on the unseen seeds (and the open loop's at 3 mm).
+
+    Runs in its own pool of ``options.workers`` processes; ``t0`` and ``verbose`` are for its progress
+    lines. Returns {"scenarios": {name: episode}, "best_constant_action": {...}, "stats": {...},
+    "done_s": seconds since t0}.
+    """
+    say = Progress(verbose, t0, prefix="baselines: ")
+    env_kwargs = evaluation_kwargs(options.env.kwargs())  # the walk's step budget, not training's
+    course, uneven3, flat = _scenario_course(options, env_kwargs)
+    seeds = evaluation_seeds(options)
+    with shared_pool(options.workers):
+        say("scenarios 1 and 2 on the seeded course")
+        scenarios = {
+            "flat_open_loop": run_many(ControllerSpec("open-loop"), flat, [course], 1)[0],
+            "uneven_open_loop": run_many(ControllerSpec("open-loop"), uneven3, [course], 1)[0],
+        }
+        stats = {}
+        for label, spec, kwargs in (
+            ("open_loop", ControllerSpec("open-loop"), env_kwargs),
+            ("feedback", ControllerSpec("feedback"), env_kwargs),
+            ("open_loop_3mm", ControllerSpec("open-loop"), uneven3),
+        ):
+            say(f"evaluating {label} on {len(seeds)} unseen seeds")
+            stats[label] = evaluate_spec(spec, kwargs, seeds, options.workers)
+        say(f"searching the best constant action on training seeds (rounds {options.constant_search_rounds})")
+        first = episode_seed(options.seed, 0)
+        train_seeds = list(range(first, first + max(options.constant_search_rounds)))
+        best, table = best_constant_action(
+            env_kwargs, train_seeds, options.workers, options.constant_search_rounds,
+            candidates=options.constant_candidates,
+        )  # fmt: skip
+        shift = action_to_shift(best)
+        if shift == (0.0, 0.0):  # +0 or -0 mm on both axes: the open loop's walks, bit for bit
+            stats["best_constant"] = dict(stats["open_loop"])
+        else:
+            say(f"evaluating best_constant on {len(seeds)} unseen seeds")
+            constant = ControllerSpec("constant", best)
+            stats["best_constant"] = evaluate_spec(constant, env_kwargs, seeds, options.workers)
+    say("done")
+    return {
+        "scenarios": scenarios,
+        "best_constant_action": {"action": best, "shift_m": shift, "search": table},
+        "stats": stats,
+        "done_s": round(time.perf_counter() - say.t0, 1),
+    }
+
+
+def evaluation_seeds(options: ReproduceOptions) -> list[int]:
+    """The unseen seeds of the statistics."""
+    return list(range(EVAL_SEED, EVAL_SEED + options.episodes_eval))
+
+
+def _scenario_course(options: ReproduceOptions, env_kwargs: dict) -> tuple[int, dict, dict]:
+    """(seed of the scenario course, its 3 mm uneven env, its flat env)."""
+    uneven3 = {**env_kwargs, "terrain": "uneven", "obstacle_height": PAPER_OBSTACLE_HEIGHT}
+    return options.seed + SCENARIO_SEED_OFFSET, uneven3, {**env_kwargs, "terrain": "flat"}
+
+
+def _evaluate(
+    options: ReproduceOptions, summary: dict, metrics: list[dict], policy_path: Path, say, baselines,
+    timing: dict, t_start: float,
+) -> None:  # fmt: skip
+    """The DQN's scenario and statistics, the baselines' (from the background job ``baselines``, or
+    walked here when it is None), the optional extras, figures and replay, into ``summary``."""
     from rl.policy import load_policy
     from steadystep.report import write_figures
 
@@ -156,43 +244,35 @@ def _evaluate(options: ReproduceOptions, summary: dict, metrics: list[dict], pol
     dqn = ControllerSpec("policy", path=str(policy_path))
     observation = load_policy(policy_path).metadata.get("env", {}).get("observation", "paper")
     summary["dqn_observation"] = observation
+    course, uneven3, _ = _scenario_course(options, env_kwargs)
+    seeds = evaluation_seeds(options)
 
-    # --- 2. the three scenarios on one course ------------------------------------------------------
-    say("the three scenarios on one seeded course")
-    course = options.seed + SCENARIO_SEED_OFFSET
-    uneven3 = {**env_kwargs, "terrain": "uneven", "obstacle_height": PAPER_OBSTACLE_HEIGHT}
-    flat = {**env_kwargs, "terrain": "flat"}
-    scenarios = {
-        "flat_open_loop": run_many(ControllerSpec("open-loop"), flat, [course], 1)[0],
-        "uneven_open_loop": run_many(ControllerSpec("open-loop"), uneven3, [course], 1)[0],
-        "uneven_dqn": run_many(dqn, uneven3, [course], 1)[0],
-    }
+    say("scenario 3 (the DQN) on the seeded course")
+    uneven_dqn = run_many(dqn, uneven3, [course], 1)[0]
+    dqn_stats = {}
+    for label, kwargs in (("dqn", env_kwargs), ("dqn_3mm", uneven3)):
+        say(f"evaluating {label} on {len(seeds)} unseen seeds")
+        dqn_stats[label] = evaluate_spec(dqn, kwargs, seeds, options.workers)
+    if baselines is None:
+        walked = baseline_walks(options, t_start, say.enabled if isinstance(say, Progress) else True)
+    else:
+        say("waiting for the background baselines")
+        walked = baselines.result()
+    timing["baselines_done_s"] = walked["done_s"]
+    base = walked["stats"]
+    scenarios = {**walked["scenarios"], "uneven_dqn": uneven_dqn}
     summary["scenarios"] = {name: _episode_summary(ep) for name, ep in scenarios.items()}
     summary["scenarios"]["course_seed"] = course
     summary["scenarios"]["obstacle_height_m"] = PAPER_OBSTACLE_HEIGHT
-
-    # --- 3. statistics on unseen seeds --------------------------------------------------------------
-    seeds = list(range(EVAL_SEED, EVAL_SEED + options.episodes_eval))
-    say(f"searching the best constant action on training seeds (rounds {options.constant_search_rounds})")
-    first = episode_seed(options.seed, 0)
-    train_seeds = list(range(first, first + max(options.constant_search_rounds)))
-    best, table = best_constant_action(
-        env_kwargs, train_seeds, options.workers, options.constant_search_rounds,
-        candidates=options.constant_candidates,
-    )  # fmt: skip
-    summary["best_constant_action"] = {"action": best, "shift_m": action_to_shift(best), "search": table}
-    stats = {}
-    for label, spec in (
-        ("open_loop", ControllerSpec("open-loop")),
-        ("feedback", ControllerSpec("feedback")),
-        ("best_constant", ControllerSpec("constant", best)),
-        ("dqn", dqn),
-    ):
-        say(f"evaluating {label} on {len(seeds)} unseen seeds")
-        stats[label] = evaluate_spec(spec, env_kwargs, seeds, options.workers)
-    say(f"evaluating dqn and open loop at the paper's 3 mm on {len(seeds)} seeds")
-    stats["dqn_3mm"] = evaluate_spec(dqn, uneven3, seeds, options.workers)
-    stats["open_loop_3mm"] = evaluate_spec(ControllerSpec("open-loop"), uneven3, seeds, options.workers)
+    summary["best_constant_action"] = walked["best_constant_action"]
+    stats = {
+        "open_loop": base["open_loop"],
+        "feedback": base["feedback"],
+        "best_constant": base["best_constant"],
+        "dqn": dqn_stats["dqn"],
+        "dqn_3mm": dqn_stats["dqn_3mm"],
+        "open_loop_3mm": base["open_loop_3mm"],
+    }
     if options.sb3:
         stats["sb3_dqn"] = _sb3_baseline(options, env_kwargs, seeds, say)
     if options.lookahead:
@@ -211,7 +291,7 @@ def _evaluate(options: ReproduceOptions, summary: dict, metrics: list[dict], pol
         "results": stats,
     }
 
-    # --- 4. figures and replay ------------------------------------------------------------------------
+    # --- figures and replay ---------------------------------------------------------------------------
     say("figures and report")
     summary["figures"] = write_figures(out, scenarios, metrics)
     summary["replay"] = _replay(out, dqn, uneven3, course)

@@ -7,16 +7,26 @@ import sys
 
 import matplotlib.image as mpimg
 import numpy as np
+import pytest
 
 
-def test_reproduce_quick_writes_the_report(tmp_path):
-    out = tmp_path / "report"
-    cmd = ["reproduce", "--quick", "--no-sb3", "--lookahead", "--workers", "1", "--out", str(out)]
+def _quick(out, *options):
+    cmd = ["reproduce", "--quick", "--no-sb3", *options, "--out", str(out)]
     run = subprocess.run(
         [sys.executable, "-m", "steadystep", *cmd], capture_output=True, text=True, timeout=600
     )
     assert run.returncode == 0, run.stderr
-    summary = json.loads((out / "summary.json").read_text())
+    return run, json.loads((out / "summary.json").read_text())
+
+
+@pytest.fixture(scope="module")
+def quick_in_one_process(tmp_path_factory):
+    out = tmp_path_factory.mktemp("quick") / "report"
+    return (out, *_quick(out, "--lookahead", "--workers", "1"))
+
+
+def test_reproduce_quick_writes_the_report(quick_in_one_process):
+    out, run, summary = quick_in_one_process
     assert {"training", "scenarios", "evaluation", "best_constant_action", "figures", "replay"} <= set(
         summary
     )
@@ -38,6 +48,21 @@ def test_reproduce_quick_writes_the_report(tmp_path):
     assert {"fig6a", "fig6b", "fig7a", "fig7b", "fig8", "returns"} <= set(summary["figures"])
     assert (out / "replay.html").stat().st_size > 100_000
     assert "[" in run.stderr  # the progress display goes to stderr
+
+
+def test_baselines_walked_in_the_background_give_the_same_figures(quick_in_one_process, tmp_path):
+    """With 2 workers the baselines walk in a low-priority process beside training: same results."""
+    _, _, alone = quick_in_one_process
+    run, beside = _quick(tmp_path / "report", "--workers", "2")
+    assert "baselines: done" in run.stderr
+    assert beside["training"]["beside_background_baselines"] is True
+    assert beside["timing"]["baselines_done_s"] <= beside["total_wall_s"]
+    for name in ("open_loop", "feedback", "best_constant", "open_loop_3mm"):
+        assert beside["evaluation"]["results"][name] == alone["evaluation"]["results"][name], name
+    assert beside["best_constant_action"] == alone["best_constant_action"]
+    for name in ("flat_open_loop", "uneven_open_loop"):
+        assert beside["scenarios"][name] == alone["scenarios"][name], name
+    assert "beside the baselines' walks" in (tmp_path / "report" / "report.md").read_text()
 
 
 def test_reproduce_with_a_policy_evaluates_it_on_its_own_env(tmp_path):

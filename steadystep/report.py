@@ -104,6 +104,22 @@ def _row(label: str, r: dict, wall: str = "-") -> str:
     )
 
 
+def _over_seeds(ev: dict, name: str) -> str:
+    """ "; 21% of 100 seeds" when the run has statistics ``name``, else nothing."""
+    return f"; {_pct(ev[name]['fall_rate'])} of {ev[name]['episodes']} seeds" if name in ev else ""
+
+
+def _dqn_over_seeds_row(ev: dict, mm: str) -> list[str]:
+    """The table row of the DQN's statistics at the paper's obstacles, when the run has them."""
+    if "dqn_3mm" not in ev:
+        return []
+    r = ev["dqn_3mm"]
+    return [
+        f"| uneven ({mm} mm), DQN, over {r['episodes']} seeds | - | {_pct(r['fall_rate'])} falls, "
+        f"p95 abs roll {r['roll_deg']['p95']:.2f} deg, max {r['roll_deg']['max']:.1f} deg |"
+    ]
+
+
 def _timing_line(summary: dict) -> str:
     """Where the wall time went (the stages overlap when the baselines walk in the background)."""
     timing, tr = summary.get("timing") or {}, summary.get("training") or {}
@@ -128,6 +144,7 @@ def write_report(out: Path, summary: dict) -> Path:
     tr = summary.get("training") or {}
     flat, no_dqn, dqn = sc["flat_open_loop"], sc["uneven_open_loop"], sc["uneven_dqn"]
     best = summary["best_constant_action"]
+    mm = f"{sc['obstacle_height_m'] * 1000:.0f}"
     lines = [
         "# steadystep: reproduction of Han, Zhao & Luo (2019)",
         "",
@@ -140,16 +157,13 @@ def write_report(out: Path, summary: dict) -> Path:
         "|---|---|---|",
         f"| flat ground, lateral tilt | within 2 deg | max {flat['max_abs_roll_deg']:.2f} deg |",
         f"| flat ground, fore-aft tilt | within 0.5 deg | max {flat['max_abs_pitch_deg']:.2f} deg |",
-        f"| uneven ({sc['obstacle_height_m'] * 1000:.0f} mm), no DQN | falls | "
-        f"{'falls' if no_dqn['fell'] else 'does not fall'} on this course; "
-        f"{_pct(ev['open_loop_3mm']['fall_rate'])} of {ev['open_loop_3mm']['episodes']} seeds |",
-        f"| uneven ({sc['obstacle_height_m'] * 1000:.0f} mm), DQN, tilt | within 2 deg, peaks about 3 deg | "
+        f"| uneven ({mm} mm), no DQN | falls | {'falls' if no_dqn['fell'] else 'does not fall'} on this "
+        f"course{_over_seeds(ev, 'open_loop_3mm')} |",
+        f"| uneven ({mm} mm), DQN, tilt | within 2 deg, peaks about 3 deg | "
         f"{'fell; ' if dqn['fell'] else ''}p95 abs roll {dqn['p95_abs_roll_deg']:.2f} deg, max "
         f"{dqn['max_abs_roll_deg']:.2f} deg; p95 abs pitch {dqn['p95_abs_pitch_deg']:.2f}, max "
         f"{dqn['max_abs_pitch_deg']:.2f} deg |",
-        f"| uneven ({sc['obstacle_height_m'] * 1000:.0f} mm), DQN, over seeds | - | "
-        f"{_pct(ev['dqn_3mm']['fall_rate'])} falls, p95 abs roll {ev['dqn_3mm']['roll_deg']['p95']:.2f} deg, "
-        f"max {ev['dqn_3mm']['roll_deg']['max']:.1f} deg |",
+        *_dqn_over_seeds_row(ev, mm),
         f"| training episodes | 360 | {tr.get('episodes', 'policy given')} |",
         "",
         "## Figures",

@@ -3,7 +3,8 @@ and the report. ``steadystep reproduce`` and ``make demo`` call :func:`reproduce
 
 Scenarios, on one seeded course (paper, section 3.3): (1) flat ground, open-loop gait; (2) uneven
 ground with the paper's 3 mm obstacles, open loop; (3) the same uneven ground with the DQN.
-Statistics run on unseen seeds of the training terrain, and at 3 mm for the paper's attitude bar.
+Statistics run on unseen seeds of the training terrain, and (``paper_terrain_seeds``) at 3 mm for the
+paper's attitude bar.
 """
 
 from __future__ import annotations
@@ -36,7 +37,7 @@ from rl.episode import episode_seed
 from rl.presets import dqn_preset
 from sim.actions import action_to_shift
 from sim.session import EpisodeConfig
-from steadystep.commands.common import EVAL_SEED, policy_env_settings
+from steadystep.commands.common import EVAL_SEED, PAPER_TERRAIN_SEEDS, policy_env_settings
 
 PAPER_OBSTACLE_HEIGHT = 0.003  # m: scenario 2 and 3 of the paper (its obstacles are 3-4 mm)
 SCENARIO_SEED_OFFSET = 5_000
@@ -53,6 +54,8 @@ class ReproduceOptions:
     """Training episodes (paper: 360)."""
     episodes_eval: int = 100
     """Unseen seeds per controller for the statistics."""
+    paper_terrain_seeds: int = PAPER_TERRAIN_SEEDS
+    """Unseen seeds for the open loop's and the DQN's statistics at the paper's 3 mm (0: none)."""
     seed: int = 0
     workers: int = 2
     """Processes for training collection and evaluation."""
@@ -189,13 +192,14 @@ def baseline_walks(options: ReproduceOptions, t0: float | None = None, verbose: 
             "uneven_open_loop": run_many(ControllerSpec("open-loop"), uneven3, [course], 1)[0],
         }
         stats = {}
-        for label, spec, kwargs in (
-            ("open_loop", ControllerSpec("open-loop"), env_kwargs),
-            ("feedback", ControllerSpec("feedback"), env_kwargs),
-            ("open_loop_3mm", ControllerSpec("open-loop"), uneven3),
+        for label, spec, kwargs, on in (
+            ("open_loop", ControllerSpec("open-loop"), env_kwargs, seeds),
+            ("feedback", ControllerSpec("feedback"), env_kwargs, seeds),
+            ("open_loop_3mm", ControllerSpec("open-loop"), uneven3, paper_terrain_seeds(options)),
         ):
-            say(f"evaluating {label} on {len(seeds)} unseen seeds")
-            stats[label] = evaluate_spec(spec, kwargs, seeds, options.workers)
+            if on:
+                say(f"evaluating {label} on {len(on)} unseen seeds")
+                stats[label] = evaluate_spec(spec, kwargs, on, options.workers)
         say(f"searching the best constant action on training seeds (rounds {options.constant_search_rounds})")
         first = episode_seed(options.seed, 0)
         train_seeds = list(range(first, first + max(options.constant_search_rounds)))
@@ -224,6 +228,11 @@ def evaluation_seeds(options: ReproduceOptions) -> list[int]:
     return list(range(EVAL_SEED, EVAL_SEED + options.episodes_eval))
 
 
+def paper_terrain_seeds(options: ReproduceOptions) -> list[int]:
+    """The unseen seeds of the statistics at the paper's 3 mm (the first of the same courses)."""
+    return list(range(EVAL_SEED, EVAL_SEED + options.paper_terrain_seeds))
+
+
 def _scenario_course(options: ReproduceOptions, env_kwargs: dict) -> tuple[int, dict, dict]:
     """(seed of the scenario course, its 3 mm uneven env, its flat env)."""
     uneven3 = {**env_kwargs, "terrain": "uneven", "obstacle_height": PAPER_OBSTACLE_HEIGHT}
@@ -250,9 +259,10 @@ def _evaluate(
     say("scenario 3 (the DQN) on the seeded course")
     uneven_dqn = run_many(dqn, uneven3, [course], 1)[0]
     dqn_stats = {}
-    for label, kwargs in (("dqn", env_kwargs), ("dqn_3mm", uneven3)):
-        say(f"evaluating {label} on {len(seeds)} unseen seeds")
-        dqn_stats[label] = evaluate_spec(dqn, kwargs, seeds, options.workers)
+    for label, kwargs, on in (("dqn", env_kwargs, seeds), ("dqn_3mm", uneven3, paper_terrain_seeds(options))):
+        if on:
+            say(f"evaluating {label} on {len(on)} unseen seeds")
+            dqn_stats[label] = evaluate_spec(dqn, kwargs, on, options.workers)
     if baselines is None:
         walked = baseline_walks(options, t_start, say.enabled if isinstance(say, Progress) else True)
     else:
@@ -265,14 +275,10 @@ def _evaluate(
     summary["scenarios"]["course_seed"] = course
     summary["scenarios"]["obstacle_height_m"] = PAPER_OBSTACLE_HEIGHT
     summary["best_constant_action"] = walked["best_constant_action"]
-    stats = {
-        "open_loop": base["open_loop"],
-        "feedback": base["feedback"],
-        "best_constant": base["best_constant"],
-        "dqn": dqn_stats["dqn"],
-        "dqn_3mm": dqn_stats["dqn_3mm"],
-        "open_loop_3mm": base["open_loop_3mm"],
-    }
+    stats = {name: base[name] for name in ("open_loop", "feedback", "best_constant")}
+    stats["dqn"] = dqn_stats["dqn"]
+    if options.paper_terrain_seeds:
+        stats["dqn_3mm"], stats["open_loop_3mm"] = dqn_stats["dqn_3mm"], base["open_loop_3mm"]
     if options.sb3:
         stats["sb3_dqn"] = _sb3_baseline(options, env_kwargs, seeds, say)
     if options.lookahead:

@@ -40,7 +40,7 @@ def test_reproduce_quick_writes_the_report(quick_in_one_process):
     assert summary["scenarios"]["flat_open_loop"]["fell"] is False
     report = (out / "report.md").read_text()
     assert f"standing {summary['evaluation']['goal_hold_s']:g} s without falling" in report
-    assert "| lookahead reference" in report
+    assert "| lookahead reference" in report and "(3 mm), DQN, over 2 seeds" in report
     for name in summary["figures"].values():
         image = mpimg.imread(out / name)
         assert image.shape[0] > 200 and np.std(image) > 0.01  # drawn, not blank
@@ -51,18 +51,21 @@ def test_reproduce_quick_writes_the_report(quick_in_one_process):
 
 
 def test_baselines_walked_in_the_background_give_the_same_figures(quick_in_one_process, tmp_path):
-    """With 2 workers the baselines walk in a low-priority process beside training: same results."""
+    """With 2 workers the baselines walk in a low-priority process beside training: same results
+    (here without the statistics at 3 mm)."""
     _, _, alone = quick_in_one_process
-    run, beside = _quick(tmp_path / "report", "--workers", "2")
+    run, beside = _quick(tmp_path / "report", "--workers", "2", "--paper-terrain-seeds", "0")
     assert "baselines: done" in run.stderr
+    assert not {"dqn_3mm", "open_loop_3mm"} & set(beside["evaluation"]["results"])  # 0: not run
     assert beside["training"]["beside_background_baselines"] is True
     assert beside["timing"]["baselines_done_s"] <= beside["total_wall_s"]
-    for name in ("open_loop", "feedback", "best_constant", "open_loop_3mm"):
+    for name in ("open_loop", "feedback", "best_constant"):
         assert beside["evaluation"]["results"][name] == alone["evaluation"]["results"][name], name
     assert beside["best_constant_action"] == alone["best_constant_action"]
     for name in ("flat_open_loop", "uneven_open_loop"):
         assert beside["scenarios"][name] == alone["scenarios"][name], name
-    assert "beside the baselines' walks" in (tmp_path / "report" / "report.md").read_text()
+    report = (tmp_path / "report" / "report.md").read_text()
+    assert "beside the baselines' walks" in report and "DQN, over" not in report
 
 
 def test_reproduce_with_a_policy_evaluates_it_on_its_own_env(tmp_path):

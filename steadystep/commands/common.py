@@ -14,6 +14,8 @@ before it acts (about 15 times the cost of a walk)."""
 EVAL_SEED = 10_000
 """First seed of the unseen evaluation courses (``eval``, ``reproduce``): the training seeds of run
 seed s are ``s * 1000003 + episode``, far from these."""
+PAPER_TERRAIN_SEEDS = 100
+"""Unseen seeds of ``reproduce``'s statistics at the paper's 3 mm obstacles (``--paper-terrain-seeds``)."""
 
 
 def positive_int(text: str) -> int:

@@ -6,7 +6,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from steadystep.commands.common import non_negative_int, positive_int
+from steadystep.commands.common import PAPER_TERRAIN_SEEDS, non_negative_int, positive_int
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
@@ -17,6 +17,13 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
     p.add_argument("--policy", type=Path, default=None, help="use this policy instead of training")
     p.add_argument("--episodes-train", type=positive_int, default=360, help="training episodes (paper: 360)")
     p.add_argument("--episodes-eval", type=positive_int, default=100, help="unseen seeds per controller")
+    p.add_argument(
+        "--paper-terrain-seeds",
+        type=non_negative_int,
+        default=PAPER_TERRAIN_SEEDS,
+        help=f"unseen seeds for the open loop's and the DQN's statistics at the paper's 3 mm "
+        f"(default {PAPER_TERRAIN_SEEDS}; 0: none)",
+    )
     p.add_argument("--seed", type=non_negative_int, default=0, help="run seed")
     p.add_argument("--workers", type=positive_int, default=2, help="processes (default 2)")
     p.add_argument("--no-sb3", action="store_true", help="skip Stable-Baselines3's DQN")
@@ -43,7 +50,8 @@ def options_from_args(args: argparse.Namespace):
 
     options = ReproduceOptions(
         out=args.out, policy=args.policy, episodes_train=args.episodes_train,
-        episodes_eval=args.episodes_eval, seed=args.seed, workers=args.workers, sb3=not args.no_sb3,
+        episodes_eval=args.episodes_eval, paper_terrain_seeds=args.paper_terrain_seeds, seed=args.seed,
+        workers=args.workers, sb3=not args.no_sb3,
         lookahead=args.lookahead,
     )  # fmt: skip
     from rl.presets import dqn_preset
@@ -55,6 +63,7 @@ def options_from_args(args: argparse.Namespace):
 
         options.episodes_train = min(options.episodes_train, 4)
         options.episodes_eval = min(options.episodes_eval, 2)
+        options.paper_terrain_seeds = min(options.paper_terrain_seeds, 2)
         options.constant_search_rounds = (1,)
         options.constant_candidates = (0, 3, 7)
         options.dqn = DQNConfig(learning_starts=8, checkpoint_every=2)

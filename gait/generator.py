@@ -257,7 +257,7 @@ class GaitGenerator:
             out["com"][i] = s.com
             out["left_foot"][i] = s.left_foot
             out["right_foot"][i] = s.right_foot
-            out["trunk"][i] = self.ik.trunk_pose()[:3, 3]
+            out["trunk"][i] = self.ik.frame_position("trunk")
             out["support"][i] = SUPPORT_CODES[s.support]
             out["step"][i] = s.step_index
             out["ik_error"][i] = err

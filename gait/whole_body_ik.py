@@ -11,6 +11,7 @@ trunk orientation (soft), a small posture regularisation; joint position limits 
 
 from __future__ import annotations
 
+import math
 import os
 import warnings
 from pathlib import Path
@@ -64,6 +65,10 @@ class WholeBodyIK:
         self.posture_task = self.solver.add_joints_task()
         self.posture_task.configure("posture", "soft", 1e-4)
         self._T = np.eye(4)
+        self._q_index = np.array([self.robot.get_joint_offset(n) for n in self.joint_names])
+        """Where each of ``joint_names`` sits in placo's configuration vector ``robot.state.q``."""
+        self._trunk_pitch: float | None = None
+        """The trunk pitch (rad) the trunk task's target was last set to (None: not yet)."""
 
     # --- state ------------------------------------------------------------------------------------
     def set_joints(self, angles) -> None:
@@ -73,7 +78,7 @@ class WholeBodyIK:
 
     def joints(self) -> np.ndarray:
         """Current leg joint angles (rad, ``joint_names`` order)."""
-        return np.array([self.robot.get_joint(n) for n in self.joint_names])
+        return self.robot.state.q[self._q_index]  # fancy indexing copies
 
     def configuration(self) -> tuple[np.ndarray, np.ndarray]:
         """The solver's whole state: placo's configuration ``q`` (floating base included) and ``qd``."""
@@ -131,7 +136,9 @@ class WholeBodyIK:
         T[:3, 3] = right
         self.right_task.T_world_frame = T
         self.com_task.target_world = np.asarray(com, dtype=float)
-        self.trunk_task.R_world_frame = _rot_y(trunk_pitch)
+        if trunk_pitch != self._trunk_pitch:  # the gait's pitch is constant: set the target once
+            self.trunk_task.R_world_frame = _rot_y(trunk_pitch)
+            self._trunk_pitch = trunk_pitch
         for _ in range(iterations):
             try:
                 self.solver.solve(True)
@@ -144,14 +151,21 @@ class WholeBodyIK:
                 ) from None
             self.robot.update_kinematics()
         q = self.joints()
-        if not np.all(np.isfinite(q)):
+        if not np.isfinite(q).all():
             raise GaitError(f"the whole-body IK diverged (non-finite joint angles) for CoM {com} m")
         return q
 
     def errors(self, left, right, com) -> tuple[float, float, float]:
         """(left sole, right sole, CoM) position errors (m) of the current configuration."""
+        robot = self.robot
         return (
-            float(np.linalg.norm(self.frame_position("left_foot") - left)),
-            float(np.linalg.norm(self.frame_position("right_foot") - right)),
-            float(np.linalg.norm(self.com() - com)),
+            _norm(robot.get_T_world_frame("left_foot")[:3, 3] - left),
+            _norm(robot.get_T_world_frame("right_foot")[:3, 3] - right),
+            _norm(robot.com_world() - com),
         )
+
+
+def _norm(v: np.ndarray) -> float:
+    """Euclidean norm of the 1-D float array ``v``, bit for bit ``np.linalg.norm(v)`` (which is
+    ``sqrt(v.dot(v))``; both square roots are correctly rounded) without its argument handling."""
+    return math.sqrt(v.dot(v))

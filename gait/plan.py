@@ -205,22 +205,21 @@ class GaitPlan:
         if k >= len(self.steps):
             return self._sample_final(t)
         step = self.steps[k]
-        com_from = self.com_target(k - 1) if k > 0 else np.zeros(2)
         landing = self.landing_target(k)
         feet = {step.support: self._foot_position(step.support_foot)}
         if t < step.t_lift:
             tau = (t - step.t_start) / p.double_support
-            com_xy, com_v = _transfer(com_from, landing, tau, p.double_support)
+            com_from = self.com_target(k - 1) if k > 0 else np.zeros(2)
+            com, com_v = _transfer(com_from, landing, tau, p.double_support, h)
             feet[step.swing] = self._foot_position(step.swing_from)
             support = "both"
         else:
             tau = (t - step.t_lift) / p.single_support
             adjust = (t - step.t_lift) / p.support_adjust
-            com_xy, com_v = _transfer(landing, landing + step.support_offset, adjust, p.support_adjust)
+            com, com_v = _transfer(landing, landing + step.support_offset, adjust, p.support_adjust, h)
             feet[step.swing] = self._swing_position(step, tau)
             support = step.support
-        com = np.array([com_xy[0], com_xy[1], h])
-        return TaskSample(t, com, np.append(com_v, 0.0), feet["left"], feet["right"], support, k)
+        return TaskSample(t, com, com_v, feet["left"], feet["right"], support, k)
 
     def _sample_final(self, t: float) -> TaskSample:
         p = self.params
@@ -228,11 +227,10 @@ class GaitPlan:
         start = self.com_target(len(self.steps) - 1)
         end = np.array([last.support_foot.x, 0.0])
         tau = (t - last.t_end) / p.double_support
-        com_xy, com_v = _transfer(start, end, tau, p.double_support)
-        com = np.array([com_xy[0], com_xy[1], p.com_height])
+        com, com_v = _transfer(start, end, tau, p.double_support, p.com_height)
         left = self._foot_position(self.final_feet["left"])
         right = self._foot_position(self.final_feet["right"])
-        return TaskSample(t, com, np.append(com_v, 0.0), left, right, "both", len(self.steps))
+        return TaskSample(t, com, com_v, left, right, "both", len(self.steps))
 
     def _initial_feet(self, side: str) -> Footprint:
         first = self.steps[0]
@@ -304,7 +302,17 @@ class GaitPlan:
         return np.array(rows, dtype=float)
 
 
-def _transfer(a: np.ndarray, b: np.ndarray, tau: float, duration: float) -> tuple[np.ndarray, np.ndarray]:
-    """Compound-cycloid transfer from a to b: position and velocity (m, m/s) at phase tau."""
-    d = b - a
-    return a + d * cycloid(tau), d * cycloid_rate(tau) / duration
+def _transfer(
+    a: np.ndarray, b: np.ndarray, tau: float, duration: float, height: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """Compound-cycloid transfer of the CoM from ``a`` to ``b`` (m, world xy) lasting ``duration`` (s):
+    its position at ``height`` (m) and its velocity (m/s, no vertical part), 3-vectors, at phase tau.
+
+    Computed on the two components as floats: the same operations in the same order as on 2-vectors
+    (``a + (b - a) * s``, ``(b - a) * rate / duration``), so the same doubles, without the arrays."""
+    (ax, ay), (bx, by) = a.tolist(), b.tolist()
+    dx, dy = bx - ax, by - ay
+    s, rate = cycloid(tau), cycloid_rate(tau)
+    position = np.array([ax + dx * s, ay + dy * s, height])
+    velocity = np.array([dx * rate / duration, dy * rate / duration, 0.0])
+    return position, velocity

@@ -40,7 +40,7 @@ def roll_pitch_from_quaternion_xyzw(q: Sequence[float] | np.ndarray) -> tuple[fl
     """
     if len(q) != 4:
         raise InvalidParameter("q", q, "a quaternion has 4 components (x, y, z, w)")
-    x, y, z, w = (float(c) for c in q)
+    x, y, z, w = map(float, q)
     n2 = x * x + y * y + z * z + w * w
     if not n2 > 1e-300 or not math.isfinite(n2):
         raise InvalidParameter("q", tuple(q), "quaternion must be finite and non-zero")

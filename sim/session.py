@@ -352,15 +352,19 @@ class WalkSession:
     def _run(self, traj: JointTrajectory) -> None:
         w = self.world
         stabilizer, tick = self.config.stabilizer, 1.0 / self.config.gait.control_rate
+        # PyBullet reads lists of floats faster than array rows (the values are the same doubles)
+        q_rows, qd_rows = traj.q.tolist(), traj.qd.tolist()
         for i in range(len(traj)):
-            q = traj.q[i]
+            q = q_rows[i]
             if stabilizer is not None:  # the trunk roll at the last two ticks (0 before the first)
                 log = self.tilt_log
                 roll = log[-1][1] if log else 0.0
                 previous = log[-2][1] if len(log) > 1 else 0.0
+                offset = stabilizer.offset(roll, previous, tick)
                 q = q.copy()
-                q[self._ankle_rolls] += stabilizer.offset(roll, previous, tick)
-            w.command(q, traj.qd[i])
+                for j in self._ankle_rolls:
+                    q[j] += offset
+            w.command(q, qd_rows[i])
             w.step(self.substeps)
             pos, quat, lin, ang = w.base_state()
             # one finiteness test per tick: NaN or inf in any entry makes the sum non-finite
@@ -405,7 +409,7 @@ class WalkSession:
 
     def _fall_reason(self, pos, roll, pitch, lin) -> str | None:
         cfg = self.config
-        if float(np.abs(lin).max()) > cfg.max_speed:  # the state is finite: _run checked it
+        if max(map(abs, lin.tolist())) > cfg.max_speed:  # the state is finite: _run checked it
             return "sim_diverged"
         if abs(roll) >= cfg.fall_tilt or abs(pitch) >= cfg.fall_tilt:
             return "tilt"

@@ -22,7 +22,7 @@ def _quick(out, *options):
 @pytest.fixture(scope="module")
 def quick_in_one_process(tmp_path_factory):
     out = tmp_path_factory.mktemp("quick") / "report"
-    return (out, *_quick(out, "--lookahead", "--workers", "1"))
+    return (out, *_quick(out, "--lookahead", "--workers", "1", "--paper-terrain-seeds", "2"))
 
 
 def test_reproduce_quick_writes_the_report(quick_in_one_process):

@@ -14,8 +14,9 @@ before it acts (about 15 times the cost of a walk)."""
 EVAL_SEED = 10_000
 """First seed of the unseen evaluation courses (``eval``, ``reproduce``): the training seeds of run
 seed s are ``s * 1000003 + episode``, far from these."""
-PAPER_TERRAIN_SEEDS = 100
-"""Unseen seeds of ``reproduce``'s statistics at the paper's 3 mm obstacles (``--paper-terrain-seeds``)."""
+PAPER_TERRAIN_SEEDS = 0
+"""Unseen seeds of ``reproduce``'s statistics at the paper's 3 mm obstacles (``--paper-terrain-seeds``).
+None by default: 100 of them (open loop and DQN) add about 2 minutes to a run that must fit in 10."""
 
 
 def positive_int(text: str) -> int:

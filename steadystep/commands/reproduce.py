@@ -21,7 +21,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
         "--paper-terrain-seeds",
         type=non_negative_int,
         default=PAPER_TERRAIN_SEEDS,
-        help=f"unseen seeds for the open loop's and the DQN's statistics at the paper's 3 mm "
+        help="unseen seeds for the open loop's and the DQN's statistics at the paper's 3 mm "
         f"(default {PAPER_TERRAIN_SEEDS}; 0: none)",
     )
     p.add_argument("--seed", type=non_negative_int, default=0, help="run seed")

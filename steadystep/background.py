@@ -17,6 +17,8 @@ from typing import Any
 
 LOWEST_PRIORITY = 19
 """The job's niceness (Linux: 19 is the lowest priority; its worker processes inherit it)."""
+INTERRUPTED = 130
+"""Exit code of a job stopped by Ctrl-C; :meth:`LowPriorityJob.result` raises KeyboardInterrupt for it."""
 
 
 class LowPriorityJob:
@@ -40,6 +42,8 @@ class LowPriorityJob:
         except EOFError:
             self._proc.join()
             name, code = self._proc.name, self._proc.exitcode
+            if code == INTERRUPTED:
+                raise KeyboardInterrupt from None
             raise RuntimeError(
                 f"the background job {name} ended without a result (exit code {code})"
             ) from None
@@ -68,6 +72,8 @@ def _run_niced(conn, fn: Callable[..., Any], args: tuple) -> None:
         outcome = ("ok", fn(*args))
     except Exception as exc:  # handed to the parent, which raises it
         outcome = ("error", exc)
+    except KeyboardInterrupt:  # Ctrl-C reaches the whole process group: the parent reports it
+        sys.exit(INTERRUPTED)
     try:
         conn.send(outcome)
     except Exception as exc:  # an exception that does not pickle: send its text

@@ -144,6 +144,8 @@ def reproduce(options: ReproduceOptions, progress: Callable[[str], None] | None 
                 options.env.env_fn(), config, episodes=options.episodes_train, run_dir=run_dir,
                 resume=(run_dir / "checkpoint.pt").exists(), progress=sys.stderr.isatty(),
             )  # fmt: skip
+            if result.interrupted:  # Ctrl-C: the checkpoint is saved; the same command resumes it
+                raise KeyboardInterrupt
             from rl.policy import save_policy
 
             meta = {"episodes": result.episodes, "env": env_kwargs, "config": result.config.to_dict()}

@@ -16,6 +16,10 @@ def _refuse(value):
     raise ValueError(f"bad value {value}")
 
 
+def _interrupted():
+    raise KeyboardInterrupt
+
+
 def _die():
     os._exit(3)
 
@@ -45,4 +49,9 @@ def test_stop_ends_a_running_job():
 
 def test_a_job_that_dies_without_a_result_says_so():
     with LowPriorityJob(_die) as job, pytest.raises(RuntimeError, match=r"without a result \(exit code 3\)"):
+        job.result()
+
+
+def test_a_job_stopped_by_ctrl_c_raises_keyboard_interrupt():
+    with LowPriorityJob(_interrupted) as job, pytest.raises(KeyboardInterrupt):
         job.result()

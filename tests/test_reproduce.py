@@ -87,3 +87,16 @@ def test_reproduce_with_a_policy_evaluates_it_on_its_own_env(tmp_path):
     assert options.env.kwargs() | env == options.env.kwargs() and options.env.n_steps == 3
     default = options_from_args(build_parser().parse_args(["reproduce", "--quick"]))
     assert default.env.base_controller == "none" and default.env.stabilizer == "none"
+
+
+def test_ctrl_c_during_training_stops_the_reproduction(tmp_path, monkeypatch):
+    """An interrupted training (its checkpoint saved) ends the run: no report of a half-trained DQN."""
+    from types import SimpleNamespace
+
+    import rl.trainer
+    from steadystep.reproduce import ReproduceOptions, reproduce
+
+    monkeypatch.setattr(rl.trainer, "train", lambda *a, **k: SimpleNamespace(interrupted=True))
+    with pytest.raises(KeyboardInterrupt):
+        reproduce(ReproduceOptions(out=tmp_path / "out", workers=1), progress=lambda message: None)
+    assert not (tmp_path / "out" / "summary.json").exists()

@@ -15,7 +15,8 @@ on which process played which episode, and a run is deterministic given its seed
 Every worker owns one env (made once by ``env_fn`` in the worker) and one Q-network, and runs torch
 with ``torch_threads`` threads. With ``start_method="spawn"`` (default) ``env_fn`` must be picklable:
 a module-level function or ``functools.partial(gymnasium.make, "CartPole-v1")``, not a lambda.
-Workers ignore SIGINT; a Ctrl-C reaches the learner, which stops the pool.
+Workers ignore SIGINT from their start (rl/worker_signals.py); a Ctrl-C reaches the learner, which
+stops the pool.
 
 When it pays (``python -m rl.benchmark``): each episode costs ~1-3 ms of inter-process traffic, and
 starting a worker costs an import of torch and the env's stack (spawn: seconds). On CartPole, whose
@@ -28,7 +29,6 @@ from __future__ import annotations
 
 import multiprocessing as mp
 import pickle
-import signal
 from collections.abc import Callable, Mapping, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
@@ -41,6 +41,7 @@ from kinematics.errors import InvalidParameter
 from rl.dqn import env_action, space_dims
 from rl.episode import InfoTracker, episode_rng, episode_seed
 from rl.q_network import QNetwork
+from rl.worker_signals import ignore_sigint, sigint_held
 
 
 @dataclass
@@ -109,7 +110,7 @@ _worker: dict[str, Any] = {}
 
 
 def _init_worker(env_fn: Callable[[], Any], arch: dict[str, Any], torch_threads: int) -> None:
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    ignore_sigint()
     torch.set_num_threads(torch_threads)
     _worker["env"] = env_fn()
     _worker["net"] = QNetwork.from_architecture(arch)
@@ -182,7 +183,9 @@ class EpisodeCollector:
         # numpy arrays pickle several times faster than tensors: this is sent once per episode
         arrays = {k: v.detach().numpy().copy() for k, v in weights.items()}
         tasks = [(arrays, k, seed, epsilon) for k in episodes]
-        return list(self._pool.map(_worker_play, tasks))
+        with sigint_held():  # the executor starts its workers as tasks are submitted
+            results = self._pool.map(_worker_play, tasks)
+        return list(results)
 
     def close(self, *, terminate: bool = False) -> None:
         """Stop the workers (``terminate``: at once, abandoning running episodes) and close the env."""

@@ -15,6 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from rl.worker_signals import ignore_sigint, sigint_held
 from sim.env import UnevenWalkEnv
 from sim.episodes import run_seeds, summarise
 
@@ -115,14 +116,22 @@ def shared_pool(workers: int) -> Iterator[None]:
     if workers <= 1 or _shared is not None:
         yield
         return
-    pool = mp.get_context("spawn").Pool(workers)
-    _shared = (workers, pool)
+    pool = None
     try:
+        pool = _spawn_pool(workers)
+        _shared = (workers, pool)
         yield
     finally:
         _shared = None
-        pool.terminate()
-        pool.join()
+        if pool is not None:
+            pool.terminate()
+            pool.join()
+
+
+def _spawn_pool(workers: int) -> multiprocessing.pool.Pool:
+    """A pool of spawned workers that ignore Ctrl-C (the parent stops them: rl/worker_signals.py)."""
+    with sigint_held():
+        return mp.get_context("spawn").Pool(workers, initializer=ignore_sigint)
 
 
 def _map(tasks: list, workers: int) -> list[list[dict]]:
@@ -132,7 +141,7 @@ def _map(tasks: list, workers: int) -> list[list[dict]]:
         return [_episodes(t) for t in tasks]
     if _shared is not None and _shared[0] == workers:
         return _shared[1].map(_episodes, tasks, chunksize=1)
-    with mp.get_context("spawn").Pool(min(workers, len(tasks))) as pool:
+    with _spawn_pool(min(workers, len(tasks))) as pool:
         return pool.map(_episodes, tasks, chunksize=1)
 
 

@@ -15,6 +15,8 @@ import sys
 from collections.abc import Callable
 from typing import Any
 
+from rl.worker_signals import sigint_held
+
 LOWEST_PRIORITY = 19
 """The job's niceness (Linux: 19 is the lowest priority; its worker processes inherit it)."""
 INTERRUPTED = 130
@@ -33,7 +35,8 @@ class LowPriorityJob:
         ctx = mp.get_context("spawn")
         self._conn, child = ctx.Pipe(duplex=False)
         self._proc = ctx.Process(target=_run_niced, args=(child, fn, args), name=name)
-        self._proc.start()
+        with sigint_held():  # a Ctrl-C while the job imports waits for its `try` (_run_niced)
+            self._proc.start()
         child.close()  # the parent keeps only the reading end: recv() sees EOF if the job dies
 
     def result(self) -> Any:
@@ -69,6 +72,7 @@ def _run_niced(conn, fn: Callable[..., Any], args: tuple) -> None:
     os.nice(LOWEST_PRIORITY)
     signal.signal(signal.SIGTERM, _exit)  # unwinds, so the job's `finally` blocks close its pool
     try:
+        signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})  # blocked since the start
         outcome = ("ok", fn(*args))
     except Exception as exc:  # handed to the parent, which raises it
         outcome = ("error", exc)

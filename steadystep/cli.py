@@ -2,7 +2,7 @@
 
 Every subcommand module exposes ``add_parser(subparsers)`` and ``run(args) -> int``. A user mistake
 (any :class:`kinematics.errors.SteadystepError`, or a bad argument) prints one line on stderr and exits
-with code 2, never a traceback.
+with code 2, never a traceback; Ctrl-C exits with code 130 after one line.
 """
 
 from __future__ import annotations
@@ -10,8 +10,6 @@ from __future__ import annotations
 import argparse
 import importlib
 import sys
-
-from kinematics.errors import SteadystepError
 
 # Subcommand modules under steadystep.commands, in the order `steadystep --help` lists them.
 COMMANDS = [
@@ -27,6 +25,7 @@ COMMANDS = [
 ]
 
 EXIT_USAGE = 2
+EXIT_INTERRUPTED = 130  # 128 + SIGINT, as a shell reports a command stopped by Ctrl-C
 
 
 class _Parser(argparse.ArgumentParser):
@@ -47,6 +46,16 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
+    try:
+        return _main(argv)
+    except KeyboardInterrupt:  # while the subcommands' modules (torch, PyBullet, placo) import
+        sys.stderr.write("steadystep: interrupted\n")
+        return EXIT_INTERRUPTED
+
+
+def _main(argv: list[str] | None) -> int:
+    from kinematics.errors import SteadystepError  # imports Pinocchio: inside the Ctrl-C handler
+
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
@@ -59,7 +68,7 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     except KeyboardInterrupt:
         sys.stderr.write(f"steadystep {args.command}: interrupted\n")
-        return 130
+        return EXIT_INTERRUPTED
 
 
 if __name__ == "__main__":

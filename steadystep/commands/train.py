@@ -134,8 +134,10 @@ def run(args: argparse.Namespace) -> int:
     if args.json:
         print_json(summary)
     else:
+        rate = summary["fall_rate_last_50"]
+        recent = "no episode completed" if rate is None else f"last 50 episodes {rate:.0%} falls"
         print(
             f"trained {result.episodes} episodes ({result.global_step} steps) in {result.wall_s:.1f} s: "
-            f"{falls} falls, last 50 episodes {summary['fall_rate_last_50']:.0%} falls; policy {policy}"
+            f"{falls} falls, {recent}; policy {policy}"
         )
     return 130 if result.interrupted else 0

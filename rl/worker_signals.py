@@ -1,0 +1,42 @@
+"""Ctrl-C and spawned worker processes.
+
+A terminal's Ctrl-C sends SIGINT to the whole foreground process group: the main process and every
+worker. Only the main process should act on it (it stops its pools and reports "interrupted"); a worker
+interrupted in the middle of an episode, or of its 2.5 s of imports, would print a KeyboardInterrupt
+traceback of its own. So workers ignore SIGINT from their first instruction:
+
+- the parent starts them inside :func:`sigint_held`, with SIGINT blocked: a spawned child inherits the
+  signal mask across ``exec``, and a Ctrl-C that arrives meanwhile waits in the parent until the block
+  ends, then raises KeyboardInterrupt there;
+- each worker calls :func:`ignore_sigint` first (a pool's ``initializer``), which sets SIGINT to ignored
+  and only then unblocks it, discarding a Ctrl-C that arrived while it started.
+"""
+
+from __future__ import annotations
+
+import signal
+from collections.abc import Iterator
+from contextlib import contextmanager
+from multiprocessing import resource_tracker
+
+
+@contextmanager
+def sigint_held() -> Iterator[None]:
+    """Block SIGINT in this thread inside the block; processes started in it begin with SIGINT blocked.
+
+    A SIGINT that arrives inside the block is delivered when it ends.
+    """
+    # multiprocessing starts its resource tracker on the first spawn and unblocks SIGINT afterwards
+    # (resource_tracker.ensure_running): start it before blocking, so the block holds.
+    resource_tracker.ensure_running()
+    previous = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, previous)
+
+
+def ignore_sigint() -> None:
+    """In a worker started inside :func:`sigint_held`: ignore SIGINT, then unblock it."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})

@@ -40,7 +40,7 @@ with shared_pool(2):
     run_many(spec, {SHORT}, [3, 4], 2)  # the workers are up
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     threading.Timer(0.3, os.killpg, (0, signal.SIGINT)).start()  # in the middle of the walks
-    episodes = run_many(spec, {SHORT}, list(range(5, 13)), 2)
+    episodes = run_many(spec, {SHORT}, list(range(5, 21)), 2)
 print("walked", [e["seed"] for e in episodes])
 """
 
@@ -67,7 +67,7 @@ def _run(script: str, timeout: float = 120) -> subprocess.CompletedProcess:
     ("script", "expected"),
     [
         (POOL_STARTING, "walked [3, 4, 5, 6]"),
-        (POOL_WALKING, f"walked {list(range(5, 13))}"),
+        (POOL_WALKING, f"walked {list(range(5, 21))}"),
         (BACKGROUND_STARTING, "the job reported the interruption"),
     ],
     ids=["pool-starting", "pool-walking", "background-job-starting"],

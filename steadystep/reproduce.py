@@ -110,6 +110,9 @@ def reproduce(options: ReproduceOptions, progress: Callable[[str], None] | None 
     constant search, the baselines' statistics: :func:`baseline_walks`) run from the start in a
     background process at the lowest CPU priority, in the cycles training leaves idle; the DQN's own
     evaluations then run at normal priority. The figures are the same either way.
+
+    ``progress`` takes one line per stage (default: :class:`Progress` on stderr). The background
+    process cannot call it: its lines go to stderr unless ``progress`` is a disabled :class:`Progress`.
     """
     from rl.trainer import train
     from steadystep.background import LowPriorityJob

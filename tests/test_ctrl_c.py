@@ -58,9 +58,17 @@ with LowPriorityJob(time.sleep, 30) as job:
 """
 
 
+def _default_sigint() -> None:
+    """In the child before exec: a job started with `&` by a non-interactive shell (as CI may be)
+    ignores SIGINT, and its children inherit that; the test needs what a terminal gives."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def _run(script: str, timeout: float = 120) -> subprocess.CompletedProcess:
-    argv = [sys.executable, "-c", script]
-    return subprocess.run(argv, capture_output=True, text=True, timeout=timeout, start_new_session=True)
+    return subprocess.run(
+        [sys.executable, "-c", script], capture_output=True, text=True, timeout=timeout,
+        start_new_session=True, preexec_fn=_default_sigint,
+    )  # fmt: skip
 
 
 @pytest.mark.parametrize(
@@ -82,6 +90,7 @@ def test_ctrl_c_while_the_cli_imports_is_one_line_and_exit_130():
     proc = subprocess.Popen(
         [sys.executable, "-m", "steadystep", "eval", "--controller", "open-loop", "--episodes", "4"],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True,
+        preexec_fn=_default_sigint,
     )  # fmt: skip
     time.sleep(0.5)  # it is importing torch, PyBullet and placo (about 2 s)
     proc.send_signal(signal.SIGINT)

@@ -24,7 +24,9 @@ from multiprocessing import resource_tracker
 def sigint_held() -> Iterator[None]:
     """Block SIGINT in this thread inside the block; processes started in it begin with SIGINT blocked.
 
-    A SIGINT that arrives inside the block is delivered when it ends.
+    A SIGINT that arrives inside the block is delivered when it ends, unless another thread of this
+    process that does not block it takes the signal first: Python then raises KeyboardInterrupt in
+    the main thread at once, as without the block.
     """
     # multiprocessing starts its resource tracker on the first spawn and unblocks SIGINT afterwards
     # (resource_tracker.ensure_running): start it before blocking, so the block holds.

@@ -41,7 +41,7 @@ from kinematics.errors import InvalidParameter
 from rl.dqn import env_action, space_dims
 from rl.episode import InfoTracker, episode_rng, episode_seed
 from rl.q_network import QNetwork
-from rl.worker_signals import ignore_sigint, sigint_held
+from rl.worker_signals import ignore_sigint, spawn_context
 
 
 @dataclass
@@ -164,7 +164,7 @@ class EpisodeCollector:
                     ) from None
             self._pool = ProcessPoolExecutor(
                 max_workers=workers,
-                mp_context=mp.get_context(start_method),
+                mp_context=spawn_context() if start_method == "spawn" else mp.get_context(start_method),
                 initializer=_init_worker,
                 initargs=(env_fn, self._arch, torch_threads),
             )
@@ -183,9 +183,7 @@ class EpisodeCollector:
         # numpy arrays pickle several times faster than tensors: this is sent once per episode
         arrays = {k: v.detach().numpy().copy() for k, v in weights.items()}
         tasks = [(arrays, k, seed, epsilon) for k in episodes]
-        with sigint_held():  # the executor starts its workers as tasks are submitted
-            results = self._pool.map(_worker_play, tasks)
-        return list(results)
+        return list(self._pool.map(_worker_play, tasks))
 
     def close(self, *, terminate: bool = False) -> None:
         """Stop the workers (``terminate``: at once, abandoning running episodes) and close the env."""

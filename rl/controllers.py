@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from rl.worker_signals import ignore_sigint, sigint_held
+from rl.worker_signals import ignore_sigint, spawn_context
 from sim.env import UnevenWalkEnv
 from sim.episodes import run_seeds, summarise
 
@@ -130,8 +130,7 @@ def shared_pool(workers: int) -> Iterator[None]:
 
 def _spawn_pool(workers: int) -> multiprocessing.pool.Pool:
     """A pool of spawned workers that ignore Ctrl-C (the parent stops them: rl/worker_signals.py)."""
-    with sigint_held():
-        return mp.get_context("spawn").Pool(workers, initializer=ignore_sigint)
+    return spawn_context().Pool(workers, initializer=ignore_sigint)
 
 
 def _map(tasks: list, workers: int) -> list[list[dict]]:

@@ -5,9 +5,11 @@ worker. Only the main process should act on it (it stops its pools and reports "
 interrupted in the middle of an episode, or of its 2.5 s of imports, would print a KeyboardInterrupt
 traceback of its own. So workers ignore SIGINT from their first instruction:
 
-- the parent starts them inside :func:`sigint_held`, with SIGINT blocked: a spawned child inherits the
-  signal mask across ``exec``, and a Ctrl-C that arrives meanwhile waits in the parent until the block
-  ends, then raises KeyboardInterrupt there;
+- the parent starts them with SIGINT blocked (:func:`sigint_held`; the processes of
+  :func:`spawn_context` do it in their ``start``, so pools and executors that start workers later, on
+  submit or to replace one, do too): a spawned child inherits the signal mask across ``exec``, and a
+  Ctrl-C that arrives meanwhile waits in the parent until the start is done, then raises
+  KeyboardInterrupt there;
 - each worker calls :func:`ignore_sigint` first (a pool's ``initializer``), which sets SIGINT to ignored
   and only then unblocks it, discarding a Ctrl-C that arrived while it started.
 """
@@ -17,7 +19,7 @@ from __future__ import annotations
 import signal
 from collections.abc import Iterator
 from contextlib import contextmanager
-from multiprocessing import resource_tracker
+from multiprocessing import context, resource_tracker
 
 
 @contextmanager
@@ -42,3 +44,24 @@ def ignore_sigint() -> None:
     """In a worker started inside :func:`sigint_held`: ignore SIGINT, then unblock it."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
+
+
+class _SpawnProcessSigintHeld(context.SpawnProcess):
+    """A spawned process that begins with SIGINT blocked."""
+
+    def start(self) -> None:
+        with sigint_held():
+            super().start()
+
+
+class _SpawnContextSigintHeld(context.SpawnContext):
+    Process = _SpawnProcessSigintHeld
+
+
+_SPAWN_SIGINT_HELD = _SpawnContextSigintHeld()
+
+
+def spawn_context() -> context.SpawnContext:
+    """The "spawn" start method whose processes begin with SIGINT blocked: give it to a ``Pool``, a
+    ``ProcessPoolExecutor`` (``mp_context``) or a ``Process``, with :func:`ignore_sigint` in the child."""
+    return _SPAWN_SIGINT_HELD

@@ -8,14 +8,13 @@ runs: each walk is deterministic by its seed.
 
 from __future__ import annotations
 
-import multiprocessing as mp
 import os
 import signal
 import sys
 from collections.abc import Callable
 from typing import Any
 
-from rl.worker_signals import sigint_held
+from rl.worker_signals import spawn_context
 
 LOWEST_PRIORITY = 19
 """The job's niceness (Linux: 19 is the lowest priority; its worker processes inherit it)."""
@@ -32,11 +31,10 @@ class LowPriorityJob:
     """
 
     def __init__(self, fn: Callable[..., Any], *args: Any, name: str = "steadystep-background"):
-        ctx = mp.get_context("spawn")
+        ctx = spawn_context()  # a Ctrl-C while the job imports waits for its `try` (_run_niced)
         self._conn, child = ctx.Pipe(duplex=False)
         self._proc = ctx.Process(target=_run_niced, args=(child, fn, args), name=name)
-        with sigint_held():  # a Ctrl-C while the job imports waits for its `try` (_run_niced)
-            self._proc.start()
+        self._proc.start()
         child.close()  # the parent keeps only the reading end: recv() sees EOF if the job dies
 
     def result(self) -> Any:

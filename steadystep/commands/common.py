@@ -7,6 +7,8 @@ import json
 import sys
 from pathlib import Path
 
+EXIT_INTERRUPTED = 130
+"""Exit code after Ctrl-C (128 + SIGINT, as a shell reports a command it stopped)."""
 BASELINES = ("open-loop", "feedback", "lookahead")
 """Controllers of ``walk --controller`` and ``eval --controller/--baseline`` that need no policy file;
 "lookahead" is the privileged reference of :mod:`sim.lookahead`, which simulates each candidate shift

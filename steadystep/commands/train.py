@@ -17,7 +17,7 @@ from rl.env_settings import EnvSettings, load_env_settings, to_toml
 from rl.errors import ConfigError
 from rl.serialization import atomic_write_bytes
 from sim.env import OBSERVATIONS
-from steadystep.commands.common import integer, positive_int, print_json
+from steadystep.commands.common import EXIT_INTERRUPTED, integer, positive_int, print_json
 
 try:
     import tomllib
@@ -140,4 +140,4 @@ def run(args: argparse.Namespace) -> int:
             f"trained {result.episodes} episodes ({result.global_step} steps) in {result.wall_s:.1f} s: "
             f"{falls} falls, {recent}; policy {policy}"
         )
-    return 130 if result.interrupted else 0
+    return EXIT_INTERRUPTED if result.interrupted else 0

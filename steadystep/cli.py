@@ -9,7 +9,10 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import signal
 import sys
+
+from steadystep.commands.common import EXIT_INTERRUPTED
 
 # Subcommand modules under steadystep.commands, in the order `steadystep --help` lists them.
 COMMANDS = [
@@ -25,7 +28,6 @@ COMMANDS = [
 ]
 
 EXIT_USAGE = 2
-EXIT_INTERRUPTED = 130  # 128 + SIGINT, as a shell reports a command stopped by Ctrl-C
 
 
 class _Parser(argparse.ArgumentParser):
@@ -47,20 +49,14 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     try:
-        return _main(argv)
-    except KeyboardInterrupt:  # while the subcommands' modules (torch, PyBullet, placo) import
+        parser, user_error = _load()
+    except KeyboardInterrupt:
         sys.stderr.write("steadystep: interrupted\n")
         return EXIT_INTERRUPTED
-
-
-def _main(argv: list[str] | None) -> int:
-    from kinematics.errors import SteadystepError  # imports Pinocchio: inside the Ctrl-C handler
-
-    parser = build_parser()
     args = parser.parse_args(argv)
     try:
         return int(args.run(args) or 0)
-    except SteadystepError as exc:
+    except user_error as exc:
         sys.stderr.write(f"steadystep {args.command}: error: {exc}\n")
         return EXIT_USAGE
     except BrokenPipeError:  # e.g. `steadystep robot | head`: the reader left; not an error of ours
@@ -69,6 +65,22 @@ def _main(argv: list[str] | None) -> int:
     except KeyboardInterrupt:
         sys.stderr.write(f"steadystep {args.command}: interrupted\n")
         return EXIT_INTERRUPTED
+
+
+def _load() -> tuple[argparse.ArgumentParser, type[Exception]]:
+    """The parser and :class:`kinematics.errors.SteadystepError`, imported with SIGINT blocked.
+
+    The imports (torch, PyBullet, placo, Pinocchio) take about 2 s, and a KeyboardInterrupt raised while
+    a C++ extension initialises aborts the process (pybind11: ``std::terminate``). Held until they are
+    done, a Ctrl-C then raises KeyboardInterrupt here.
+    """
+    previous = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+    try:
+        from kinematics.errors import SteadystepError
+
+        return build_parser(), SteadystepError
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, previous)
 
 
 if __name__ == "__main__":

@@ -16,12 +16,12 @@ from pathlib import Path
 
 import numpy as np
 
-from gait.errors import GaitError
-from gait.params import GaitParams
-from gait.plan import GaitPlan
-from gait.whole_body_ik import WholeBodyIK
-from kinematics.files import atomic_path
-from urdf import BIPED_URDF
+from steadystep.core.errors import GaitError
+from steadystep.core.files import atomic_path
+from steadystep.gait.params import GaitParams
+from steadystep.gait.plan import GaitPlan
+from steadystep.gait.whole_body_ik import WholeBodyIK
+from steadystep.urdf import BIPED_URDF
 
 SUPPORT_CODES = {"both": 0, "left": 1, "right": 2}
 FOOT_TOLERANCE = 1e-3  # m: a sole farther than this from its target means the pose is out of reach

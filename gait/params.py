@@ -8,7 +8,8 @@ from __future__ import annotations
 import dataclasses
 from dataclasses import dataclass
 
-from kinematics.errors import InvalidParameter, is_finite_number
+from steadystep.core.errors import InvalidParameter
+from steadystep.core.validate import is_finite_number
 
 
 @dataclass(frozen=True)

@@ -16,10 +16,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from gait.errors import GaitError
-from gait.params import GaitParams
-from gait.trajectories import cycloid, cycloid_accel, cycloid_rate, swing_height, swing_progress
-from kinematics.support import convex_hull, polygon_margin, rectangle_corners
+from steadystep.core.errors import GaitError
+from steadystep.gait.params import GaitParams
+from steadystep.gait.trajectories import cycloid, cycloid_accel, cycloid_rate, swing_height, swing_progress
+from steadystep.kinematics.support import convex_hull, polygon_margin, rectangle_corners
 
 GRAVITY = 9.81
 SIDES = ("left", "right")

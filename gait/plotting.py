@@ -13,8 +13,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 from matplotlib.patches import Rectangle
 
-from gait.generator import JointTrajectory
-from kinematics.files import atomic_path
+from steadystep.core.files import atomic_path
+from steadystep.gait.generator import JointTrajectory
 
 MM = 1000.0
 

@@ -18,8 +18,8 @@ from pathlib import Path
 
 import numpy as np
 
-from gait.errors import GaitError
-from kinematics.robot_model import capture_c_stderr
+from steadystep.core.c_stderr import capture_c_stderr
+from steadystep.core.errors import GaitError
 
 with warnings.catch_warnings():
     warnings.simplefilter("ignore")

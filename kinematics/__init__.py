@@ -4,13 +4,12 @@ The layer above ``urdf``: it imports only ``urdf`` and third-party packages (Pin
 world x forward, y left, z up; SI units (m, kg, rad).
 """
 
-from kinematics import errors
-from kinematics.attitude import roll_pitch_from_quaternion_xyzw, roll_pitch_from_rotation
-from kinematics.dh import DHRow, DHTable, dh_forward, dh_table, format_dh_table
-from kinematics.leg_ik import LegGeometry, leg_forward, leg_inverse, legs_inverse_world
-from kinematics.numerical_ik import solve_frame_ik
-from kinematics.robot_model import KNOWN_ROBOTS, LEG_JOINTS, SIDES, Biped, RobotSpec, load_biped
-from kinematics.support import convex_hull, foot_corners_world, polygon_margin, support_polygon
+from steadystep.kinematics.attitude import roll_pitch_from_quaternion_xyzw, roll_pitch_from_rotation
+from steadystep.kinematics.dh import DHRow, DHTable, dh_forward, dh_table, format_dh_table
+from steadystep.kinematics.leg_ik import LegGeometry, leg_forward, leg_inverse, legs_inverse_world
+from steadystep.kinematics.numerical_ik import solve_frame_ik
+from steadystep.kinematics.robot_model import KNOWN_ROBOTS, LEG_JOINTS, SIDES, Biped, RobotSpec, load_biped
+from steadystep.kinematics.support import convex_hull, foot_corners_world, polygon_margin, support_polygon
 
 __all__ = [
     "KNOWN_ROBOTS",
@@ -24,7 +23,6 @@ __all__ = [
     "convex_hull",
     "dh_forward",
     "dh_table",
-    "errors",
     "foot_corners_world",
     "format_dh_table",
     "leg_forward",

@@ -15,7 +15,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from kinematics.errors import InvalidParameter
+from steadystep.core.errors import InvalidParameter
 
 
 def roll_pitch_from_rotation(R: np.ndarray) -> tuple[float, float]:

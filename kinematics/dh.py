@@ -24,10 +24,10 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from kinematics.errors import InvalidParameter, UnsupportedLegGeometry
+from steadystep.core.errors import InvalidParameter, UnsupportedLegGeometry
 
 if TYPE_CHECKING:
-    from kinematics.robot_model import Biped
+    from steadystep.kinematics.robot_model import Biped
 
 _EPS = 1e-12
 

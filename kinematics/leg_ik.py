@@ -23,10 +23,10 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from kinematics.errors import InvalidParameter, UnreachablePose, UnsupportedLegGeometry
+from steadystep.core.errors import InvalidParameter, UnreachablePose, UnsupportedLegGeometry
 
 if TYPE_CHECKING:
-    from kinematics.robot_model import Biped
+    from steadystep.kinematics.robot_model import Biped
 
 LEG_JOINTS = ("hip_yaw", "hip_roll", "hip_pitch", "knee", "ankle_pitch", "ankle_roll")
 _AXES = ("JointModelRZ", "JointModelRX", "JointModelRY", "JointModelRY", "JointModelRY", "JointModelRX")

@@ -15,10 +15,10 @@ from typing import TYPE_CHECKING
 import numpy as np
 import pinocchio as pin
 
-from kinematics.errors import InvalidParameter, UnreachablePose
+from steadystep.core.errors import InvalidParameter, UnreachablePose
 
 if TYPE_CHECKING:
-    from kinematics.robot_model import Biped
+    from steadystep.kinematics.robot_model import Biped
 
 
 def supporting_joints(biped: Biped, frame: str | int) -> list[str]:

@@ -12,7 +12,6 @@ root link's frame; each ``<side>_foot`` frame sits at the centre of the sole, z 
 
 from __future__ import annotations
 
-import contextlib
 import importlib.metadata
 import math
 import os
@@ -20,17 +19,16 @@ import re
 import struct
 import sys
 import sysconfig
-import tempfile
 import xml.etree.ElementTree as ET
-from collections.abc import Iterator, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
 
-from kinematics.attitude import roll_pitch_from_quaternion_xyzw, roll_pitch_from_rotation
-from kinematics.errors import (
+from steadystep.core.c_stderr import capture_c_stderr
+from steadystep.core.errors import (
     FrameNotFound,
     InvalidParameter,
     MalformedURDF,
@@ -38,8 +36,9 @@ from kinematics.errors import (
     RobotFileNotFound,
     UnreachablePose,
 )
-from kinematics.leg_ik import LegGeometry, leg_inverse
-from urdf import BIPED_URDF
+from steadystep.kinematics.attitude import roll_pitch_from_quaternion_xyzw, roll_pitch_from_rotation
+from steadystep.kinematics.leg_ik import LegGeometry, leg_inverse
+from steadystep.urdf import BIPED_URDF
 
 SIDES = ("left", "right")
 LEG_JOINTS = ("hip_yaw", "hip_roll", "hip_pitch", "knee", "ankle_pitch", "ankle_roll")
@@ -259,27 +258,6 @@ def check_link_inertias(root: ET.Element, path: Path, strict: bool = True) -> di
             )
         masses[name] = mass
     return masses
-
-
-@contextlib.contextmanager
-def capture_c_stderr(sink: list[str]) -> Iterator[None]:
-    """Redirect file descriptor 2 (where C++ libraries such as urdfdom, placo and PyBullet print) into
-    ``sink`` while the block runs."""
-    try:
-        sys.stderr.flush()
-        saved = os.dup(2)
-    except (OSError, ValueError):  # no usable fd 2: nothing to capture
-        yield
-        return
-    with tempfile.TemporaryFile() as tmp:
-        os.dup2(tmp.fileno(), 2)
-        try:
-            yield
-        finally:
-            os.dup2(saved, 2)
-            os.close(saved)
-            tmp.seek(0)
-            sink.append(tmp.read().decode(errors="replace"))
 
 
 def _one_line(text: str) -> str:

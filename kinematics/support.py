@@ -12,10 +12,10 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from kinematics.errors import InvalidParameter
+from steadystep.core.errors import InvalidParameter
 
 if TYPE_CHECKING:
-    from kinematics.robot_model import Biped
+    from steadystep.kinematics.robot_model import Biped
 
 
 def foot_corners_world(biped: Biped, q: np.ndarray, side: str) -> np.ndarray:

@@ -6,16 +6,16 @@ Main entry points: :class:`DQNConfig` / :func:`load_config`, :func:`train` -> :c
 :class:`GreedyEvaluation` (a stop-when-solved callback).
 """
 
-from rl.callbacks import GreedyEvaluation
-from rl.collect import EpisodeCollector, EpisodeData, collect_episodes
-from rl.config import DQNConfig, load_config, save_config, to_toml
-from rl.dqn import DQNAgent
-from rl.errors import CheckpointError, ConfigError, IncompatibleEnv, RLError, RunDirError
-from rl.evaluate import Evaluation, evaluate
-from rl.policy import GreedyPolicy, export_torchscript, load_policy, save_policy
-from rl.q_network import QNetwork
-from rl.replay_buffer import ReplayBatch, ReplayBuffer
-from rl.trainer import METRICS_COLUMNS, TrainResult, train
+from steadystep.core.errors import CheckpointError, ConfigError, IncompatibleEnv, RunDirError
+from steadystep.rl.callbacks import GreedyEvaluation
+from steadystep.rl.collect import EpisodeCollector, EpisodeData, collect_episodes
+from steadystep.rl.config import DQNConfig, load_config, save_config, to_toml
+from steadystep.rl.dqn import DQNAgent
+from steadystep.rl.evaluate import Evaluation, evaluate
+from steadystep.rl.policy import GreedyPolicy, export_torchscript, load_policy, save_policy
+from steadystep.rl.q_network import QNetwork
+from steadystep.rl.replay_buffer import ReplayBatch, ReplayBuffer
+from steadystep.rl.trainer import METRICS_COLUMNS, TrainResult, train
 
 __all__ = [
     "METRICS_COLUMNS",
@@ -30,7 +30,6 @@ __all__ = [
     "GreedyPolicy",
     "IncompatibleEnv",
     "QNetwork",
-    "RLError",
     "ReplayBatch",
     "ReplayBuffer",
     "RunDirError",

@@ -16,11 +16,11 @@ import time
 import gymnasium as gym
 import torch
 
-from rl.collect import EpisodeCollector
-from rl.config import DQNConfig
-from rl.dqn import DQNAgent
-from rl.replay_buffer import ReplayBatch
-from rl.trainer import train
+from steadystep.rl.collect import EpisodeCollector
+from steadystep.rl.config import DQNConfig
+from steadystep.rl.dqn import DQNAgent
+from steadystep.rl.replay_buffer import ReplayBatch
+from steadystep.rl.trainer import train
 
 CARTPOLE = DQNConfig(
     gamma=0.99,

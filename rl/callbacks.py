@@ -5,8 +5,8 @@ from __future__ import annotations
 from collections.abc import Callable
 from typing import Any
 
-from rl.dqn import DQNAgent
-from rl.evaluate import evaluate
+from steadystep.rl.dqn import DQNAgent
+from steadystep.rl.evaluate import evaluate
 
 
 class GreedyEvaluation:

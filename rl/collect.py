@@ -37,11 +37,11 @@ from typing import Any
 import numpy as np
 import torch
 
-from kinematics.errors import InvalidParameter
-from rl.dqn import env_action, space_dims
-from rl.episode import InfoTracker, episode_rng, episode_seed
-from rl.q_network import QNetwork
-from rl.worker_signals import ignore_sigint, spawn_context
+from steadystep.core.errors import InvalidParameter
+from steadystep.core.signals import ignore_sigint, spawn_context
+from steadystep.rl.dqn import env_action, space_dims
+from steadystep.rl.episode import InfoTracker, episode_rng, episode_seed
+from steadystep.rl.q_network import QNetwork
 
 
 @dataclass

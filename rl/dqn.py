@@ -19,10 +19,10 @@ import torch
 import torch.nn.functional as F
 from gymnasium import spaces
 
-from rl.config import DQNConfig
-from rl.errors import IncompatibleEnv
-from rl.q_network import QNetwork
-from rl.replay_buffer import ReplayBatch
+from steadystep.core.errors import IncompatibleEnv
+from steadystep.rl.config import DQNConfig
+from steadystep.rl.q_network import QNetwork
+from steadystep.rl.replay_buffer import ReplayBatch
 
 
 def space_dims(observation_space: spaces.Space, action_space: spaces.Space) -> tuple[int, int]:

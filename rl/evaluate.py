@@ -8,9 +8,9 @@ from typing import Any
 
 import numpy as np
 
-from kinematics.errors import InvalidParameter
-from rl.dqn import DQNAgent, env_action
-from rl.episode import InfoTracker
+from steadystep.core.errors import InvalidParameter
+from steadystep.rl.dqn import DQNAgent, env_action
+from steadystep.rl.episode import InfoTracker
 
 EVAL_SEED_OFFSET = 10**9  # evaluation env seeds sit far from every training episode's seed
 

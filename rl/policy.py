@@ -24,11 +24,11 @@ import numpy as np
 import torch
 from torch import nn
 
-from kinematics.errors import InvalidParameter
-from rl.dqn import DQNAgent
-from rl.errors import CheckpointError
-from rl.q_network import QNetwork
-from rl.serialization import atomic_torch_save, atomic_write_bytes, load_torch_file
+from steadystep.core.errors import CheckpointError, InvalidParameter
+from steadystep.core.files import atomic_write_bytes
+from steadystep.rl.dqn import DQNAgent
+from steadystep.rl.q_network import QNetwork
+from steadystep.rl.serialization import atomic_torch_save, load_torch_file
 
 POLICY_FORMAT = "steadystep.rl.policy"
 POLICY_VERSION = 1

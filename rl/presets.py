@@ -8,8 +8,8 @@ loss, 300 initial experience steps and epsilon decaying from 1 to 0.01 over 1500
 
 from __future__ import annotations
 
-from kinematics.errors import InvalidParameter
-from rl.config import DQNConfig
+from steadystep.core.errors import InvalidParameter
+from steadystep.rl.config import DQNConfig
 
 DQN_PRESETS: dict[str, DQNConfig] = {
     "paper": DQNConfig(),

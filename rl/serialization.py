@@ -1,65 +1,25 @@
-"""Atomic file writes and safe ``torch.load`` for checkpoints and policies.
+"""``torch.save`` and ``torch.load`` for checkpoints and policies, safely.
 
-Writes go to a temporary file in the destination's directory, are flushed and fsynced, then moved over
-the destination with ``os.replace``: a reader (or a crash) sees the old file or the new one, never half
-of one. Loads use ``torch.load(weights_only=True)``, so files hold only tensors and primitive
-containers (dict, list, tuple, str, int, float, bool, None); every failure becomes a
-:class:`rl.errors.CheckpointError` that names the file.
+Saves serialise in memory, then write atomically (:mod:`steadystep.core.files`): a reader (or a
+crash) sees the old file or the new one, never half of one. Loads use ``torch.load(weights_only=True)``,
+so files hold only tensors and primitive containers (dict, list, tuple, str, int, float, bool, None);
+every failure becomes a
+:class:`~steadystep.core.errors.CheckpointError` that names the file.
 """
 
 from __future__ import annotations
 
-import contextlib
 import io
-import os
 import pickle
-import tempfile
 import warnings
-from collections.abc import Callable
 from os import PathLike
 from pathlib import Path
-from typing import Any, BinaryIO
+from typing import Any
 
 import torch
 
-from rl.errors import CheckpointError
-
-
-def _fsync_dir(directory: Path) -> None:
-    try:
-        fd = os.open(directory, os.O_RDONLY)
-    except OSError:  # e.g. platforms without directory fds
-        return
-    try:
-        os.fsync(fd)
-    except OSError:
-        pass
-    finally:
-        os.close(fd)
-
-
-def atomic_write(path: str | PathLike[str], write: Callable[[BinaryIO], None]) -> Path:
-    """Call ``write(fh)`` on a temp file beside ``path``, fsync it, and ``os.replace`` it onto ``path``."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp_name = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            write(fh)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp_name, path)
-    except BaseException:
-        with contextlib.suppress(FileNotFoundError):
-            os.unlink(tmp_name)
-        raise
-    _fsync_dir(path.parent)
-    return path
-
-
-def atomic_write_bytes(path: str | PathLike[str], data: bytes) -> Path:
-    """Atomically replace ``path`` with ``data``."""
-    return atomic_write(path, lambda fh: fh.write(data))
+from steadystep.core.errors import CheckpointError
+from steadystep.core.files import atomic_write_bytes
 
 
 def atomic_torch_save(obj: Any, path: str | PathLike[str]) -> Path:

@@ -41,7 +41,7 @@ import csv
 import math
 import random
 import time
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from os import PathLike
 from pathlib import Path
@@ -50,15 +50,15 @@ from typing import Any, TextIO
 import numpy as np
 import torch
 
-from kinematics.errors import InvalidParameter
-from rl.collect import EpisodeCollector, EpisodeData
-from rl.config import DQNConfig, config_from_dict, save_config
-from rl.dqn import DQNAgent, env_action, space_dims
-from rl.episode import InfoTracker, episode_seed
-from rl.errors import CheckpointError, ConfigError, RunDirError
-from rl.policy import save_policy
-from rl.replay_buffer import ReplayBuffer
-from rl.serialization import atomic_torch_save, atomic_write, load_torch_file
+from steadystep.core.errors import CheckpointError, ConfigError, InvalidParameter, RunDirError
+from steadystep.core.files import atomic_write, atomic_write_text
+from steadystep.rl.collect import EpisodeCollector, EpisodeData
+from steadystep.rl.config import DQNConfig, config_from_dict, load_config, save_config
+from steadystep.rl.dqn import DQNAgent, env_action, space_dims
+from steadystep.rl.episode import InfoTracker, episode_seed
+from steadystep.rl.policy import save_policy
+from steadystep.rl.replay_buffer import ReplayBuffer
+from steadystep.rl.serialization import atomic_torch_save, load_torch_file
 
 METRICS_COLUMNS = (
     "episode",  # 0-based episode index
@@ -398,6 +398,9 @@ def train(
     callbacks: Sequence[Callback] = (),
     resume: bool = False,
     progress: bool = True,
+    run_files: Mapping[str, str] | None = None,
+    policy_metadata: Mapping[str, Any] | None = None,
+    default_config: DQNConfig | None = None,
 ) -> TrainResult:
     """Train a DQN on the env made by ``env_fn()`` (Discrete actions, 1-D Box observations).
 
@@ -409,7 +412,11 @@ def train(
 
     ``run_dir``: write config.toml, metrics.csv, tb/, checkpoint.pt (every ``config.checkpoint_every``
     episodes, at the end and on Ctrl-C) and policy.pt; a directory holding a run needs ``resume=True``,
-    which continues from its checkpoint.pt. ``callbacks`` run after each episode (see ``Callback``).
+    which continues from its checkpoint.pt, or from the start when the run was stopped before its first
+    checkpoint (with ``config``, else the run's config.toml, else ``default_config``; metrics.csv is cut
+    back to the episodes the checkpoint holds). ``run_files`` are text files written into the run
+    directory before the first episode (e.g. the env's settings); ``policy_metadata`` goes into
+    policy.pt's metadata. ``callbacks`` run after each episode (see ``Callback``).
     KeyboardInterrupt stops the run cleanly: an unfinished episode is dropped (a resume replays it),
     a checkpoint and the policy are saved, and ``TrainResult.interrupted`` is set.
     """
@@ -425,10 +432,11 @@ def train(
     ckpt = None
     if run_path is not None:
         _prepare_run_dir(run_path, resume)
-        if resume:
-            assert ckpt_path is not None
+        if resume and ckpt_path is not None and ckpt_path.exists():
             ckpt = _read_checkpoint(ckpt_path)
-    config = _resolve_config(config, ckpt, ckpt_path)
+        elif resume and config is None and (run_path / CONFIG_FILE).exists():
+            config = load_config(run_path / CONFIG_FILE)  # stopped before its first checkpoint
+    config = _resolve_config(config or (None if ckpt is not None else default_config), ckpt, ckpt_path)
 
     with contextlib.ExitStack() as cleanup:  # closes env, workers, log and bar however train() ends
         env = env_fn()
@@ -457,6 +465,8 @@ def train(
         if run_path is not None:
             run_path.mkdir(parents=True, exist_ok=True)
             save_config(config, run_path / CONFIG_FILE)
+            for name, text in (run_files or {}).items():
+                atomic_write_text(run_path / name, text)
             log = _RunLog(run_path, metrics, resumed=ckpt is not None)
             cleanup.callback(log.close)
         bar = _Progress(progress, episodes, total_steps, len(metrics), learner.global_step)
@@ -522,6 +532,7 @@ def train(
         if run_path is not None:
             save_checkpoint()
             meta = {"episodes": len(metrics), "global_step": learner.global_step, "config": config.to_dict()}
+            meta.update(policy_metadata or {})
             policy_path = save_policy(run_path / POLICY_FILE, agent, meta)  # 18
         return TrainResult(
             agent=agent,

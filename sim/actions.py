@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from kinematics.errors import InvalidParameter
+from steadystep.core.errors import InvalidParameter
 
 AXIS_VALUES_MM = (0.0, 5.0, 10.0, 15.0, -0.0, -5.0, -10.0, -15.0)
 AXIS_VALUES = tuple(v / 1000.0 for v in AXIS_VALUES_MM)

@@ -22,9 +22,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from gait.params import GaitParams
-from kinematics.errors import InvalidParameter, is_finite_number
-from sim.actions import MAX_SHIFT, N_ACTIONS, shift_to_action
+from steadystep.core.errors import InvalidParameter
+from steadystep.core.validate import is_finite_number
+from steadystep.gait.params import GaitParams
+from steadystep.sim.actions import MAX_SHIFT, N_ACTIONS, shift_to_action
 
 OBSERVATIONS = ("paper", "extended")
 

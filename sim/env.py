@@ -40,6 +40,7 @@ and scuffs; ``info["success"]`` says whether the trunk crossed the goal line wit
 
 from __future__ import annotations
 
+import functools
 import math
 from typing import ClassVar
 
@@ -47,118 +48,66 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from gait.params import preset
-from kinematics.errors import InvalidParameter, is_finite_number
-from sim.actions import MAX_SHIFT, N_ACTIONS, action_to_shift
-from sim.session import EpisodeConfig, WalkSession
-from sim.stabilizer import STABILIZERS
-from sim.terrain import TerrainConfig, sole_height_map
-from sim.world import PhysicsConfig
+from steadystep.core.errors import InvalidParameter
+from steadystep.gait.params import preset
+from steadystep.sim.actions import MAX_SHIFT, N_ACTIONS, action_to_shift
+from steadystep.sim.env_config import EnvConfig
+from steadystep.sim.session import EpisodeConfig, WalkSession
+from steadystep.sim.stabilizer import STABILIZERS
+from steadystep.sim.terrain import TerrainConfig, sole_height_map
+from steadystep.sim.world import PhysicsConfig
 
-OBSERVATIONS = ("paper", "phase", "extended", "terrain")
 TERRAIN_GRID = 3
 """Samples per sole side of the "terrain" observation (a 3 x 3 grid per sole)."""
-REWARDS = ("paper", "shaped")
-BASE_CONTROLLERS = ("none", "feedback")
 
 
 class UnevenWalkEnv(gym.Env):
     """The biped walks the offline gait; the agent shifts the CoM target once per step.
 
-    Keyword arguments (SI units): ``terrain`` ("flat" | "uneven"), ``obstacle_height`` (m),
-    ``obstacle_density`` (boxes per m of path), ``friction``, ``n_steps`` (steps of the course),
-    ``extra_steps`` (the step budget beyond them; None: :class:`sim.session.EpisodeConfig`'s),
-    ``gait_preset`` ("default" | "paper"), ``observation`` ("paper" | "phase" | "extended" | "terrain"),
-    ``reward`` ("paper" | "shaped"), ``progress_weight``, ``tilt_weight``, ``shift_weight``,
-    ``base_controller`` ("none" | "feedback": the action adds to the feedback law's shift),
-    ``stabilizer`` ("none" | "ankle": in-step trunk-roll feedback on the ankle-roll targets,
-    :mod:`sim.stabilizer`), ``com_bias`` ((dx, dy) m added to every step's CoM offset, a perturbation
-    probe: :attr:`sim.session.EpisodeConfig.com_bias`), ``decisions_per_step`` (1: one CoM target per
-    step, as in the paper, decided at the start of double support; 2: a second shift at lift-off, when
-    the weight is on the new sole, the step's total shift clipped to +-15 mm per axis),
-    ``max_decisions`` (time limit in decisions, default (n_steps + extra_steps) x decisions_per_step),
-    ``gui`` (PyBullet GUI).
+    ``config`` (:class:`~steadystep.sim.env_config.EnvConfig`, default: its defaults) defines the
+    environment; keyword arguments override its fields (``gymnasium.make(ENV_ID, terrain="flat")``),
+    checked like a TOML table. ``gui`` opens PyBullet's GUI.
     """
 
     metadata: ClassVar[dict] = {"render_modes": []}
 
-    def __init__(
-        self,
-        terrain: str = "uneven",
-        obstacle_height: float | None = None,
-        obstacle_density: float | None = None,
-        friction: float = 1.0,
-        n_steps: int | None = None,
-        extra_steps: int | None = None,
-        gait_preset: str = "default",
-        observation: str = "paper",
-        reward: str = "paper",
-        progress_weight: float = 100.0,
-        tilt_weight: float = 10.0,
-        shift_weight: float = 0.0,
-        base_controller: str = "none",
-        stabilizer: str = "none",
-        com_bias: tuple[float, float] = (0.0, 0.0),
-        decisions_per_step: int = 1,
-        max_decisions: int | None = None,
-        gui: bool = False,
-    ):
-        if observation not in OBSERVATIONS:
-            raise InvalidParameter("observation", observation, f"choose from {', '.join(OBSERVATIONS)}")
-        if reward not in REWARDS:
-            raise InvalidParameter("reward", reward, f"choose from {', '.join(REWARDS)}")
-        if base_controller not in BASE_CONTROLLERS:
-            raise InvalidParameter(
-                "base_controller", base_controller, f"choose from {', '.join(BASE_CONTROLLERS)}"
-            )
-        if stabilizer not in STABILIZERS:
-            raise InvalidParameter("stabilizer", stabilizer, f"choose from {', '.join(STABILIZERS)}")
-        if decisions_per_step not in (1, 2):
-            raise InvalidParameter("decisions_per_step", decisions_per_step, "must be 1 or 2")
-        self.decisions_per_step = decisions_per_step
-        weights = {
-            "progress_weight": progress_weight,
-            "tilt_weight": tilt_weight,
-            "shift_weight": shift_weight,
-        }
-        for name, weight in weights.items():
-            if not is_finite_number(weight):
-                raise InvalidParameter(name, weight, "must be a finite number")
-        gait = preset(gait_preset)
-        if n_steps is not None:
-            gait = gait.replace(n_steps=n_steps)
+    def __init__(self, config: EnvConfig | None = None, *, gui: bool = False, **overrides):
+        base = config if config is not None else EnvConfig()
+        if not isinstance(base, EnvConfig):
+            raise InvalidParameter("config", base, "must be an EnvConfig")
+        self.config = cfg = base.replace("UnevenWalkEnv", **overrides) if overrides else base
+        self.decisions_per_step = cfg.decisions_per_step
+        gait = preset(cfg.gait_preset).replace(n_steps=cfg.n_steps)
         self.base_controller = None
-        if base_controller == "feedback":
-            from sim.controllers import FeedbackController
+        if cfg.base_controller == "feedback":
+            from steadystep.sim.controllers import FeedbackController
 
             self.base_controller = FeedbackController(decision_period=gait.step_duration)
-        defaults = TerrainConfig()
         terrain_cfg = TerrainConfig(
-            kind=terrain,
-            obstacle_height=defaults.obstacle_height if obstacle_height is None else obstacle_height,
-            obstacle_density=defaults.obstacle_density if obstacle_density is None else obstacle_density,
-            friction=friction,
+            kind=cfg.terrain,
+            obstacle_height=cfg.obstacle_height,
+            obstacle_density=cfg.obstacle_density,
+            friction=cfg.friction,
         ).validated()
-        physics = PhysicsConfig(gui=bool(gui))
-        budget = {} if extra_steps is None else {"extra_steps": extra_steps}
         self.session = WalkSession(
             EpisodeConfig(
                 gait=gait,
                 terrain=terrain_cfg,
-                physics=physics,
-                stabilizer=STABILIZERS[stabilizer],
-                com_bias=com_bias,
-                **budget,
+                physics=PhysicsConfig(gui=bool(gui)),
+                stabilizer=STABILIZERS[cfg.stabilizer],
+                com_bias=cfg.com_bias,
+                extra_steps=cfg.extra_steps,
             )
         )
-        self.observation_mode = observation
-        self.reward_mode = reward
-        self.progress_weight = float(progress_weight)
-        self.tilt_weight = float(tilt_weight)
-        self.shift_weight = float(shift_weight)
-        self.max_decisions = int(max_decisions or self.session.n_decisions * decisions_per_step)
+        self.observation_mode = cfg.observation
+        self.reward_mode = cfg.reward
+        self.progress_weight = cfg.progress_weight
+        self.tilt_weight = cfg.tilt_weight
+        self.shift_weight = cfg.shift_weight
+        self.max_decisions = int(cfg.max_decisions or self.session.n_decisions * cfg.decisions_per_step)
         self.action_space = spaces.Discrete(N_ACTIONS)
         half_pi = math.pi / 2
+        observation = cfg.observation
         if observation == "paper":
             low = np.full(2, -half_pi, dtype=np.float32)
         elif observation == "phase":
@@ -287,3 +236,8 @@ class UnevenWalkEnv(gym.Env):
             share,
         ]
         return self._bounded(obs)
+
+
+def env_factory(config: EnvConfig) -> functools.partial:
+    """A picklable zero-argument factory of the env of ``config`` (worker processes rebuild it)."""
+    return functools.partial(UnevenWalkEnv, config)

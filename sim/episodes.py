@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from sim.env import UnevenWalkEnv
+from steadystep.sim.env import UnevenWalkEnv
 
 Controller = Callable[[np.ndarray, dict], int]
 

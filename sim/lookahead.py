@@ -23,9 +23,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from kinematics.errors import InvalidParameter, is_finite_number
-from sim.actions import N_ACTIONS, action_to_shift, shift_to_action
-from sim.session import WalkSession
+from steadystep.core.errors import InvalidParameter
+from steadystep.core.validate import is_finite_number
+from steadystep.sim.actions import N_ACTIONS, action_to_shift, shift_to_action
+from steadystep.sim.session import WalkSession
 
 FALL_SCORE = -1.0e6
 GOAL_SCORE = 1.0e3

@@ -16,19 +16,19 @@ from pathlib import Path
 
 import numpy as np
 
-from gait.generator import GaitGenerator, GeneratorState, JointTrajectory
-from gait.params import GaitParams
-from kinematics.attitude import roll_pitch_from_quaternion_xyzw as roll_pitch
-from kinematics.errors import InvalidParameter, is_finite_number
-from kinematics.files import atomic_path
-from sim.stabilizer import ANKLE_ROLL_SUFFIX, AnkleStabilizer
-from sim.terrain import TerrainConfig, generate_obstacles
-from sim.world import PhysicsConfig, World
-from urdf import BIPED_URDF
+from steadystep.core.errors import InvalidParameter
+from steadystep.core.files import atomic_path
+from steadystep.core.validate import is_finite_number
+from steadystep.gait.generator import GaitGenerator, GeneratorState, JointTrajectory
+from steadystep.gait.params import GaitParams
+from steadystep.kinematics.attitude import roll_pitch_from_quaternion_xyzw as roll_pitch
+from steadystep.sim.env_config import MAX_COM_BIAS
+from steadystep.sim.stabilizer import ANKLE_ROLL_SUFFIX, AnkleStabilizer
+from steadystep.sim.terrain import TerrainConfig, generate_obstacles
+from steadystep.sim.world import PhysicsConfig, World
+from steadystep.urdf import BIPED_URDF
 
 FALL_TILT = math.radians(60.0)  # the paper's rule: |roll| or |pitch| >= 60 deg is a fall
-MAX_COM_BIAS = 0.015
-"""Limit of each component of :attr:`EpisodeConfig.com_bias` (m), the action grid's largest shift."""
 
 
 @dataclass(frozen=True)

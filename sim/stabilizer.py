@@ -18,7 +18,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from kinematics.errors import InvalidParameter, is_finite_number
+from steadystep.core.errors import InvalidParameter
+from steadystep.core.validate import is_finite_number
 
 ANKLE_ROLL_SUFFIX = "ankle_roll"
 """The stabilizer drives every joint whose name ends with this (``left_ankle_roll``, ``right_ankle_roll``)."""

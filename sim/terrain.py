@@ -13,7 +13,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from kinematics.errors import InvalidParameter, is_finite_number
+from steadystep.core.errors import InvalidParameter
+from steadystep.core.validate import is_finite_number
 
 TERRAIN_KINDS = ("flat", "uneven")
 

@@ -8,7 +8,7 @@ target whose shaft is ``ARROW_GAIN`` (20) times the shift, so that a 15 mm shift
 
 Two ways to use it::
 
-    from sim.viewer import SceneViewer, load_record, export_static_html
+    from steadystep.sim.viewer import SceneViewer, load_record, export_static_html
     with SceneViewer.open() as viewer:          # a meshcat server on 127.0.0.1 only; prints its URL
         viewer.show_record(load_record("episode.npz"), speed=0.5)
     export_static_html("episode.npz", "episode.html")   # no server: one file, works offline
@@ -47,9 +47,8 @@ from meshcat.animation import Animation, AnimationClip
 from meshcat.path import Path as MeshcatPath
 from meshcat.visualizer import ViewerWindow
 
-from kinematics.errors import InvalidParameter
-from sim.errors import RecordError
-from sim.viewer_server import LOOPBACK, ViewerError, ViewerServer, loopback_host
+from steadystep.core.errors import InvalidParameter, RecordError
+from steadystep.sim.viewer_server import LOOPBACK, ViewerError, ViewerServer, loopback_host
 
 __all__ = [
     "ARROW_GAIN",
@@ -476,7 +475,7 @@ def _rgb(colour) -> int:
 
 def _load_biped(source):
     """The robot, through the project's loader (``kinematics.load_biped``)."""
-    from kinematics import load_biped
+    from steadystep.kinematics import load_biped
 
     return load_biped(source)
 
@@ -1197,7 +1196,7 @@ def _record_robot_source(record: EpisodeRecord) -> str | None:
     for c in candidates:
         if c.is_file():
             return str(c)
-    from urdf import BIPED_URDF
+    from steadystep.urdf import BIPED_URDF
 
     if path.name == BIPED_URDF.name:
         return None

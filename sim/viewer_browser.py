@@ -22,7 +22,7 @@ import sys
 import tempfile
 from pathlib import Path
 
-from sim.viewer_server import ViewerError
+from steadystep.sim.viewer_server import ViewerError
 
 CHROMIUM_NAMES = ("chromium", "chromium-browser", "google-chrome", "google-chrome-stable")
 

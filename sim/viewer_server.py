@@ -25,16 +25,12 @@ import tempfile
 import time
 from pathlib import Path
 
-from kinematics.errors import SteadystepError
+from steadystep.core.errors import ViewerError
 
 LOOPBACK = "127.0.0.1"
 START_TIMEOUT_S = 20.0
 STOP_TIMEOUT_S = 5.0
 PARENT_CHECK_MS = 1000
-
-
-class ViewerError(SteadystepError):
-    """The viewer cannot do what was asked: a non-loopback host, a server that died or does not answer."""
 
 
 def loopback_host(host: str) -> str:
@@ -128,7 +124,7 @@ class ViewerServer:
                 sys.executable,
                 "-u",
                 "-m",
-                "sim.viewer_server",
+                "steadystep.sim.viewer_server",
                 "--host",
                 self.host,
                 "--parent-pid",

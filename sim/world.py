@@ -17,12 +17,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from kinematics.robot_model import capture_c_stderr
+from steadystep.core.c_stderr import capture_c_stderr
 
 with capture_c_stderr([]):  # PyBullet prints its build time on import
     import pybullet as pb
 
-from sim.errors import SimulationError
+from steadystep.core.errors import SimulationError
 
 
 @dataclass(frozen=True)

@@ -1,7 +1,19 @@
 """steadystep: steady biped walking on uneven ground.
 
-The importable layers are top-level packages (``urdf``, ``kinematics``, ``gait``, ``sim``, ``rl``), as the
-design card lays the repository out; this package holds only the command-line interface on top of them.
+One import package whose rooms are the repository's top-level folders (docs/architecture.md):
+``steadystep.core`` (errors, settings, files), ``steadystep.urdf`` (robot files), ``steadystep.kinematics``
+(Pinocchio model, IK), ``steadystep.gait`` (placo gait), ``steadystep.sim`` (PyBullet, the Gymnasium
+env), ``steadystep.viewer`` (meshcat), ``steadystep.rl`` (a generic DQN), ``steadystep.experiments``
+and the command line (``steadystep.cli``).
+
+Importing it registers the Gymnasium id ``steadystep/UnevenWalk-v0`` (it loads Gymnasium, not the
+physics).
 """
 
+from steadystep.sim.registration import ENV_ID, register_envs
+
 __version__ = "0.1.0"
+
+register_envs()
+
+__all__ = ["ENV_ID", "__version__", "register_envs"]

@@ -76,7 +76,7 @@ def _load() -> tuple[argparse.ArgumentParser, type[Exception]]:
     """
     previous = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
     try:
-        from kinematics.errors import SteadystepError
+        from steadystep.core.errors import SteadystepError
 
         return build_parser(), SteadystepError
     finally:

@@ -2,7 +2,7 @@
 
 import pytest
 
-from kinematics import load_biped
+from steadystep.kinematics import load_biped
 
 
 @pytest.fixture(scope="session")

@@ -5,7 +5,7 @@ import time
 
 import pytest
 
-from steadystep.background import LOWEST_PRIORITY, LowPriorityJob
+from steadystep.experiments.background import LOWEST_PRIORITY, LowPriorityJob
 
 
 def _niceness_and_sum(values):

@@ -17,13 +17,15 @@ from steadystep.cli import EXIT_INTERRUPTED
 
 pytestmark = pytest.mark.skipif(sys.platform != "linux", reason="process groups and signal masks: Linux")
 
-SHORT = "{'terrain': 'flat', 'n_steps': 2, 'extra_steps': 0}"
+SHORT = "EnvConfig(terrain='flat', n_steps=2, extra_steps=0)"
 
 # The script ignores SIGINT itself only after its workers have started: what the workers do with the
 # Ctrl-C is then all the test sees.
 POOL_STARTING = f"""
 import os, signal, time
-from rl.controllers import ControllerSpec, run_many, shared_pool
+from steadystep.experiments.controllers import ControllerSpec
+from steadystep.experiments.evaluation import run_many, shared_pool
+from steadystep.sim.env_config import EnvConfig
 with shared_pool(2):
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     time.sleep(0.5)  # the workers are importing torch, PyBullet and placo
@@ -34,7 +36,9 @@ print("walked", [e["seed"] for e in episodes])
 
 POOL_WALKING = f"""
 import os, signal, threading
-from rl.controllers import ControllerSpec, run_many, shared_pool
+from steadystep.experiments.controllers import ControllerSpec
+from steadystep.experiments.evaluation import run_many, shared_pool
+from steadystep.sim.env_config import EnvConfig
 spec = ControllerSpec("open-loop")
 with shared_pool(2):
     run_many(spec, {SHORT}, [3, 4], 2)  # the workers are up
@@ -46,7 +50,7 @@ print("walked", [e["seed"] for e in episodes])
 
 BACKGROUND_STARTING = """
 import os, signal, time
-from steadystep.background import LowPriorityJob
+from steadystep.experiments.background import LowPriorityJob
 with LowPriorityJob(time.sleep, 30) as job:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     time.sleep(0.3)  # the job is importing
@@ -100,13 +104,14 @@ def test_ctrl_c_while_the_cli_imports_is_one_line_and_exit_130():
 
 
 def test_train_stopped_before_its_first_episode_says_so(tmp_path, monkeypatch, capsys):
-    import rl.trainer
     from steadystep.cli import main
 
     def ctrl_c(*args, **kwargs):
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(rl.trainer, "_play_and_learn", ctrl_c)
+    from steadystep.rl import trainer
+
+    monkeypatch.setattr(trainer, "_play_and_learn", ctrl_c)
     code = main(["train", "--episodes", "3", "--workers", "1", "--out", str(tmp_path / "run")])
     out = capsys.readouterr().out
     assert code == EXIT_INTERRUPTED and "trained 0 episodes" in out and "no episode completed" in out, out

@@ -9,11 +9,11 @@ import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
 
-from kinematics.errors import InvalidParameter
-from sim.actions import AXIS_VALUES_MM, N_ACTIONS, action_to_shift, shift_to_action
-from sim.env import UnevenWalkEnv
-from sim.episodes import SUMMARY_KEYS
-from sim.terrain import TerrainConfig, generate_obstacles
+from steadystep.core.errors import InvalidParameter
+from steadystep.sim.actions import AXIS_VALUES_MM, N_ACTIONS, action_to_shift, shift_to_action
+from steadystep.sim.env import UnevenWalkEnv
+from steadystep.sim.episodes import SUMMARY_KEYS
+from steadystep.sim.terrain import TerrainConfig, generate_obstacles
 
 
 @pytest.fixture(scope="module")
@@ -25,19 +25,20 @@ def env():
 
 def test_module_id_form_registers_with_nothing_imported():
     code = (
-        "import gymnasium; e = gymnasium.make('sim:steadystep/UnevenWalk-v0', n_steps=2); "
-        "print(e.action_space.n, e.observation_space.shape)"
+        "import gymnasium; e = gymnasium.make('steadystep.sim:steadystep/UnevenWalk-v0', n_steps=2, "
+        "observation='paper'); print(e.action_space.n, e.observation_space.shape)"
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.split() == ["64", "(2,)"]
 
 
-def test_make_after_import_sim():
-    import sim  # noqa: F401
-
-    e = gymnasium.make("steadystep/UnevenWalk-v0", n_steps=2, terrain="flat")
-    assert e.unwrapped.observation_space.shape == (2,)
-    e.close()
+def test_make_after_import_steadystep():
+    code = (
+        "import gymnasium, steadystep; e = gymnasium.make('steadystep/UnevenWalk-v0', n_steps=2, "
+        "terrain='flat'); print(e.unwrapped.config.observation, e.observation_space.shape)"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.split() == ["phase", "(3,)"]  # the EnvConfig defaults
 
 
 def test_action_table_is_the_papers():
@@ -113,7 +114,7 @@ def test_reward_terms_sum_and_terminated_vs_truncated():
 
 def test_a_fall_is_terminated_with_the_papers_penalty():
     # dense 5 mm boxes fell the open-loop gait on most seeds; the first fall is checked
-    e = UnevenWalkEnv(n_steps=8, obstacle_height=0.005, obstacle_density=40)
+    e = UnevenWalkEnv(n_steps=8, obstacle_height=0.005, obstacle_density=40, reward="paper")
     for seed in range(6):
         e.reset(seed=seed)
         terminated = truncated = False
@@ -151,7 +152,7 @@ def test_bad_env_arguments(kwargs, field):
 
 
 def test_residual_actions_add_to_the_feedback_law():
-    from sim.controllers import FeedbackController
+    from steadystep.sim.controllers import FeedbackController
 
     env = UnevenWalkEnv(n_steps=3, base_controller="feedback")
     law = FeedbackController()

@@ -7,13 +7,12 @@ import sys
 import numpy as np
 import pytest
 
-from gait.errors import GaitError
-from gait.generator import GaitGenerator, JointTrajectory, plan_gait
-from gait.params import PRESETS, GaitParams, preset
-from gait.plan import GaitPlan
-from gait.trajectories import cubic, cycloid, swing_height, swing_progress
-from kinematics import LegGeometry, leg_forward, legs_inverse_world
-from kinematics.errors import InvalidParameter
+from steadystep.core.errors import GaitError, InvalidParameter
+from steadystep.gait.generator import GaitGenerator, JointTrajectory, plan_gait
+from steadystep.gait.params import PRESETS, GaitParams, preset
+from steadystep.gait.plan import GaitPlan
+from steadystep.gait.trajectories import cubic, cycloid, swing_height, swing_progress
+from steadystep.kinematics import LegGeometry, leg_forward, legs_inverse_world
 
 FOOT = (0.10, 0.06)
 
@@ -210,3 +209,20 @@ def test_offsets_accepted_until_the_step_starts_on_and_off_the_control_grid(rate
         gen.set_com_offset(0, (0.0, 0.0))
     with pytest.raises(GaitError, match="single support already started"):
         gen.set_support_offset(0, (0.0, 0.0))
+
+
+@pytest.mark.parametrize(
+    ("changes", "needle"),
+    [
+        ({"com_height": 5.0}, "the whole-body IK has no solution for CoM [0.0, 0.0, 5.0]"),
+        ({"stance_width": 0.5}, "soles [0.0, 0.25, 0.0]"),
+        ({"com_height": 0.01}, "com_height or stance_width out of the leg's reach"),
+        ({"step_height": 0.2}, "beyond the leg's reach"),
+        ({"stance_width": 0.03}, "stance_width=0.03 m: soles 0.06 m wide would touch"),
+    ],
+)
+def test_unreachable_gaits_raise_gait_error_not_a_solver_error(changes, needle):
+    """placo's QPError (a RuntimeError) used to escape for an infeasible stance."""
+    with pytest.raises(GaitError) as info:
+        plan_gait(GaitParams(n_steps=1, **changes))
+    assert needle in str(info.value) and "\n" not in str(info.value)

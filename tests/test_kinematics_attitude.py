@@ -6,8 +6,8 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from kinematics import roll_pitch_from_quaternion_xyzw, roll_pitch_from_rotation
-from kinematics.errors import InvalidParameter
+from steadystep.core.errors import InvalidParameter
+from steadystep.kinematics import roll_pitch_from_quaternion_xyzw, roll_pitch_from_rotation
 
 
 def test_recovers_roll_and_pitch_of_zyx_rotations():

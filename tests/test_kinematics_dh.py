@@ -8,7 +8,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from kinematics import SIDES, LegGeometry, dh_forward, dh_table, format_dh_table
+from steadystep.kinematics import SIDES, LegGeometry, dh_forward, dh_table, format_dh_table
 
 
 def sole_in_hip_frame(biped, side: str, q6: np.ndarray) -> pin.SE3:

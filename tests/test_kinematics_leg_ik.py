@@ -10,9 +10,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from kinematics import SIDES, LegGeometry, leg_forward, leg_inverse, load_biped
-from kinematics.errors import InvalidParameter, UnreachablePose
-from kinematics.leg_ik import legs_inverse_world
+from steadystep.core.errors import InvalidParameter, UnreachablePose
+from steadystep.kinematics import SIDES, LegGeometry, leg_forward, leg_inverse, load_biped
+from steadystep.kinematics.leg_ik import legs_inverse_world
 
 _BIPED = load_biped()  # module level: hypothesis strategies need the limits before fixtures exist
 GEOMS = {side: LegGeometry.from_biped(_BIPED, side) for side in SIDES}

@@ -6,9 +6,9 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from kinematics import SIDES, load_biped
-from kinematics.errors import FrameNotFound, InvalidParameter
-from urdf import generate_biped as design
+from steadystep.core.errors import FrameNotFound, InvalidParameter
+from steadystep.kinematics import SIDES, load_biped
+from steadystep.urdf import generate_biped as design
 
 
 def test_names(biped):

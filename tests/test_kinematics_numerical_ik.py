@@ -6,9 +6,9 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from kinematics import SIDES, LegGeometry, leg_forward, leg_inverse, solve_frame_ik
-from kinematics.errors import UnreachablePose
-from kinematics.numerical_ik import supporting_joints
+from steadystep.core.errors import UnreachablePose
+from steadystep.kinematics import SIDES, LegGeometry, leg_forward, leg_inverse, solve_frame_ik
+from steadystep.kinematics.numerical_ik import supporting_joints
 
 
 @pytest.mark.parametrize("robot", ["biped", "talos"])

@@ -7,8 +7,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from kinematics import convex_hull, foot_corners_world, polygon_margin, support_polygon
-from kinematics.errors import InvalidParameter
+from steadystep.core.errors import InvalidParameter
+from steadystep.kinematics import convex_hull, foot_corners_world, polygon_margin, support_polygon
 
 SQUARE = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]])
 

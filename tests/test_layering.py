@@ -1,8 +1,11 @@
-"""The import direction between the project's layers: urdf <- kinematics <- gait <- sim <- rl <- steadystep.
+"""The import direction between the project's rooms (docs/architecture.md).
 
-A module may import its own layer, the layers below it, the standard library and third-party packages,
-never a layer above it. Checked on the source (ast), so lazy imports inside functions count too, as do
-``importlib.import_module("...")`` calls with a literal name.
+Each room is a top-level folder installed as ``steadystep.<room>``; ``steadystep/`` itself holds the
+command line and the experiments on top. A module may import its own room, the rooms listed for it
+below, the standard library and third-party packages. ``rl`` is generic: it knows no robot, so it
+imports only ``core``. Checked on the source (ast), so lazy imports inside functions count too, as do
+``importlib.import_module("...")`` calls with a literal name. No module imports a room by its bare
+folder name (``import sim``): installed, only ``steadystep`` exists.
 """
 
 from __future__ import annotations
@@ -11,14 +14,26 @@ import ast
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-LAYERS = ["urdf", "kinematics", "gait", "sim", "rl", "steadystep"]
-RANK = {name: i for i, name in enumerate(LAYERS)}
+ALLOWED = {
+    "core": set(),
+    "urdf": set(),
+    "kinematics": {"core", "urdf"},
+    "gait": {"core", "urdf", "kinematics"},
+    "sim": {"core", "urdf", "kinematics", "gait"},
+    "viewer": {"core", "urdf", "kinematics", "sim"},
+    "rl": {"core"},
+    "steadystep": {"core", "urdf", "kinematics", "gait", "sim", "viewer", "rl"},
+}
+"""Room -> the rooms it may import."""
+ROOMS = tuple(ALLOWED)
 
 
 def imported_modules(path: Path, root: Path) -> list[tuple[int, str]]:
-    """(line, absolute module name) of every import in the source file ``path`` under ``root``."""
+    """(line, absolute module name) of every import in the source file ``path`` under ``root``; a room's
+    folder is the package ``steadystep.<room>`` (``steadystep/`` is ``steadystep``)."""
     tree = ast.parse(path.read_text(encoding="utf-8"), filename=str(path))
-    package = list(path.relative_to(root).parts[:-1])  # the package holding the module
+    parts = list(path.relative_to(root).parts[:-1])
+    package = parts if parts[0] == "steadystep" else ["steadystep", *parts]
     found = []
     for node in ast.walk(tree):
         if isinstance(node, ast.Import):
@@ -37,49 +52,68 @@ def imported_modules(path: Path, root: Path) -> list[tuple[int, str]]:
             )
         ):
             found.append((node.lineno, node.args[0].value))
-    return found
+    return sorted(found)
+
+
+def room_of(module: str) -> str | None:
+    """The room of a module of ours (``steadystep.sim.env`` -> "sim", ``steadystep.cli`` ->
+    "steadystep"), or None for any other package."""
+    parts = module.split(".")
+    if parts[0] != "steadystep":
+        return None
+    return parts[1] if len(parts) > 1 and parts[1] in ALLOWED and parts[1] != "steadystep" else "steadystep"
 
 
 def layer_violations(root: Path) -> tuple[int, list[str]]:
-    """Number of files checked, and one message (file:line: import) per upward import."""
+    """Number of files checked, and one message (file:line: import) per import that breaks the rules."""
     violations = []
     checked = 0
-    for layer in LAYERS:
-        for path in sorted((root / layer).rglob("*.py")):
+    for room in ROOMS:
+        for path in sorted((root / room).rglob("*.py")):
             checked += 1
+            where = path.relative_to(root)
             for line, module in imported_modules(path, root):
                 top = module.split(".")[0]
-                if top in RANK and RANK[top] > RANK[layer]:
-                    allowed = ", ".join(LAYERS[: RANK[layer] + 1])
-                    violations.append(
-                        f"{path.relative_to(root)}:{line}: imports {module!r}; layer {layer!r} may import "
-                        f"only {allowed} and third-party packages"
-                    )
+                if top in ALLOWED and top != "steadystep":
+                    violations.append(f"{where}:{line}: imports {module!r}; write steadystep.{module}")
+                    continue
+                target = room_of(module)
+                if target is None or target == room or target in ALLOWED[room]:
+                    continue
+                allowed = ", ".join(sorted(ALLOWED[room])) or "no other room"
+                violations.append(
+                    f"{where}:{line}: imports {module!r}; room {room!r} may import {allowed} and "
+                    "third-party packages"
+                )
     return checked, violations
 
 
-def test_layers_import_only_downwards():
+def test_rooms_import_only_what_they_may():
     checked, violations = layer_violations(ROOT)
-    assert checked > 0
+    assert checked > 50
     assert not violations, "layering violated:\n" + "\n".join(violations)
 
 
 def test_the_checker_reports_file_line_and_import(tmp_path):
     (tmp_path / "kinematics" / "sub").mkdir(parents=True)
     (tmp_path / "kinematics" / "ok.py").write_text(
-        "import numpy\nfrom urdf import BIPED_URDF\nfrom . import x\n"
+        "import numpy\nfrom steadystep.urdf import BIPED_URDF\nfrom . import x\n"
     )
     (tmp_path / "kinematics" / "sub" / "bad.py").write_text(
-        "import os\nfrom gait import planner\n\n\ndef f():\n    import rl.agent\n    from .. import y\n"
+        "import os\nfrom steadystep.gait import planner\n\n\ndef f():\n    import steadystep.rl.agent\n"
+        "    from .. import y\n    from ...sim import z\n"
     )
-    (tmp_path / "sim").mkdir()
-    (tmp_path / "sim" / "env.py").write_text("import importlib\nimportlib.import_module('steadystep.cli')\n")
+    (tmp_path / "rl").mkdir()
+    (tmp_path / "rl" / "train.py").write_text(
+        "import importlib\nimportlib.import_module('steadystep.sim.env')\nimport sim\n"
+    )
     checked, violations = layer_violations(tmp_path)
     assert checked == 3
-    below_kinematics = "may import only urdf, kinematics and third-party packages"
+    below_kinematics = "may import core, urdf and third-party packages"
     assert violations == [
-        f"kinematics/sub/bad.py:2: imports 'gait'; layer 'kinematics' {below_kinematics}",
-        f"kinematics/sub/bad.py:6: imports 'rl.agent'; layer 'kinematics' {below_kinematics}",
-        "sim/env.py:2: imports 'steadystep.cli'; layer 'sim' may import only urdf, kinematics, gait, sim and "
-        "third-party packages",
+        f"kinematics/sub/bad.py:2: imports 'steadystep.gait'; room 'kinematics' {below_kinematics}",
+        f"kinematics/sub/bad.py:6: imports 'steadystep.rl.agent'; room 'kinematics' {below_kinematics}",
+        f"kinematics/sub/bad.py:8: imports 'steadystep.sim'; room 'kinematics' {below_kinematics}",
+        "rl/train.py:2: imports 'steadystep.sim.env'; room 'rl' may import core and third-party packages",
+        "rl/train.py:3: imports 'sim'; write steadystep.sim",
     ]

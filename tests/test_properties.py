@@ -12,11 +12,11 @@ import numpy as np
 from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
 
-from gait.generator import plan_gait
-from gait.params import GaitParams
-from gait.plan import GaitPlan
-from kinematics.errors import SteadystepError
-from sim.terrain import TerrainConfig, generate_obstacles
+from steadystep.core.errors import SteadystepError
+from steadystep.gait.generator import plan_gait
+from steadystep.gait.params import GaitParams
+from steadystep.gait.plan import GaitPlan
+from steadystep.sim.terrain import TerrainConfig, generate_obstacles
 
 FOOT = (0.10, 0.06)  # the project biped's sole (m)
 BUDGET = settings(

@@ -14,8 +14,8 @@ from pathlib import Path
 
 import pytest
 
-from rl.policy import load_policy
-from rl.serialization import load_torch_file
+from steadystep.rl.policy import load_policy
+from steadystep.rl.serialization import load_torch_file
 
 ROOT = Path(__file__).resolve().parents[1]
 EPISODES = 4

@@ -29,7 +29,7 @@ def _rss() -> int:
 
 @pytest.mark.slow
 def test_many_episodes_do_not_grow_resident_memory():
-    from sim.env import UnevenWalkEnv
+    from steadystep.sim.env import UnevenWalkEnv
 
     env = UnevenWalkEnv(n_steps=1, extra_steps=0, terrain="uneven")  # no budget: one step is the episode
     samples: list[tuple[int, float]] = []

@@ -70,10 +70,10 @@ def test_baselines_walked_in_the_background_give_the_same_figures(quick_in_one_p
 
 def test_reproduce_with_a_policy_evaluates_it_on_its_own_env(tmp_path):
     """A residual policy's report runs over its base law and stabilizer, not the default env."""
-    from rl.policy import save_policy
-    from rl.q_network import QNetwork
     from steadystep.cli import build_parser
     from steadystep.commands.reproduce import options_from_args
+    from steadystep.rl.policy import save_policy
+    from steadystep.rl.q_network import QNetwork
 
     env = {
         "observation": "phase",
@@ -84,7 +84,7 @@ def test_reproduce_with_a_policy_evaluates_it_on_its_own_env(tmp_path):
     path = save_policy(tmp_path / "residual.pt", QNetwork(3, 64, (8,)), {"env": env})
     args = build_parser().parse_args(["reproduce", "--policy", str(path), "--quick", "--out", str(tmp_path)])
     options = options_from_args(args)
-    assert options.env.kwargs() | env == options.env.kwargs() and options.env.n_steps == 3
+    assert options.env.to_dict() | env == options.env.to_dict() and options.env.n_steps == 3
     default = options_from_args(build_parser().parse_args(["reproduce", "--quick"]))
     assert default.env.base_controller == "none" and default.env.stabilizer == "none"
 
@@ -93,10 +93,10 @@ def test_ctrl_c_during_training_stops_the_reproduction(tmp_path, monkeypatch):
     """An interrupted training (its checkpoint saved) ends the run: no report of a half-trained DQN."""
     from types import SimpleNamespace
 
-    import rl.trainer
-    from steadystep.reproduce import ReproduceOptions, reproduce
+    from steadystep.experiments.reproduce import ReproduceOptions, reproduce
+    from steadystep.rl import trainer
 
-    monkeypatch.setattr(rl.trainer, "train", lambda *a, **k: SimpleNamespace(interrupted=True))
+    monkeypatch.setattr(trainer, "train", lambda *a, **k: SimpleNamespace(interrupted=True))
     with pytest.raises(KeyboardInterrupt):
         reproduce(ReproduceOptions(out=tmp_path / "out", workers=1), progress=lambda message: None)
     assert not (tmp_path / "out" / "summary.json").exists()

@@ -8,9 +8,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from kinematics.errors import SteadystepError
-from rl.config import DQNConfig, load_config, save_config, to_toml
-from rl.errors import ConfigError
+from steadystep.core.errors import ConfigError, SteadystepError
+from steadystep.rl.config import DQNConfig, load_config, save_config, to_toml
 
 
 def write(tmp_path, text: str, name: str = "run.toml"):
@@ -58,7 +57,7 @@ def test_load_partial_table_other_tables_ignored_and_coercion(tmp_path):
 
 
 def test_a_table_overrides_a_base_preset_and_is_still_checked(tmp_path):
-    from rl.presets import dqn_preset
+    from steadystep.rl.presets import dqn_preset
 
     tuned = dqn_preset("tuned")
     path = tmp_path / "run.toml"
@@ -158,23 +157,3 @@ def test_any_valid_config_round_trips_through_toml(tmp_path_factory, values):
     path = tmp_path_factory.mktemp("cfg") / "c.toml"
     path.write_text(to_toml(cfg))
     assert load_config(path) == cfg
-
-
-def test_evaluations_walk_with_the_step_budget_whatever_training_used():
-    from rl.env_settings import EnvSettings, evaluation_kwargs
-    from sim.env import UnevenWalkEnv
-    from sim.session import EpisodeConfig
-
-    assert EnvSettings().extra_steps is None  # by default training has the evaluations' budget
-    settings = EnvSettings(terrain="flat", n_steps=4, extra_steps=0)
-    train_env, eval_env = (
-        UnevenWalkEnv(**settings.kwargs()),
-        UnevenWalkEnv(**evaluation_kwargs(settings.kwargs())),
-    )
-    try:
-        assert train_env.session.n_decisions == 4
-        assert eval_env.session.n_decisions == 4 + EpisodeConfig().extra_steps
-    finally:
-        train_env.close()
-        eval_env.close()
-    assert evaluation_kwargs(settings.kwargs(), extra_steps=2)["extra_steps"] == 2

@@ -10,11 +10,11 @@ import pytest
 import torch
 from gymnasium import spaces
 
-from rl.config import DQNConfig
-from rl.dqn import DQNAgent, env_action, space_dims
-from rl.errors import IncompatibleEnv
-from rl.q_network import QNetwork
-from rl.replay_buffer import ReplayBatch
+from steadystep.core.errors import IncompatibleEnv
+from steadystep.rl.config import DQNConfig
+from steadystep.rl.dqn import DQNAgent, env_action, space_dims
+from steadystep.rl.q_network import QNetwork
+from steadystep.rl.replay_buffer import ReplayBatch
 
 
 def make_batch(n: int = 32, obs_dim: int = 4, n_actions: int = 3, seed: int = 0) -> ReplayBatch:

@@ -15,9 +15,9 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
-from rl import evaluate, load_policy, train
-from rl.benchmark import CARTPOLE  # the settings that solve CartPole, shared with the benchmark
-from rl.callbacks import GreedyEvaluation
+from steadystep.rl import evaluate, load_policy, train
+from steadystep.rl.benchmark import CARTPOLE  # the settings that solve CartPole, shared with the benchmark
+from steadystep.rl.callbacks import GreedyEvaluation
 
 cartpole = functools.partial(gym.make, "CartPole-v1")
 

@@ -11,12 +11,11 @@ import numpy as np
 import pytest
 import torch
 
-from kinematics.errors import InvalidParameter, SteadystepError
-from rl.config import DQNConfig
-from rl.dqn import DQNAgent
-from rl.errors import CheckpointError
-from rl.policy import GreedyPolicy, export_torchscript, load_policy, save_policy
-from rl.q_network import QNetwork
+from steadystep.core.errors import CheckpointError, InvalidParameter, SteadystepError
+from steadystep.rl.config import DQNConfig
+from steadystep.rl.dqn import DQNAgent
+from steadystep.rl.policy import GreedyPolicy, export_torchscript, load_policy, save_policy
+from steadystep.rl.q_network import QNetwork
 
 
 @pytest.fixture
@@ -204,18 +203,16 @@ def test_walk_cli_takes_the_policys_stabilizer(tmp_path, capsys):
 
 def test_a_policy_trained_with_two_decisions_per_step_is_walked_with_two(tmp_path):
     """``[env] decisions_per_step = 2`` travels in the policy file: eval and walk decide at lift-off too."""
-    from rl.controllers import ControllerSpec, controller_env
-    from rl.env_settings import evaluation_kwargs
-    from rl.policy import load_policy
-    from sim.episodes import run_episode
-    from steadystep.commands.common import policy_env_kwargs
+    from steadystep.experiments.controllers import ControllerSpec, controller_env, policy_env_config
+    from steadystep.rl.policy import load_policy
+    from steadystep.sim.episodes import run_episode
 
     torch.manual_seed(0)  # the network's weights pick the shifts: the same walk every run
     path = tmp_path / "twice.pt"
     env = {"terrain": "flat", "n_steps": 2, "observation": "extended", "decisions_per_step": 2}
     save_policy(path, QNetwork(9, 64, (8,)), {"env": env})
-    kwargs = evaluation_kwargs(policy_env_kwargs(load_policy(path)))
-    controller, walk_env = controller_env(ControllerSpec("policy", path=str(path)), kwargs)
+    config = policy_env_config(load_policy(path)).for_evaluation()
+    controller, walk_env = controller_env(ControllerSpec("policy", path=str(path)), config)
     try:
         out = run_episode(walk_env, controller, seed=0)
         assert walk_env.decisions_per_step == 2 and not out["fell"] and out["steps_completed"] >= 1

@@ -10,7 +10,7 @@ import torch
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from rl.replay_buffer import ReplayBatch, ReplayBuffer
+from steadystep.rl.replay_buffer import ReplayBatch, ReplayBuffer
 
 
 def obs(i: float, dim: int = 2) -> np.ndarray:

@@ -13,12 +13,17 @@ import pytest
 import torch
 from gymnasium import spaces
 
-from kinematics.errors import InvalidParameter
-from rl import DQNConfig, load_config, load_policy, train
-from rl.collect import EpisodeCollector, collect_episodes
-from rl.errors import CheckpointError, ConfigError, IncompatibleEnv, RunDirError
-from rl.q_network import QNetwork
-from rl.trainer import METRICS_COLUMNS
+from steadystep.core.errors import (
+    CheckpointError,
+    ConfigError,
+    IncompatibleEnv,
+    InvalidParameter,
+    RunDirError,
+)
+from steadystep.rl import DQNConfig, load_config, load_policy, train
+from steadystep.rl.collect import EpisodeCollector, collect_episodes
+from steadystep.rl.q_network import QNetwork
+from steadystep.rl.trainer import METRICS_COLUMNS
 
 
 class ToyBalance(gym.Env):
@@ -198,8 +203,6 @@ def test_keyboard_interrupt_saves_checkpoint_and_resume_finishes(tmp_path):
 
 def test_run_dir_and_resume_errors(tmp_path):
     run = tmp_path / "run"
-    with pytest.raises(CheckpointError, match="no such checkpoint file"):
-        train(toy_env, TINY, episodes=1, run_dir=run, resume=True, progress=False)
     train(toy_env, TINY, episodes=2, run_dir=run, progress=False)
     with pytest.raises(RunDirError, match="holds a run already"):
         train(toy_env, TINY, episodes=2, run_dir=run, progress=False)

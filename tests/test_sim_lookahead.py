@@ -4,14 +4,14 @@ reference controller built on them."""
 import numpy as np
 import pytest
 
-from gait.params import GaitParams
-from kinematics.errors import InvalidParameter
-from sim.actions import action_to_shift
-from sim.env import UnevenWalkEnv
-from sim.episodes import run_episode
-from sim.lookahead import LATERAL_CANDIDATES, LookaheadConfig, LookaheadController
-from sim.session import EpisodeConfig, WalkSession
-from sim.stabilizer import AnkleStabilizer
+from steadystep.core.errors import InvalidParameter
+from steadystep.gait.params import GaitParams
+from steadystep.sim.actions import action_to_shift
+from steadystep.sim.env import UnevenWalkEnv
+from steadystep.sim.episodes import run_episode
+from steadystep.sim.lookahead import LATERAL_CANDIDATES, LookaheadConfig, LookaheadController
+from steadystep.sim.session import EpisodeConfig, WalkSession
+from steadystep.sim.stabilizer import AnkleStabilizer
 
 SHIFTS = [(0.0, -0.01), (0.005, 0.01), (0.0, 0.0), (0.0, -0.015)]
 

@@ -7,12 +7,12 @@ import numpy as np
 import pybullet as pb
 import pytest
 
-from gait.params import GaitParams
-from kinematics.errors import InvalidParameter
-from sim.actions import N_ACTIONS, action_to_shift
-from sim.controllers import ConstantController, FeedbackController
-from sim.session import EpisodeConfig, WalkSession
-from sim.terrain import TerrainConfig, generate_obstacles
+from steadystep.core.errors import InvalidParameter
+from steadystep.gait.params import GaitParams
+from steadystep.sim.actions import N_ACTIONS, action_to_shift
+from steadystep.sim.controllers import ConstantController, FeedbackController
+from steadystep.sim.session import EpisodeConfig, WalkSession
+from steadystep.sim.terrain import TerrainConfig, generate_obstacles
 
 
 def _walk(session, seed, policy=None):

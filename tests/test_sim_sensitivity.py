@@ -7,12 +7,12 @@ import math
 import numpy as np
 import pytest
 
-from gait.params import GaitParams
-from kinematics.errors import InvalidParameter
-from sim.episodes import outcome, outcome_flips
-from sim.session import EpisodeConfig, WalkSession
-from sim.terrain import TerrainConfig
 from steadystep.cli import main
+from steadystep.core.errors import InvalidParameter
+from steadystep.gait.params import GaitParams
+from steadystep.sim.episodes import outcome, outcome_flips
+from steadystep.sim.session import EpisodeConfig, WalkSession
+from steadystep.sim.terrain import TerrainConfig
 
 
 def _walk(outcome_name: str, seed: int) -> dict:

@@ -5,12 +5,12 @@ import math
 import numpy as np
 import pytest
 
-from gait.params import GaitParams
-from kinematics.errors import InvalidParameter
-from sim.env import UnevenWalkEnv
-from sim.episodes import run_episode
-from sim.session import EpisodeConfig, WalkSession
-from sim.stabilizer import AnkleStabilizer
+from steadystep.core.errors import InvalidParameter
+from steadystep.gait.params import GaitParams
+from steadystep.sim.env import UnevenWalkEnv
+from steadystep.sim.episodes import run_episode
+from steadystep.sim.session import EpisodeConfig, WalkSession
+from steadystep.sim.stabilizer import AnkleStabilizer
 
 
 def test_offset_is_proportional_plus_rate_and_limited():

@@ -6,8 +6,8 @@ import sys
 
 import pytest
 
-from rl.errors import ConfigError
-from rl.sweep import load_sweep
+from steadystep.core.errors import ConfigError
+from steadystep.experiments.sweep import load_sweep
 
 TINY = """
 [sweep]

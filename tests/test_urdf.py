@@ -9,8 +9,8 @@ import pinocchio as pin
 import pybullet as p
 import pytest
 
-from kinematics.robot_model import check_link_inertias
-from urdf import BIPED_URDF
+from steadystep.kinematics.robot_model import check_link_inertias
+from steadystep.urdf import BIPED_URDF
 
 
 @pytest.fixture(scope="module")

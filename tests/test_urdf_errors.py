@@ -8,8 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from kinematics import LegGeometry, load_biped
-from kinematics.errors import (
+from steadystep.core.errors import (
     FrameNotFound,
     MalformedURDF,
     NotABiped,
@@ -17,7 +16,8 @@ from kinematics.errors import (
     SteadystepError,
     UnsupportedLegGeometry,
 )
-from urdf import BIPED_URDF
+from steadystep.kinematics import LegGeometry, load_biped
+from steadystep.urdf import BIPED_URDF
 
 
 def variant(tmp_path: Path, edit: Callable[[ET.Element], None], name: str = "variant.urdf") -> Path:

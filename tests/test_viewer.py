@@ -21,10 +21,10 @@ import psutil
 import pytest
 import umsgpack
 
-from sim import viewer
-from sim.errors import RecordError
-from sim.viewer import ARROW_GAIN, SceneViewer, ViewerError
 from steadystep.cli import main
+from steadystep.core.errors import RecordError
+from steadystep.sim import viewer
+from steadystep.sim.viewer import ARROW_GAIN, SceneViewer, ViewerError
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -274,7 +274,7 @@ def test_server_exits_when_its_parent_dies_without_cleanup(tmp_path):
     finally:
         with contextlib.suppress(psutil.NoSuchProcess):
             server = psutil.Process(pid)
-            if "sim.viewer_server" in " ".join(server.cmdline()):
+            if "steadystep.sim.viewer_server" in " ".join(server.cmdline()):
                 server.kill()  # the server this test started, by its pid
 
 

@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from sim import viewer
-from sim.viewer_browser import find_chromium, screenshot_html
+from steadystep.sim import viewer
+from steadystep.sim.viewer_browser import find_chromium, screenshot_html
 
 pytestmark = pytest.mark.browser
 

@@ -17,7 +17,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
 
 
 def run(args: argparse.Namespace) -> int:
-    from steadystep.benchmarks import run_benchmarks
+    from steadystep.experiments.benchmarks import run_benchmarks
 
     figures = run_benchmarks(args.repeats, say=lambda m: sys.stderr.write(f"bench: {m}\n"))
     if args.json:

@@ -11,14 +11,8 @@ EXIT_INTERRUPTED = 130
 """Exit code after Ctrl-C (128 + SIGINT, as a shell reports a command it stopped)."""
 BASELINES = ("open-loop", "feedback", "lookahead")
 """Controllers of ``walk --controller`` and ``eval --controller/--baseline`` that need no policy file;
-"lookahead" is the privileged reference of :mod:`sim.lookahead`, which simulates each candidate shift
-before it acts (about 15 times the cost of a walk)."""
-EVAL_SEED = 10_000
-"""First seed of the unseen evaluation courses (``eval``, ``reproduce``): the training seeds of run
-seed s are ``s * 1000003 + episode``, far from these."""
-PAPER_TERRAIN_SEEDS = 0
-"""Unseen seeds of ``reproduce``'s statistics at the paper's 3 mm obstacles (``--paper-terrain-seeds``).
-None by default: 100 of them (open loop and DQN) add about 2 minutes to a run that must fit in 10."""
+"lookahead" is the privileged reference of :mod:`steadystep.sim.lookahead`, which simulates each
+candidate shift before it acts (about 15 times the cost of a walk)."""
 
 
 def positive_int(text: str) -> int:
@@ -47,8 +41,8 @@ def non_negative_int(text: str) -> int:
 
 
 def action_index(text: str) -> int:
-    """One of the 64 actions (sim/actions.py: index 8 * fore-aft + lateral)."""
-    from sim.actions import N_ACTIONS
+    """One of the 64 actions (steadystep.sim.actions: index 8 * fore-aft + lateral)."""
+    from steadystep.sim.actions import N_ACTIONS
 
     value = integer(text)
     if not 0 <= value < N_ACTIONS:
@@ -74,8 +68,8 @@ def non_negative(text: str) -> float:
 
 
 def mm_pair(text: str) -> tuple[float, float]:
-    """Two millimetre values written "DX,DY" (e.g. "0,-0.3"), each within sim.session.MAX_COM_BIAS."""
-    from sim.session import MAX_COM_BIAS
+    """Two millimetre values written "DX,DY" (e.g. "0,-0.3"), each within the env's MAX_COM_BIAS."""
+    from steadystep.sim.env_config import MAX_COM_BIAS
 
     parts = text.split(",")
     if len(parts) != 2:
@@ -102,92 +96,18 @@ def print_json(obj) -> None:
     sys.stdout.write("\n")
 
 
-def add_terrain_arguments(parser: argparse.ArgumentParser) -> None:
-    """--terrain, --obstacle-height-mm, --density, --friction, --steps, --extra-steps (mm as the paper),
-    --stabilizer."""
-    parser.add_argument(
-        "--terrain", choices=("flat", "uneven"), default="uneven", help="ground (default: uneven)"
-    )
-    parser.add_argument(
-        "--obstacle-height-mm", type=non_negative, default=None, help="obstacle thickness in mm (paper: 3-4)"
-    )
-    parser.add_argument("--density", type=non_negative, default=None, help="obstacles per metre of path")
-    parser.add_argument("--friction", type=number, default=1.0, help="friction coefficient (default 1.0)")
-    parser.add_argument(
-        "--steps",
-        type=positive_int,
-        default=None,
-        help="walking steps of the course (default: the policy's, or the gait's 10)",
-    )
-    parser.add_argument(
-        "--extra-steps",
-        type=non_negative_int,
-        default=None,
-        help="steps the walk may add to reach the goal line after slips (default 5; 0: the plan only)",
-    )
-    add_stabilizer_argument(parser)
+def add_env_options(parser: argparse.ArgumentParser, groups: tuple[str, ...], base: str = "") -> None:
+    """The :class:`~steadystep.sim.env_config.EnvConfig` fields of ``groups`` as options (lengths in mm
+    where the paper gives them). ``base`` says where an option left out comes from, e.g. "the policy's"."""
+    from steadystep.core.settings import add_options
+    from steadystep.sim.env_config import EnvConfig
+
+    add_options(parser, EnvConfig, groups, base)
 
 
-def add_stabilizer_argument(parser: argparse.ArgumentParser) -> None:
-    """--stabilizer: the in-step ankle feedback of sim.stabilizer (None when not given)."""
-    from sim.stabilizer import STABILIZERS
+def env_changes(args: argparse.Namespace, groups: tuple[str, ...]) -> dict:
+    """The env fields given on the command line (SI units); those left out are not in the dict."""
+    from steadystep.core.settings import options_given
+    from steadystep.sim.env_config import EnvConfig
 
-    parser.add_argument(
-        "--stabilizer",
-        choices=tuple(STABILIZERS),
-        default=None,
-        help="in-step trunk-roll feedback on the ankles (default: the policy's, or none)",
-    )
-
-
-def env_kwargs_from_args(args: argparse.Namespace) -> dict:
-    """Keyword arguments of sim.env.UnevenWalkEnv from the terrain arguments (SI units); arguments left
-    at None are left out, so the caller's defaults (e.g. a policy's terrain) stand."""
-    kwargs: dict = {}
-    if args.terrain is not None:
-        kwargs["terrain"] = args.terrain
-    if args.friction is not None:
-        kwargs["friction"] = args.friction
-    if args.obstacle_height_mm is not None:
-        kwargs["obstacle_height"] = args.obstacle_height_mm / 1000.0
-    if args.density is not None:
-        kwargs["obstacle_density"] = args.density
-    if args.steps is not None:
-        kwargs["n_steps"] = args.steps
-    if args.extra_steps is not None:
-        kwargs["extra_steps"] = args.extra_steps
-    if args.stabilizer is not None:
-        kwargs["stabilizer"] = args.stabilizer
-    return kwargs
-
-
-def policy_env_settings(policy):
-    """The :class:`rl.env_settings.EnvSettings` a policy file records (its metadata's ``env`` table),
-    validated: CheckpointError/ConfigError naming the file instead of a TypeError deep in the env."""
-    from rl.env_settings import settings_from_dict
-    from rl.errors import CheckpointError
-
-    env = policy.metadata.get("env", {})
-    if not isinstance(env, dict):
-        raise CheckpointError(policy.path, f"metadata 'env' is {env!r}, expected a table of env settings")
-    return settings_from_dict(env, f"{policy.path} (metadata env)")
-
-
-def policy_env_kwargs(policy) -> dict:
-    """The env keyword arguments of :func:`policy_env_settings`."""
-    return policy_env_settings(policy).kwargs()
-
-
-def check_policy_fits(policy, env) -> None:
-    """CheckpointError unless the policy's network takes ``env``'s observation and gives its actions."""
-    import math
-
-    from rl.errors import CheckpointError
-
-    obs_dim, n_actions = math.prod(env.observation_space.shape), int(env.action_space.n)
-    if (policy.obs_dim, policy.n_actions) != (obs_dim, n_actions):
-        raise CheckpointError(
-            policy.path,
-            f"the policy takes {policy.obs_dim} observations and gives {policy.n_actions} actions; this env "
-            f"has {obs_dim} and {n_actions} (a policy of another architecture or env)",
-        )
+    return options_given(args, EnvConfig, groups)

@@ -6,23 +6,17 @@ from __future__ import annotations
 import argparse
 import sys
 
-from sim.env import UnevenWalkEnv
-from sim.episodes import outcome_flips, summarise
 from steadystep.commands.common import (
     BASELINES,
-    EVAL_SEED,
     action_index,
-    add_stabilizer_argument,
-    check_policy_fits,
-    env_kwargs_from_args,
+    add_env_options,
     mm_pair,
-    non_negative,
     non_negative_int,
-    number,
-    policy_env_kwargs,
     positive_int,
     print_json,
 )
+from steadystep.commands.walk import ENV_GROUPS, env_config_of
+from steadystep.experiments.seeds import EVAL_SEED
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
@@ -39,22 +33,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
     p.add_argument(
         "--seed", type=non_negative_int, default=EVAL_SEED, help=f"first seed (default {EVAL_SEED})"
     )
-    p.add_argument(
-        "--terrain", choices=("flat", "uneven"), default=None, help="default: the policy's (or uneven)"
-    )
-    p.add_argument("--obstacle-height-mm", type=non_negative, default=None, help="obstacle thickness, mm")
-    p.add_argument("--density", type=non_negative, default=None, help="obstacles per metre of path")
-    p.add_argument("--friction", type=number, default=None, help="friction coefficient")
-    p.add_argument(
-        "--steps", type=positive_int, default=None, help="steps of the course (default: the policy's)"
-    )
-    p.add_argument(
-        "--extra-steps",
-        type=non_negative_int,
-        default=None,
-        help="steps a walk may add past the course (default 5, whatever the policy was trained with)",
-    )
-    add_stabilizer_argument(p)
+    add_env_options(p, ENV_GROUPS, base="the policy's")
     p.add_argument("--baseline", choices=BASELINES, default=None, help="also run a baseline")
     p.add_argument(
         "--sensitivity-mm",
@@ -71,25 +50,20 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
 
 
 def run(args: argparse.Namespace) -> int:
-    from rl.controllers import ControllerSpec, evaluate_spec, run_many, shared_pool
-    from rl.env_settings import EnvSettings, evaluation_kwargs
-    from rl.policy import load_policy
+    from steadystep.experiments.controllers import ControllerSpec, check_policy_fits
+    from steadystep.experiments.evaluation import evaluate_spec, run_many, shared_pool
+    from steadystep.sim.env import UnevenWalkEnv
+    from steadystep.sim.episodes import outcome_flips, summarise
 
-    if args.policy is not None:
-        policy = load_policy(args.policy)
-        kwargs = evaluation_kwargs(policy_env_kwargs(policy))  # the walk's step budget, not training's
+    config, policy = env_config_of(args)  # a policy's env with the walk's step budget, not training's
+    if policy is not None:
         spec, name = ControllerSpec("policy", path=str(args.policy)), f"policy {args.policy}"
+    elif args.controller is not None:
+        spec, name = ControllerSpec(args.controller), args.controller
     else:
-        policy, kwargs = None, evaluation_kwargs(EnvSettings().kwargs())  # the terrain `train` uses
-        if args.controller is not None:
-            spec, name = ControllerSpec(args.controller), args.controller
-        else:
-            spec, name = (
-                ControllerSpec("constant", args.constant_action),
-                f"constant action {args.constant_action}",
-            )
-    kwargs.update(env_kwargs_from_args(args))
-    env = UnevenWalkEnv(**kwargs)  # bad terrain values and a policy that does not fit fail here, at once
+        spec = ControllerSpec("constant", args.constant_action)
+        name = f"constant action {args.constant_action}"
+    env = UnevenWalkEnv(config)  # bad terrain values and a policy that does not fit fail here, at once
     try:
         if policy is not None:
             check_policy_fits(policy, env)
@@ -99,18 +73,18 @@ def run(args: argparse.Namespace) -> int:
     say = sys.stderr.write if sys.stderr.isatty() else (lambda _: None)
     say(f"{name}: {len(seeds)} episodes in {args.workers} processes\n")
     with shared_pool(args.workers):
-        episodes = run_many(spec, kwargs, seeds, args.workers)
+        episodes = run_many(spec, config, seeds, args.workers)
         result = summarise(episodes).as_dict()
         if args.baseline:
             say(f"{args.baseline}: the same {len(seeds)} seeds\n")
             result["baseline"] = {
                 "name": args.baseline,
-                **evaluate_spec(ControllerSpec(args.baseline), kwargs, seeds, args.workers),
+                **evaluate_spec(ControllerSpec(args.baseline), config, seeds, args.workers),
             }
         if args.sensitivity_mm is not None:
             dx, dy = args.sensitivity_mm
             say(f"{name} with the CoM target moved by ({dx:g}, {dy:g}) mm: the same {len(seeds)} seeds\n")
-            biased = {**kwargs, "com_bias": (dx / 1000.0, dy / 1000.0)}
+            biased = config.replace(com_bias=(dx / 1000.0, dy / 1000.0))
             perturbed = run_many(spec, biased, seeds, args.workers)
             result["sensitivity"] = {"com_bias_mm": [dx, dy], **outcome_flips(episodes, perturbed)}
     if args.json:

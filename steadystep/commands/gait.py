@@ -7,11 +7,11 @@ from __future__ import annotations
 
 import argparse
 
-from gait.generator import plan_gait
-from gait.params import PRESETS, preset
-from gait.plan import GaitPlan
-from kinematics import load_biped
 from steadystep.commands.common import number, output_path, positive_int, print_json
+from steadystep.gait.generator import plan_gait
+from steadystep.gait.params import PRESETS, preset
+from steadystep.gait.plan import GaitPlan
+from steadystep.kinematics import load_biped
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
@@ -81,7 +81,7 @@ def run(args: argparse.Namespace) -> int:
     if args.csv:
         traj.save_csv(args.csv)
     if args.plot:
-        from gait.plotting import plot_gait
+        from steadystep.gait.plotting import plot_gait
 
         plot_gait(traj, biped.foot_size, args.plot)
     if args.json:

@@ -6,7 +6,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from steadystep.commands.common import PAPER_TERRAIN_SEEDS, non_negative_int, positive_int
+from steadystep.commands.common import non_negative_int, positive_int
+from steadystep.experiments.seeds import PAPER_TERRAIN_SEEDS
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
@@ -37,16 +38,17 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
 
 
 def run(args: argparse.Namespace) -> int:
-    from steadystep.reproduce import reproduce
+    from steadystep.experiments.reproduce import reproduce
 
     reproduce(options_from_args(args))
     return 0
 
 
 def options_from_args(args: argparse.Namespace):
-    """The :class:`steadystep.reproduce.ReproduceOptions` of the command line. With ``--policy`` the
-    environment is the policy's own (:func:`steadystep.reproduce.resolved_env`)."""
-    from steadystep.reproduce import ReproduceOptions, resolved_env
+    """The :class:`~steadystep.experiments.reproduce.ReproduceOptions` of the command line. With
+    ``--policy`` the environment is the policy's own
+    (:func:`~steadystep.experiments.reproduce.resolved_env`)."""
+    from steadystep.experiments.reproduce import ReproduceOptions, resolved_env
 
     options = ReproduceOptions(
         out=args.out, policy=args.policy, episodes_train=args.episodes_train,
@@ -54,12 +56,12 @@ def options_from_args(args: argparse.Namespace):
         workers=args.workers, sb3=not args.no_sb3,
         lookahead=args.lookahead,
     )  # fmt: skip
-    from rl.presets import dqn_preset
+    from steadystep.rl.presets import dqn_preset
 
     options.dqn = dqn_preset(args.dqn_preset)
     options.env = resolved_env(options)  # a bad policy file fails here, before the output folder exists
     if args.quick:
-        from rl.config import DQNConfig
+        from steadystep.rl.config import DQNConfig
 
         options.episodes_train = min(options.episodes_train, 4)
         options.episodes_eval = min(options.episodes_eval, 2)

@@ -17,7 +17,8 @@ from typing import Any
 
 import numpy as np
 
-from kinematics import (
+from steadystep.core.errors import InvalidParameter
+from steadystep.kinematics import (
     Biped,
     dh_table,
     foot_corners_world,
@@ -26,7 +27,6 @@ from kinematics import (
     polygon_margin,
     support_polygon,
 )
-from kinematics.errors import InvalidParameter
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:

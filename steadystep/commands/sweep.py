@@ -8,8 +8,8 @@ import contextlib
 import sys
 from pathlib import Path
 
-from kinematics.errors import SteadystepError
 from steadystep.commands.common import print_json
+from steadystep.core.errors import SteadystepError
 
 
 class RayMissing(SteadystepError):
@@ -28,7 +28,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
 
 
 def run(args: argparse.Namespace) -> int:
-    from rl.sweep import format_table, load_sweep, run_sweep
+    from steadystep.experiments.sweep import format_table, load_sweep, run_sweep
 
     sweep = load_sweep(args.config)
     try:

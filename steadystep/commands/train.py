@@ -12,19 +12,19 @@ import argparse
 import sys
 from pathlib import Path
 
-from rl.config import DQNConfig, load_config
-from rl.env_settings import EnvSettings, load_env_settings, to_toml
-from rl.errors import ConfigError
-from rl.serialization import atomic_write_bytes
-from sim.env import OBSERVATIONS
-from steadystep.commands.common import EXIT_INTERRUPTED, integer, positive_int, print_json
-
-try:
-    import tomllib
-except ModuleNotFoundError:  # Python 3.10
-    import tomli as tomllib  # type: ignore[no-redef]
+from steadystep.commands.common import (
+    EXIT_INTERRUPTED,
+    add_env_options,
+    env_changes,
+    integer,
+    positive_int,
+    print_json,
+)
+from steadystep.core.errors import ConfigError
+from steadystep.core.toml_io import parse_toml_value
 
 ENV_FILE = "env.toml"
+ENV_GROUPS = ("terrain", "course", "control", "policy")
 PAPER_EPISODES = 360
 
 
@@ -43,14 +43,8 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
     p.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE", help="override a DQN field")
     p.add_argument("--resume", action="store_true", help="continue the run in --out from its checkpoint")
     p.add_argument("--workers", type=positive_int, default=None, help="processes collecting episodes")
-    p.add_argument(
-        "--observation",
-        choices=OBSERVATIONS,
-        default=None,
-        help="the policy's state (sim.env)",
-    )
     p.add_argument("--paper-state", action="store_true", help="the paper's state: trunk roll and pitch only")
-    p.add_argument("--terrain", choices=("flat", "uneven"), default=None, help="training ground")
+    add_env_options(p, ENV_GROUPS, base="the config file's")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--json", action="store_true", help="print one JSON object at the end")
     p.set_defaults(run=run)
@@ -64,23 +58,21 @@ def parse_overrides(items: list[str]) -> dict:
         if "=" not in item:
             raise ConfigError("--set", item, reason="expected FIELD=VALUE")
         key, text = item.split("=", 1)
-        try:
-            value = tomllib.loads(f"v = {text}")["v"]
-        except tomllib.TOMLDecodeError:
-            value = text
-        out[key.strip()] = value
+        out[key.strip()] = parse_toml_value(text)
     return out
 
 
-def resolve(args: argparse.Namespace) -> tuple[DQNConfig, EnvSettings, Path]:
-    """The run's DQN config, env settings and directory from the arguments (and a resumed run's files)."""
+def resolve(args: argparse.Namespace):
+    """The run's DQN config, env config and directory from the arguments (and a resumed run's files)."""
+    from steadystep.rl.config import load_config
+    from steadystep.rl.presets import dqn_preset
+    from steadystep.sim.env_config import EnvConfig
+
     out = args.out or Path("runs") / f"seed{args.seed}"
     if args.resume and (out / ENV_FILE).exists():
-        settings = load_env_settings(out / ENV_FILE)
+        settings = EnvConfig.load(out / ENV_FILE)
     else:
-        settings = load_env_settings(args.config) if args.config else EnvSettings()
-    from rl.presets import dqn_preset
-
+        settings = EnvConfig.load(args.config) if args.config else EnvConfig()
     preset = dqn_preset(args.dqn_preset)
     config = load_config(args.config, base=preset) if args.config else preset
     overrides = parse_overrides(args.set)
@@ -88,24 +80,18 @@ def resolve(args: argparse.Namespace) -> tuple[DQNConfig, EnvSettings, Path]:
     if args.workers is not None:
         overrides["workers"] = args.workers
     config = config.replace(**overrides)
-    env_changes = {}
-    if args.observation:
-        env_changes["observation"] = args.observation
+    changes = env_changes(args, ENV_GROUPS)
     if args.paper_state:
-        env_changes["observation"] = "paper"
-    if args.terrain:
-        env_changes["terrain"] = args.terrain
-    if env_changes:
-        settings = settings.replace(**env_changes)
-    return config, settings, out
+        changes["observation"] = "paper"
+    return config, settings.replace("the command line", **changes), out
 
 
 def run(args: argparse.Namespace) -> int:
-    from rl.policy import save_policy
-    from rl.trainer import train
+    from steadystep.rl.trainer import train
+    from steadystep.sim.env import env_factory
 
     config, settings, out = resolve(args)
-    env_fn = settings.env_fn()
+    env_fn = env_factory(settings)
     env_fn().close()  # bad env settings fail here, before the run directory exists
     result = train(
         env_fn,
@@ -114,16 +100,15 @@ def run(args: argparse.Namespace) -> int:
         run_dir=out,
         resume=args.resume,
         progress=not args.no_progress and sys.stderr.isatty(),
+        run_files={ENV_FILE: settings.to_toml("the env of a steadystep training run")},
+        policy_metadata={"env": settings.to_dict()},
+        default_config=config,
     )
-    atomic_write_bytes(out / ENV_FILE, to_toml(settings).encode())
-    meta = {"episodes": result.episodes, "global_step": result.global_step, "env": settings.kwargs()}
-    meta["config"] = result.config.to_dict()
-    policy = save_policy(out / "policy.pt", result.agent, meta)
     falls = sum(bool(r["fell"]) for r in result.metrics)
     last = result.metrics[-50:]
     summary = {
         "run_dir": str(out),
-        "policy": str(policy),
+        "policy": str(result.policy_path),
         "episodes": result.episodes,
         "env_steps": result.global_step,
         "falls": falls,
@@ -138,6 +123,6 @@ def run(args: argparse.Namespace) -> int:
         recent = "no episode completed" if rate is None else f"last 50 episodes {rate:.0%} falls"
         print(
             f"trained {result.episodes} episodes ({result.global_step} steps) in {result.wall_s:.1f} s: "
-            f"{falls} falls, {recent}; policy {policy}"
+            f"{falls} falls, {recent}; policy {result.policy_path}"
         )
     return EXIT_INTERRUPTED if result.interrupted else 0

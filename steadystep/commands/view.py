@@ -20,8 +20,8 @@ import tempfile
 import time
 from pathlib import Path
 
-from kinematics.errors import InvalidParameter, SteadystepError
 from steadystep.commands.common import non_negative_int
+from steadystep.core.errors import InvalidParameter, SteadystepError
 
 
 class ViewArgumentError(SteadystepError):
@@ -97,10 +97,10 @@ def gait_record(params=None):
     target CoM, planned soles and footsteps, zero CoM shifts, no obstacles."""
     import numpy as np
 
-    from gait.generator import plan_gait
-    from gait.params import GaitParams
-    from sim.viewer import make_record
-    from urdf import BIPED_URDF
+    from steadystep.gait.generator import plan_gait
+    from steadystep.gait.params import GaitParams
+    from steadystep.sim.viewer import make_record
+    from steadystep.urdf import BIPED_URDF
 
     params = params or GaitParams()
     traj = plan_gait(params)
@@ -138,9 +138,9 @@ def _shift_controller(policy_path: str | None):
         return lambda obs: (0.0, 0.0)
     if not Path(policy_path).is_file():
         raise ViewArgumentError(f"--policy {policy_path}: no such file")
-    from rl.errors import CheckpointError
-    from rl.policy import load_policy
-    from sim.actions import N_ACTIONS, action_to_shift  # the env's action index -> (dx, dy) table
+    from steadystep.core.errors import CheckpointError
+    from steadystep.rl.policy import load_policy
+    from steadystep.sim.actions import N_ACTIONS, action_to_shift  # the env's action index -> (dx, dy) table
 
     policy = load_policy(policy_path)
     if (policy.obs_dim, policy.n_actions) != (2, N_ACTIONS):  # the session observes (roll, pitch)
@@ -155,13 +155,13 @@ def _shift_controller(policy_path: str | None):
 def live_record(terrain: str, seed: int = 0, policy_path: str | None = None):
     """Simulate one episode (``sim.session.WalkSession``) on ``terrain`` with ``seed``, the CoM shift of
     each step chosen by the policy (none: zero shift), and return its record."""
-    from sim.terrain import TerrainConfig
+    from steadystep.sim.terrain import TerrainConfig
 
     terrain_config = TerrainConfig(kind=terrain).validated()  # before the physics engine is imported
     controller = _shift_controller(policy_path)
 
-    from sim.session import EpisodeConfig, WalkSession
-    from sim.viewer import load_record
+    from steadystep.sim.session import EpisodeConfig, WalkSession
+    from steadystep.sim.viewer import load_record
 
     session = WalkSession(EpisodeConfig(terrain=terrain_config))
     try:
@@ -180,7 +180,7 @@ def live_record(terrain: str, seed: int = 0, policy_path: str | None = None):
 
 
 def _source_record(args):
-    from sim.viewer import load_record
+    from steadystep.sim.viewer import load_record
 
     if args.record is not None:
         return load_record(args.record)
@@ -194,7 +194,7 @@ def _source_record(args):
 
 def run(args) -> int:
     _check_args(args)
-    from sim.viewer import SceneViewer, export_static_html
+    from steadystep.sim.viewer import SceneViewer, export_static_html
 
     record = _source_record(args)
     follow = not args.no_follow

@@ -6,18 +6,18 @@ from __future__ import annotations
 
 import argparse
 
-from sim.episodes import SUMMARY_KEYS, run_episode
 from steadystep.commands.common import (
     BASELINES,
     action_index,
-    add_terrain_arguments,
-    check_policy_fits,
-    env_kwargs_from_args,
+    add_env_options,
+    env_changes,
     non_negative_int,
     output_path,
-    policy_env_kwargs,
     print_json,
 )
+
+ENV_GROUPS = ("terrain", "course", "control")
+"""The env options of ``walk`` and ``eval`` (:data:`steadystep.sim.env_config.GROUPS`)."""
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
@@ -26,7 +26,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
         help="walk one episode in PyBullet",
         description="Walk the offline gait once in PyBullet, open loop, with a baseline or a learned policy.",
     )
-    add_terrain_arguments(p)
+    add_env_options(p, ENV_GROUPS, base="the policy's")
     p.add_argument("--seed", type=non_negative_int, default=0, help="terrain seed (default 0)")
     who = p.add_mutually_exclusive_group()
     who.add_argument(
@@ -45,8 +45,9 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
 
 
 def controller_spec(args: argparse.Namespace):
-    """The :class:`rl.controllers.ControllerSpec` of --controller / --constant-action / --policy."""
-    from rl.controllers import ControllerSpec
+    """The :class:`~steadystep.experiments.controllers.ControllerSpec` of --controller /
+    --constant-action / --policy."""
+    from steadystep.experiments.controllers import ControllerSpec
 
     if args.policy is not None:
         return ControllerSpec("policy", path=str(args.policy))
@@ -55,19 +56,28 @@ def controller_spec(args: argparse.Namespace):
     return ControllerSpec("open-loop" if args.controller == "none" else args.controller)
 
 
-def run(args: argparse.Namespace) -> int:
-    from rl.controllers import controller_env
+def env_config_of(args: argparse.Namespace):
+    """(env config, policy or None): the policy's env with the walk's step budget (or the defaults),
+    with the options given on the command line."""
+    from steadystep.experiments.controllers import policy_env_config
+    from steadystep.sim.env_config import EnvConfig
 
-    env_kwargs, policy = env_kwargs_from_args(args), None
+    config, policy = EnvConfig(), None
     if args.policy is not None:
-        from rl.env_settings import evaluation_kwargs
-        from rl.policy import load_policy
+        from steadystep.rl.policy import load_policy
 
         policy = load_policy(args.policy)  # a bad file fails here with its name, before any env exists
-        # the policy's robot side (stabilizer, base controller, state) with this walk's course and budget
-        env_kwargs = {**evaluation_kwargs(policy_env_kwargs(policy)), **env_kwargs}
+        config = policy_env_config(policy).for_evaluation()
+    return config.replace("the command line", **env_changes(args, ENV_GROUPS)), policy
+
+
+def run(args: argparse.Namespace) -> int:
+    from steadystep.experiments.controllers import check_policy_fits, controller_env
+    from steadystep.sim.episodes import SUMMARY_KEYS, run_episode
+
+    config, policy = env_config_of(args)
     options = {"gui": True} if args.gui else {}
-    controller, env = controller_env(controller_spec(args), env_kwargs, **options)
+    controller, env = controller_env(controller_spec(args), config, **options)
     try:
         if policy is not None:
             check_policy_fits(policy, env)
@@ -82,7 +92,7 @@ def run(args: argparse.Namespace) -> int:
         if not out["fell"]:
             state += ", at the end of the course" if out["reached_goal"] else ", short of the course's end"
         print(
-            f"{args.terrain} seed {args.seed}: {state} after {out['steps_completed']} steps, "
+            f"{config.terrain} seed {args.seed}: {state} after {out['steps_completed']} steps, "
             f"{out['distance_m'] * 1000:.0f} mm walked"
         )
         print(

@@ -14,7 +14,7 @@ import sys
 from collections.abc import Callable
 from typing import Any
 
-from rl.worker_signals import spawn_context
+from steadystep.core.signals import spawn_context
 
 LOWEST_PRIORITY = 19
 """The job's niceness (Linux: 19 is the lowest priority; its worker processes inherit it)."""

@@ -12,10 +12,10 @@ A sweep file is TOML::
     "dqn.learning_rate" = [0.001, 0.0003]
     "env.obstacle_height" = [0.003, 0.004]
 
-    [dqn]                         # base hyper-parameters (rl.config.DQNConfig)
-    [env]                         # base environment (rl.env_settings.EnvSettings)
+    [dqn]                         # base hyper-parameters (steadystep.rl.config.DQNConfig)
+    [env]                         # base environment (steadystep.sim.env_config.EnvConfig)
 
-Each trial is :func:`rl.trainer.train` into its own run directory and reports its final fall rate
+Each trial is :func:`steadystep.rl.trainer.train` into its own run directory and reports its final fall rate
 (last 20 episodes), mean return, training wall time and env steps. ``address`` connects to a running
 Ray cluster (``ray start --head`` on one machine, ``ray start --address=HEAD:6379`` on the others);
 without it a local Ray instance starts with the machine's cores.
@@ -29,9 +29,9 @@ from os import PathLike
 from pathlib import Path
 from typing import Any
 
-from rl.config import DQNConfig, config_from_dict
-from rl.env_settings import EnvSettings, settings_from_dict
-from rl.errors import ConfigError
+from steadystep.core.errors import ConfigError
+from steadystep.rl.config import DQNConfig, config_from_dict
+from steadystep.sim.env_config import EnvConfig
 
 try:
     import tomllib
@@ -63,7 +63,7 @@ class Sweep:
                 out.append({"seed": seed, **dict(zip(keys, values, strict=True))})
         return out
 
-    def resolve(self, trial: dict[str, Any]) -> tuple[DQNConfig, EnvSettings]:
+    def resolve(self, trial: dict[str, Any]) -> tuple[DQNConfig, EnvConfig]:
         """The DQN config and env settings of one trial (validated; errors name the sweep file)."""
         dqn = dict(self.dqn, seed=trial["seed"])
         env = dict(self.env)
@@ -72,7 +72,7 @@ class Sweep:
                 dqn[key[4:]] = value
             elif key.startswith("env."):
                 env[key[4:]] = value
-        return config_from_dict(dqn, self.source), settings_from_dict(env, self.source)
+        return config_from_dict(dqn, self.source), EnvConfig.from_dict(env, self.source)
 
 
 def load_sweep(path: str | PathLike[str]) -> Sweep:
@@ -129,11 +129,12 @@ def trial_name(trial: dict[str, Any]) -> str:
 
 def run_trial(sweep: Sweep, trial: dict[str, Any]) -> dict[str, Any]:
     """Train one trial into ``sweep.out / trial_name(trial)``; return its result row."""
-    from rl.trainer import train
+    from steadystep.rl.trainer import train
+    from steadystep.sim.env import env_factory
 
     config, settings = sweep.resolve(trial)
     run_dir = sweep.out / trial_name(trial)
-    result = train(settings.env_fn(), config, episodes=sweep.episodes, run_dir=run_dir,
+    result = train(env_factory(settings), config, episodes=sweep.episodes, run_dir=run_dir,
                    resume=(run_dir / "checkpoint.pt").exists(), progress=False)  # fmt: skip
     last = result.metrics[-20:]
     return {

@@ -21,26 +21,19 @@ from pathlib import Path
 
 import numpy as np
 
-from gait.params import GaitParams
-from kinematics.files import atomic_path
-from rl.config import DQNConfig
-from rl.controllers import (
-    CONSTANT_SEARCH_ROUNDS,
-    ControllerSpec,
-    best_constant_action,
-    evaluate_spec,
-    run_many,
-    shared_pool,
-)
-from rl.env_settings import EnvSettings, evaluation_kwargs
-from rl.episode import episode_seed
-from rl.presets import dqn_preset
-from sim.actions import action_to_shift
-from sim.session import EpisodeConfig
-from steadystep.commands.common import EVAL_SEED, PAPER_TERRAIN_SEEDS, policy_env_settings
+from steadystep.core.files import atomic_write_text
+from steadystep.experiments.constant_search import CONSTANT_SEARCH_ROUNDS, best_constant_action
+from steadystep.experiments.controllers import ControllerSpec, policy_env_config
+from steadystep.experiments.evaluation import evaluate_spec, run_many, shared_pool
+from steadystep.experiments.seeds import EVAL_SEED, PAPER_TERRAIN_SEEDS, SCENARIO_SEED_OFFSET
+from steadystep.rl.config import DQNConfig
+from steadystep.rl.episode import episode_seed
+from steadystep.rl.presets import dqn_preset
+from steadystep.sim.actions import action_to_shift
+from steadystep.sim.env_config import EnvConfig
+from steadystep.sim.session import EpisodeConfig
 
 PAPER_OBSTACLE_HEIGHT = 0.003  # m: scenario 2 and 3 of the paper (its obstacles are 3-4 mm)
-SCENARIO_SEED_OFFSET = 5_000
 
 
 @dataclass
@@ -63,7 +56,7 @@ class ReproduceOptions:
     """Successive-halving seeds per round for the best constant action (training seeds)."""
     constant_candidates: tuple[int, ...] | None = None
     """Actions the constant search considers (None: all 64)."""
-    env: EnvSettings | None = None
+    env: EnvConfig | None = None
     """The training env; None: the defaults (the "phase" observation and the shaped reward, measured
     best) or, with ``policy``, the policy's own (:func:`resolved_env`)."""
     dqn: DQNConfig = field(default_factory=lambda: dqn_preset("tuned"))
@@ -90,17 +83,17 @@ class Progress:
             sys.stderr.flush()
 
 
-def resolved_env(options: ReproduceOptions) -> EnvSettings:
+def resolved_env(options: ReproduceOptions) -> EnvConfig:
     """``options.env``, or when it is None the env of ``options.policy`` (its file's ``[env]``: terrain,
     state, stabilizer, base controller; a residual policy is then evaluated over its base law and the
     baselines on its robot) or, without a policy, the defaults."""
     if options.env is not None:
         return options.env
     if options.policy is None:
-        return EnvSettings()
-    from rl.policy import load_policy
+        return EnvConfig()
+    from steadystep.rl.policy import load_policy
 
-    return policy_env_settings(load_policy(options.policy))
+    return policy_env_config(load_policy(options.policy))
 
 
 def reproduce(options: ReproduceOptions, progress: Callable[[str], None] | None = None) -> dict:
@@ -114,16 +107,16 @@ def reproduce(options: ReproduceOptions, progress: Callable[[str], None] | None 
     ``progress`` takes one line per stage (default: :class:`Progress` on stderr). The background
     process cannot call it: its lines go to stderr unless ``progress`` is a disabled :class:`Progress`.
     """
-    from rl.trainer import train
-    from steadystep.background import LowPriorityJob
-    from steadystep.report import write_report
+    from steadystep.experiments.background import LowPriorityJob
+    from steadystep.experiments.report import write_report
+    from steadystep.rl.trainer import train
+    from steadystep.sim.env import env_factory
 
     say = progress or Progress()
     out = Path(options.out)
     options = dataclasses.replace(options, env=resolved_env(options))  # a bad policy fails before out/
     out.mkdir(parents=True, exist_ok=True)
     t_start = time.perf_counter()
-    env_kwargs = options.env.kwargs()
     summary: dict = {"options": _jsonable(options), "paper": PAPER_RESULTS}
     timing: dict = {}
 
@@ -144,15 +137,12 @@ def reproduce(options: ReproduceOptions, progress: Callable[[str], None] | None 
             config = options.dqn.replace(seed=options.seed, workers=options.workers)
             t0 = time.perf_counter()
             result = train(
-                options.env.env_fn(), config, episodes=options.episodes_train, run_dir=run_dir,
-                resume=(run_dir / "checkpoint.pt").exists(), progress=sys.stderr.isatty(),
+                env_factory(options.env), config, episodes=options.episodes_train, run_dir=run_dir,
+                resume=True, progress=sys.stderr.isatty(), policy_metadata={"env": options.env.to_dict()},
             )  # fmt: skip
             if result.interrupted:  # Ctrl-C: the checkpoint is saved; the same command resumes it
                 raise KeyboardInterrupt
-            from rl.policy import save_policy
-
-            meta = {"episodes": result.episodes, "env": env_kwargs, "config": result.config.to_dict()}
-            policy_path = save_policy(run_dir / "policy.pt", result.agent, meta)
+            policy_path = result.policy_path
             metrics = result.metrics
             summary["training"] = {
                 "episodes": result.episodes,
@@ -187,8 +177,8 @@ def baseline_walks(options: ReproduceOptions, t0: float | None = None, verbose: 
     "done_s": seconds since t0}.
     """
     say = Progress(verbose, t0, prefix="baselines: ")
-    env_kwargs = evaluation_kwargs(options.env.kwargs())  # the walk's step budget, not training's
-    course, uneven3, flat = _scenario_course(options, env_kwargs)
+    env = options.env.for_evaluation()  # the walk's step budget, not training's
+    course, uneven3, flat = _scenario_course(options, env)
     seeds = evaluation_seeds(options)
     with shared_pool(options.workers):
         say("scenarios 1 and 2 on the seeded course")
@@ -198,8 +188,8 @@ def baseline_walks(options: ReproduceOptions, t0: float | None = None, verbose: 
         }
         stats = {}
         for label, spec, kwargs, on in (
-            ("open_loop", ControllerSpec("open-loop"), env_kwargs, seeds),
-            ("feedback", ControllerSpec("feedback"), env_kwargs, seeds),
+            ("open_loop", ControllerSpec("open-loop"), env, seeds),
+            ("feedback", ControllerSpec("feedback"), env, seeds),
             ("open_loop_3mm", ControllerSpec("open-loop"), uneven3, paper_terrain_seeds(options)),
         ):
             if on:
@@ -209,7 +199,7 @@ def baseline_walks(options: ReproduceOptions, t0: float | None = None, verbose: 
         first = episode_seed(options.seed, 0)
         train_seeds = list(range(first, first + max(options.constant_search_rounds)))
         best, table = best_constant_action(
-            env_kwargs, train_seeds, options.workers, options.constant_search_rounds,
+            env, train_seeds, options.workers, options.constant_search_rounds,
             candidates=options.constant_candidates,
         )  # fmt: skip
         shift = action_to_shift(best)
@@ -218,7 +208,7 @@ def baseline_walks(options: ReproduceOptions, t0: float | None = None, verbose: 
         else:
             say(f"evaluating best_constant on {len(seeds)} unseen seeds")
             constant = ControllerSpec("constant", best)
-            stats["best_constant"] = evaluate_spec(constant, env_kwargs, seeds, options.workers)
+            stats["best_constant"] = evaluate_spec(constant, env, seeds, options.workers)
     say("done")
     return {
         "scenarios": scenarios,
@@ -238,10 +228,10 @@ def paper_terrain_seeds(options: ReproduceOptions) -> list[int]:
     return list(range(EVAL_SEED, EVAL_SEED + options.paper_terrain_seeds))
 
 
-def _scenario_course(options: ReproduceOptions, env_kwargs: dict) -> tuple[int, dict, dict]:
+def _scenario_course(options: ReproduceOptions, env: EnvConfig) -> tuple[int, EnvConfig, EnvConfig]:
     """(seed of the scenario course, its 3 mm uneven env, its flat env)."""
-    uneven3 = {**env_kwargs, "terrain": "uneven", "obstacle_height": PAPER_OBSTACLE_HEIGHT}
-    return options.seed + SCENARIO_SEED_OFFSET, uneven3, {**env_kwargs, "terrain": "flat"}
+    uneven3 = env.replace(terrain="uneven", obstacle_height=PAPER_OBSTACLE_HEIGHT)
+    return options.seed + SCENARIO_SEED_OFFSET, uneven3, env.replace(terrain="flat")
 
 
 def _evaluate(
@@ -250,21 +240,19 @@ def _evaluate(
 ) -> None:  # fmt: skip
     """The DQN's scenario and statistics, the baselines' (from the background job ``baselines``, or
     walked here when it is None), the optional extras, figures and replay, into ``summary``."""
-    from rl.policy import load_policy
-    from steadystep.report import write_figures
+    from steadystep.experiments.report import write_figures
 
     out = Path(options.out)
-    env_kwargs = evaluation_kwargs(options.env.kwargs())  # the walk's step budget, not training's
+    env = options.env.for_evaluation()  # the walk's step budget, not training's
     dqn = ControllerSpec("policy", path=str(policy_path))
-    observation = load_policy(policy_path).metadata.get("env", {}).get("observation", "paper")
-    summary["dqn_observation"] = observation
-    course, uneven3, _ = _scenario_course(options, env_kwargs)
+    summary["dqn_observation"] = options.env.observation
+    course, uneven3, _ = _scenario_course(options, env)
     seeds = evaluation_seeds(options)
 
     say("scenario 3 (the DQN) on the seeded course")
     uneven_dqn = run_many(dqn, uneven3, [course], 1)[0]
     dqn_stats = {}
-    for label, kwargs, on in (("dqn", env_kwargs, seeds), ("dqn_3mm", uneven3, paper_terrain_seeds(options))):
+    for label, kwargs, on in (("dqn", env, seeds), ("dqn_3mm", uneven3, paper_terrain_seeds(options))):
         if on:
             say(f"evaluating {label} on {len(on)} unseen seeds")
             dqn_stats[label] = evaluate_spec(dqn, kwargs, on, options.workers)
@@ -285,20 +273,19 @@ def _evaluate(
     if options.paper_terrain_seeds:
         stats["dqn_3mm"], stats["open_loop_3mm"] = dqn_stats["dqn_3mm"], base["open_loop_3mm"]
     if options.sb3:
-        stats["sb3_dqn"] = _sb3_baseline(options, env_kwargs, seeds, say)
+        stats["sb3_dqn"] = _sb3_baseline(options, env, seeds, say)
     if options.lookahead:
         say(
             f"evaluating the lookahead reference on {len(seeds)} unseen seeds (slow: it simulates each shift)"
         )
-        stats["lookahead"] = evaluate_spec(ControllerSpec("lookahead"), env_kwargs, seeds, options.workers)
-    episode = EpisodeConfig()  # what the env takes when extra_steps is not given
+        stats["lookahead"] = evaluate_spec(ControllerSpec("lookahead"), env, seeds, options.workers)
     summary["evaluation"] = {
         "seeds": [seeds[0], seeds[-1]],
-        "terrain": env_kwargs,
-        "course_steps": options.env.n_steps or GaitParams().n_steps,
-        "extra_steps": env_kwargs.get("extra_steps", episode.extra_steps),
-        "training_extra_steps": options.env.kwargs().get("extra_steps", episode.extra_steps),
-        "goal_hold_s": episode.goal_hold,
+        "terrain": env.to_dict(),
+        "course_steps": env.n_steps,
+        "extra_steps": env.extra_steps,
+        "training_extra_steps": options.env.extra_steps,
+        "goal_hold_s": EpisodeConfig().goal_hold,
         "results": stats,
     }
 
@@ -338,14 +325,13 @@ def _episode_summary(ep: dict) -> dict:
     return out
 
 
-def _replay(out: Path, spec: ControllerSpec, env_kwargs: dict, seed: int) -> str | None:
+def _replay(out: Path, spec: ControllerSpec, config: EnvConfig, seed: int) -> str | None:
     """Record scenario 3 again and export it as a static meshcat HTML."""
-    from sim.env import UnevenWalkEnv
-    from sim.episodes import run_episode
-    from sim.viewer import export_static_html
+    from steadystep.experiments.controllers import controller_env
+    from steadystep.sim.episodes import run_episode
+    from steadystep.sim.viewer import export_static_html
 
-    controller, observation = spec.build()
-    env = UnevenWalkEnv(**{**env_kwargs, "observation": observation})
+    controller, env = controller_env(spec, config)
     try:
         record = out / "scenario3.npz"
         run_episode(env, controller, seed=seed, record=record)
@@ -355,13 +341,13 @@ def _replay(out: Path, spec: ControllerSpec, env_kwargs: dict, seed: int) -> str
     return "replay.html"
 
 
-def _sb3_baseline(options: ReproduceOptions, env_kwargs: dict, seeds: list[int], say) -> dict:
+def _sb3_baseline(options: ReproduceOptions, env: EnvConfig, seeds: list[int], say) -> dict:
     try:
         import stable_baselines3  # noqa: F401
     except ImportError:
         say("Stable-Baselines3 is not installed (pip install '.[baselines]'): its DQN is skipped")
         return {"skipped": "stable-baselines3 not installed; pip install '.[baselines]'"}
-    from rl.sb3_baseline import train_sb3_dqn
+    from steadystep.experiments.sb3 import train_sb3_dqn
 
     say(f"training Stable-Baselines3's DQN for {options.episodes_train} episodes (paper hyper-parameters)")
     path, wall = train_sb3_dqn(
@@ -370,7 +356,7 @@ def _sb3_baseline(options: ReproduceOptions, env_kwargs: dict, seeds: list[int],
     say(f"evaluating sb3_dqn on {len(seeds)} unseen seeds")
     result = evaluate_spec(
         ControllerSpec("sb3", path=str(path), observation=options.env.observation),
-        env_kwargs,
+        env,
         seeds,
         options.workers,
     )
@@ -391,8 +377,7 @@ def _jsonable(obj):
 
 
 def _write_json(path: Path, obj) -> None:
-    with atomic_path(path) as tmp:
-        tmp.write_text(json.dumps(_jsonable(obj), indent=2, default=_default) + "\n")
+    atomic_write_text(path, json.dumps(_jsonable(obj), indent=2, default=_default) + "\n")
 
 
 def _default(obj):

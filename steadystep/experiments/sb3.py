@@ -6,9 +6,9 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
-from rl.config import DQNConfig
-from rl.env_settings import EnvSettings
-from rl.serialization import atomic_write
+from steadystep.core.files import atomic_write
+from steadystep.rl.config import DQNConfig
+from steadystep.sim.env_config import EnvConfig
 
 
 def sb3_kwargs(config: DQNConfig) -> dict:
@@ -31,7 +31,7 @@ def sb3_kwargs(config: DQNConfig) -> dict:
 
 
 def train_sb3_dqn(
-    settings: EnvSettings, config: DQNConfig, episodes: int, seed: int, out_dir: Path
+    settings: EnvConfig, config: DQNConfig, episodes: int, seed: int, out_dir: Path
 ) -> tuple[Path, float]:
     """Train SB3's DQN for ``episodes`` episodes; return the saved model's path and the wall time (s)."""
     import torch
@@ -39,7 +39,9 @@ def train_sb3_dqn(
     from stable_baselines3.common.callbacks import StopTrainingOnMaxEpisodes
 
     torch.set_num_threads(config.torch_threads)
-    env = settings.env_fn()()
+    from steadystep.sim.env import UnevenWalkEnv
+
+    env = UnevenWalkEnv(settings)
     try:
         model = DQN("MlpPolicy", env, seed=seed, verbose=0, device="cpu", **sb3_kwargs(config))
         t0 = time.perf_counter()

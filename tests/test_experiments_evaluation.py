@@ -2,9 +2,12 @@
 
 import pytest
 
-from rl.controllers import ControllerSpec, best_constant_action, controller_env, run_many, shared_pool
+from steadystep.experiments.constant_search import best_constant_action
+from steadystep.experiments.controllers import ControllerSpec, controller_env
+from steadystep.experiments.evaluation import run_many, shared_pool
+from steadystep.sim.env_config import EnvConfig
 
-SHORT = {"terrain": "uneven", "n_steps": 2, "extra_steps": 0, "obstacle_height": 0.004}
+SHORT = EnvConfig(terrain="uneven", n_steps=2, extra_steps=0, obstacle_height=0.004)
 SEEDS = [3, 4, 5, 6, 7]
 
 
@@ -42,16 +45,16 @@ def test_constant_search_returns_the_fewest_falls_among_its_candidates():
 def test_constant_search_walks_each_distinct_shift_and_seed_once(monkeypatch):
     """Actions 0, 4 and 32 are all (0, 0) (+0 or -0 mm): one walk per seed serves the three, and a
     later round plays only its new seeds; the table is what walking every action would give."""
-    import rl.controllers as controllers
+    from steadystep.experiments import evaluation
 
     walked = []
-    real = controllers._episodes
+    real = evaluation.walk_chunk
 
     def counting(task):
         walked.extend((task[0].action, s) for s in task[2])
         return real(task)
 
-    monkeypatch.setattr(controllers, "_episodes", counting)
+    monkeypatch.setattr(evaluation, "walk_chunk", counting)
     _, table = best_constant_action(
         SHORT, SEEDS[:2], workers=1, rounds=(1, 2), keep=1, candidates=[0, 4, 32, 6, 9]
     )
@@ -65,12 +68,12 @@ def test_constant_search_walks_each_distinct_shift_and_seed_once(monkeypatch):
 
 def test_baselines_walk_without_a_residual_policys_base_controller():
     """On a residual policy's env the open loop is still the gait alone, and the stabilizer stays."""
-    residual = {**SHORT, "base_controller": "feedback", "stabilizer": "ankle"}
+    residual = SHORT.replace(base_controller="feedback", stabilizer="ankle")
     for kind in ("open-loop", "feedback", "constant", "lookahead"):
         _, env = controller_env(ControllerSpec(kind), residual)
         try:
             assert env.base_controller is None and env.session.config.stabilizer is not None
         finally:
             env.close()
-    plain = run_many(ControllerSpec("open-loop"), {**SHORT, "stabilizer": "ankle"}, SEEDS, workers=1)
+    plain = run_many(ControllerSpec("open-loop"), SHORT.replace(stabilizer="ankle"), SEEDS, workers=1)
     assert _key(run_many(ControllerSpec("open-loop"), residual, SEEDS, workers=1)) == _key(plain)

@@ -11,7 +11,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
-from kinematics.files import atomic_path
+from steadystep.core.files import atomic_path
 
 LABELS = {
     "flat_open_loop": "flat ground, open loop",

@@ -13,14 +13,14 @@ from collections.abc import Callable
 
 import numpy as np
 
-from gait.params import GaitParams
-from kinematics import LegGeometry, leg_forward, leg_inverse, load_biped
-from rl.benchmark import collection_rate, update_cost
-from rl.config import DQNConfig
-from rl.q_network import QNetwork
-from sim.env import UnevenWalkEnv
-from sim.session import EpisodeConfig, WalkSession
-from sim.terrain import TerrainConfig
+from steadystep.gait.params import GaitParams
+from steadystep.kinematics import LegGeometry, leg_forward, leg_inverse, load_biped
+from steadystep.rl.benchmark import collection_rate, update_cost
+from steadystep.rl.config import DQNConfig
+from steadystep.rl.q_network import QNetwork
+from steadystep.sim.env import UnevenWalkEnv
+from steadystep.sim.session import EpisodeConfig, WalkSession
+from steadystep.sim.terrain import TerrainConfig
 
 BENCH_KEYS = (
     "physics_steps_per_s",
@@ -89,7 +89,7 @@ def physics_and_loop(repeats: int = 3, n_steps: int = 4) -> tuple[float, float]:
 
 def ik_costs(n: int = 2000, repeats: int = 3) -> tuple[float, float]:
     """(placo whole-body solve, closed-form leg IK) in microseconds per solve."""
-    from gait.generator import GaitGenerator
+    from steadystep.gait.generator import GaitGenerator
 
     gen = GaitGenerator(GaitParams(n_steps=1))
     s = gen.plan.sample(0.0)
@@ -120,7 +120,7 @@ def ik_costs(n: int = 2000, repeats: int = 3) -> tuple[float, float]:
 
 def training_rates(episodes: int = 6, n_steps: int = 3) -> tuple[float, float | None]:
     """(our DQN, SB3's DQN) env steps per second training on the same short walking env."""
-    from rl.trainer import train
+    from steadystep.rl.trainer import train
 
     env_fn = functools.partial(UnevenWalkEnv, n_steps=n_steps)
     config = DQNConfig(learning_starts=4, checkpoint_every=0)
@@ -131,7 +131,7 @@ def training_rates(episodes: int = 6, n_steps: int = 3) -> tuple[float, float | 
         from stable_baselines3 import DQN
         from stable_baselines3.common.callbacks import StopTrainingOnMaxEpisodes
 
-        from rl.sb3_baseline import sb3_kwargs
+        from steadystep.experiments.sb3 import sb3_kwargs
     except ImportError:
         return ours, None
     env = env_fn()

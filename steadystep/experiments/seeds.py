@@ -1,0 +1,23 @@
+"""Which terrain seeds each use of the toolkit walks, so that no result is judged on a seed it was tuned
+or trained on.
+
+=====================  ==================================================================
+seeds                  used by
+=====================  ==================================================================
+s * 1000003 + k        training episode k of run seed s (:func:`steadystep.rl.episode.episode_seed`)
+10000 ...              the unseen evaluation courses of ``eval`` and ``reproduce``
+s + 5000               the reproduction's scenario course of run seed s
+30000 ...              tuning the hand-made controllers' gains (docs/regime.md)
+=====================  ==================================================================
+"""
+
+EVAL_SEED = 10_000
+"""First seed of the unseen evaluation courses (``eval``, ``reproduce``): the training seeds of run
+seed s are ``s * 1000003 + episode``, far from these."""
+SCENARIO_SEED_OFFSET = 5_000
+"""The reproduction's scenario course of run seed s is terrain seed s + this."""
+TUNING_SEED = 30_000
+"""First seed of the courses the hand-made controllers' gains are tuned on."""
+PAPER_TERRAIN_SEEDS = 0
+"""Unseen seeds of ``reproduce``'s statistics at the paper's 3 mm obstacles (``--paper-terrain-seeds``).
+None by default: 100 of them (open loop and DQN) add about 2 minutes to a run that must fit in 10."""

@@ -1,0 +1,294 @@
+"""Bad input on the command line: every subcommand's mistakes give one line naming the file, field or
+value, exit code 2, and nothing half-written on disk; bad and malicious files are refused.
+
+The library's own errors are tested beside each room: URDFs in test_urdf_errors.py, recorded episodes
+and the viewer's loopback-only server in test_viewer.py, settings tables in test_core_settings.py,
+test_rl_config.py and test_sim_env_config.py.
+"""
+
+from __future__ import annotations
+
+import pickle
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+import torch
+
+from steadystep.cli import main
+from steadystep.core.errors import CheckpointError
+from steadystep.rl.config import DQNConfig
+from steadystep.rl.policy import load_policy, save_policy
+from steadystep.rl.q_network import QNetwork
+
+# --- fixtures: bad files ---------------------------------------------------------------------------------
+
+
+class _Evil:
+    """Unpickling this would create ``marker``: proof that a file ran code."""
+
+    def __init__(self, marker: Path):
+        self.marker = marker
+
+    def __reduce__(self):
+        return (Path.touch, (self.marker,))
+
+
+@pytest.fixture(scope="module")
+def files(tmp_path_factory) -> dict[str, Path]:
+    """Bad input files, one of each kind, in one folder."""
+    d = tmp_path_factory.mktemp("bad")
+    out: dict[str, Path] = {"dir": d}
+
+    def write(name: str, text: str) -> Path:
+        out[name] = d / name
+        out[name].write_text(text)
+        return out[name]
+
+    write("garbage.pt", "not a torch file")
+    write("garbage.npz", "not an archive")
+    write("unknown_key.toml", "[dqn]\nlerning_rate = 0.01\n")
+    write("wrong_type.toml", '[dqn]\nbatch_size = "big"\n')
+    write("env_unknown.toml", "[env]\nspeed = 3\n")
+    write("env_wrong_type.toml", '[env]\nn_steps = "2"\n')
+    write("env_bad_value.toml", "[env]\nfriction = 50.0\n")
+    write("env_path.toml", '[env]\ngait_preset = "../../etc/passwd"\n')
+    write("not_toml.toml", "[dqn\n")
+    write("top_level.toml", "learning_rate = 0.01\n")
+    good = d / "small.pt"
+    save_policy(good, QNetwork(2, 64, (8,)), {"env": {"terrain": "flat", "n_steps": 1}})
+    out["small.pt"] = good
+    data = good.read_bytes()
+    (d / "truncated.pt").write_bytes(data[: len(data) // 2])
+    out["truncated.pt"] = d / "truncated.pt"
+    save_policy(d / "cartpole.pt", QNetwork(4, 2, (8,)))  # another env's network: 4 inputs, 2 actions
+    out["cartpole.pt"] = d / "cartpole.pt"
+    save_policy(d / "bad_meta.pt", QNetwork(2, 64, (8,)), {"env": {"speed": 3}})
+    out["bad_meta.pt"] = d / "bad_meta.pt"
+    torch.save({"format": "steadystep.rl.policy", "version": 1}, d / "no_weights.pt")
+    out["no_weights.pt"] = d / "no_weights.pt"
+    return out
+
+
+def _fmt(arg: str, files: dict[str, Path]) -> str:
+    return str(files[arg[1:]]) if arg.startswith("@") else arg
+
+
+# Every subcommand: (argv, text the one stderr line must hold). "@name" is a file of the fixture.
+CLI_CASES = [
+    # robot
+    (["robot", "--urdf", "@dir"], "directory"),
+    (["robot", "--urdf", "no/such.urdf"], "no/such.urdf"),
+    (["robot", "--urdf", "@unknown_key.toml"], "unknown_key.toml"),
+    (["robot", "--render", "out.txt"], "expected a .png file"),
+    (["robot", "--json", "--dh"], "--json"),
+    # gait
+    (["gait", "--steps", "0"], "--steps: 0 must be >= 1"),
+    (["gait", "--steps", "two"], "'two' is not an integer"),
+    (["gait", "--step-length-mm", "-5"], "step_length=-0.005"),
+    (["gait", "--step-length-mm", "inf"], "not a finite number"),
+    (["gait", "--step-height-mm", "0"], "step_height=0.0"),
+    (["gait", "--single-support-s", "0.001"], "support_adjust=0.2: must not exceed single_support"),
+    (["gait", "--double-support-s", "-1"], "double_support=-1.0"),
+    (["gait", "--preset", "fast"], "invalid choice: 'fast'"),
+    (["gait", "--out", "plan.txt"], "expected a .npz file"),
+    (["gait", "--csv", "no/dir/q.csv"], "folder no/dir does not exist"),
+    (["gait", "--bogus"], "unrecognized arguments: --bogus"),
+    # walk
+    (["walk", "--terrain", "lava"], "invalid choice: 'lava'"),
+    (["walk", "--friction", "0"], "--friction: 0: must be in [0.05, 5]"),
+    (["walk", "--obstacle-height-mm", "100"], "--obstacle-height-mm: 100: must be in [0, 50]"),
+    (["walk", "--obstacle-height-mm", "nan"], "--obstacle-height-mm: 'nan' is not a finite number"),
+    (["walk", "--obstacle-height-mm", "0"], "obstacle_height=0.0: must be > 0 on uneven terrain"),
+    (["walk", "--density", "-1"], "--density: -1: must be in [0, 500]"),
+    (["walk", "--seed", "-1"], "--seed: -1 must be >= 0"),
+    (["walk", "--steps", "0"], "--steps: 0: must be >= 1"),
+    (["walk", "--stabilizer", "hip"], "--stabilizer: invalid choice: 'hip'"),
+    (["walk", "--record", "run.csv"], "expected a .npz file"),
+    (["walk", "--controller", "pid"], "invalid choice: 'pid'"),
+    (["walk", "--controller", "feedback", "--constant-action", "3"], "not allowed with argument"),
+    (["walk", "--constant-action", "70"], "--constant-action: 70 is not an action: choose 0-63"),
+    (["walk", "--policy", "missing.pt"], "missing.pt: no such policy file"),
+    (["walk", "--policy", "@garbage.pt"], "garbage.pt: truncated or corrupt policy file"),
+    (["walk", "--policy", "@truncated.pt"], "truncated.pt: truncated or corrupt policy file"),
+    (["walk", "--policy", "@no_weights.pt"], "no_weights.pt: policy file lacks architecture, state_dict"),
+    (["walk", "--policy", "@bad_meta.pt"], "bad_meta.pt (metadata env): speed=3: unknown field"),
+    (
+        ["walk", "--policy", "@cartpole.pt", "--terrain", "flat"],
+        "cartpole.pt: the policy takes 4",
+    ),
+    # eval
+    (["eval"], "one of the arguments --policy --controller --constant-action is required"),
+    (["eval", "--controller", "open-loop", "--constant-action", "3"], "not allowed with argument"),
+    (["eval", "--constant-action", "64"], "--constant-action: 64 is not an action: choose 0-63"),
+    (["eval", "--controller", "open-loop", "--extra-steps", "-1"], "--extra-steps: -1: must be >= 0"),
+    (["walk", "--extra-steps", "x"], "--extra-steps: 'x' is not an integer"),
+    (["eval", "--policy", "missing.pt"], "missing.pt: no such policy file"),
+    (["eval", "--policy", "@truncated.pt"], "truncated.pt: truncated or corrupt policy file"),
+    (
+        ["eval", "--policy", "@cartpole.pt"],
+        "cartpole.pt: the policy takes 4 observations and gives 2",
+    ),
+    (["eval", "--policy", "@small.pt", "--episodes", "0"], "--episodes: 0 must be >= 1"),
+    (["eval", "--policy", "@small.pt", "--seed", "-3"], "--seed: -3 must be >= 0"),
+    (["eval", "--policy", "@small.pt", "--friction", "9"], "--friction: 9: must be in [0.05, 5]"),
+    (["eval", "--controller", "open-loop", "--sensitivity-mm", "0.3"], "is not two numbers DX,DY in mm"),
+    (["eval", "--controller", "open-loop", "--sensitivity-mm", "0,x"], "'x' is not a number"),
+    (["eval", "--controller", "open-loop", "--sensitivity-mm", "0,20"], "within +-15 mm"),
+    # train (each fails before a run directory exists; see test_failed_train_leaves_no_run_directory)
+    (["train", "--config", "missing.toml"], "missing.toml: no such config file"),
+    (["train", "--config", "@not_toml.toml"], "not_toml.toml: not valid TOML"),
+    (
+        ["train", "--config", "@unknown_key.toml"],
+        "lerning_rate=0.01: unknown field (did you mean",
+    ),
+    (["train", "--config", "@wrong_type.toml"], "batch_size='big': must be an integer, not str"),
+    (["train", "--config", "@top_level.toml"], "learning_rate=0.01: key outside any table"),
+    (["train", "--config", "@env_unknown.toml"], "env_unknown.toml [env]: speed=3: unknown field"),
+    (["train", "--config", "@env_wrong_type.toml"], "n_steps='2': must be an integer, not str"),
+    (["train", "--config", "@env_bad_value.toml"], "friction=50.0: must be in [0.05, 5]"),
+    (
+        ["train", "--config", "@env_path.toml"],
+        "gait_preset='../../etc/passwd': must be one of default, paper",
+    ),
+    (["train", "--observation", "camera"], "--observation: invalid choice: 'camera'"),
+    (["train", "--set", "gamma=2"], "DQNConfig.replace: gamma=2: must be in [0, 1]"),
+    (["train", "--set", "nonsense"], "--set: nonsense=None: expected FIELD=VALUE"),
+    (["train", "--set", "hidden_sizes=[0]"], "hidden_sizes=[0]: every width must be >= 1"),
+    (["train", "--seed", "-1"], "seed=-1: must be in [0, 2**63)"),
+    (["train", "--episodes", "0"], "--episodes: 0 must be >= 1"),
+    (["train", "--out", "@garbage.pt"], "garbage.pt: exists and is not a directory"),
+    # reproduce
+    (["reproduce", "--workers", "0"], "--workers: 0 must be >= 1"),
+    (["reproduce", "--seed", "-1"], "--seed: -1 must be >= 0"),
+    (["reproduce", "--policy", "missing.pt"], "missing.pt: no such policy file"),
+    # view
+    (["view"], "one of the arguments --record --gait --terrain is required"),
+    (["view", "--record", "missing.npz"], "missing.npz: no such file"),
+    (["view", "--record", "@garbage.npz"], "garbage.npz: not an .npz archive"),
+    (["view", "--record", "@dir"], ": not a file"),
+    (["view", "--terrain", "lava"], "terrain='lava': unknown terrain"),
+    (["view", "--terrain", "flat", "--seed", "-2"], "--seed: -2 must be >= 0"),
+    (
+        ["view", "--terrain", "flat", "--policy", "@cartpole.pt"],
+        "cartpole.pt: the policy takes 4",
+    ),
+    (["view", "--gait", "--fps", "0"], "--fps=0.0: must be in (0, 240]"),
+    (["view", "--gait", "--host", "0.0.0.0"], "loopback"),
+    (["view", "--gait", "--html", "@dir"], "is a directory"),
+    # no subcommand / unknown subcommand
+    ([], "the following arguments are required: command"),
+    (["fly"], "invalid choice: 'fly'"),
+]
+
+
+@pytest.mark.parametrize(("argv", "needle"), CLI_CASES, ids=[" ".join(a) or "<none>" for a, _ in CLI_CASES])
+def test_cli_bad_input_is_one_line_and_exit_2(argv, needle, files, tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)  # relative outputs (runs/, report/) would land here
+    argv = [_fmt(a, files) for a in argv]
+    try:
+        code = main(argv)
+    except SystemExit as exc:  # argparse errors
+        code = exc.code
+    captured = capsys.readouterr()
+    lines = captured.err.strip().splitlines()
+    assert code == 2, captured.err
+    assert len(lines) == 1 and "Traceback" not in captured.err, captured.err
+    assert needle in lines[0], lines[0]
+    assert lines[0].startswith("steadystep"), lines[0]
+    assert captured.out == ""
+    assert list(tmp_path.iterdir()) == [], "a failed command left files behind"
+
+
+def test_the_cli_shows_no_traceback_in_a_real_process(files, tmp_path):
+    """The console entry point, in its own process: exit code 2 and exactly one stderr line."""
+    proc = subprocess.run(
+        [sys.executable, "-m", "steadystep", "train", "--config", str(files["env_wrong_type.toml"])],
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert proc.returncode == 2
+    assert proc.stderr.count("\n") == 1 and "Traceback" not in proc.stderr, proc.stderr
+    assert "n_steps='2': must be an integer, not str" in proc.stderr
+    assert list(tmp_path.iterdir()) == []
+
+
+# --- nothing half-written ------------------------------------------------------------------------------
+
+
+def _listing(folder: Path) -> list[str]:
+    return sorted(str(p.relative_to(folder)) for p in folder.rglob("*"))
+
+
+def test_failed_gait_export_leaves_no_file(tmp_path, capsys):
+    out, csv = tmp_path / "plan.npz", tmp_path / "plan.csv"
+    argv = ["gait", "--steps", "1", "--step-height-mm", "200", "--out", str(out), "--csv", str(csv)]
+    assert main(argv) == 2
+    assert "beyond the leg's reach" in capsys.readouterr().err
+    assert _listing(tmp_path) == []
+
+
+def test_failed_train_leaves_no_run_directory(files, tmp_path, capsys):
+    """Bad input discovered late (the env settings, a policy's file) still leaves no half-made run dir."""
+    for argv in (
+        ["train", "--config", str(files["env_bad_value.toml"]), "--out", str(tmp_path / "env")],
+        ["train", "--config", str(files["env_path.toml"]), "--out", str(tmp_path / "escape")],
+        ["reproduce", "--policy", str(files["truncated.pt"]), "--out", str(tmp_path / "report")],
+    ):
+        assert main(argv) == 2, argv
+        assert len(capsys.readouterr().err.strip().splitlines()) == 1
+    assert _listing(tmp_path) == []
+
+
+def test_bad_checkpoints_for_resume_are_refused_and_change_nothing(files, tmp_path, capsys):
+    """train --resume with a checkpoint that is truncated, a policy instead, or of another env's network:
+    one line, exit 2, and the run directory is left exactly as it was."""
+    import functools
+
+    import gymnasium as gym
+
+    from steadystep.rl.trainer import train
+
+    run = tmp_path / "cartpole"  # a real run of another env: its network takes 4 inputs, gives 2 actions
+    train(functools.partial(gym.make, "CartPole-v1"), DQNConfig(learning_starts=5, hidden_sizes=(8,)),
+          episodes=1, run_dir=run, progress=False)  # fmt: skip
+    ckpt = run / "checkpoint.pt"
+    cases = {
+        "does not fit this env/config": ckpt.read_bytes(),
+        "truncated or corrupt checkpoint file": ckpt.read_bytes()[:1000],
+        "not a steadystep DQN training checkpoint": files["small.pt"].read_bytes(),
+    }
+    for needle, data in cases.items():
+        ckpt.write_bytes(data)
+        before = {p: p.stat().st_mtime_ns for p in run.rglob("*")}
+        assert main(["train", "--resume", "--out", str(run), "--no-progress"]) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and needle in err[0] and str(ckpt) in err[0], err
+        assert {p: p.stat().st_mtime_ns for p in run.rglob("*")} == before
+
+
+@pytest.mark.parametrize("form", ["pickle", "torch.save"])
+def test_a_malicious_policy_is_refused_and_runs_nothing(tmp_path, form, capsys):
+    marker = tmp_path / "pwned"
+    evil = {"format": "steadystep.rl.policy", "version": 1, "state_dict": _Evil(marker)}
+    path = tmp_path / "policy.pt"
+    if form == "pickle":
+        path.write_bytes(pickle.dumps(evil))
+    else:
+        torch.save(evil, path)
+    with pytest.raises(CheckpointError) as info:
+        load_policy(path)
+    assert str(path) in str(info.value)
+    assert main(["walk", "--policy", str(path)]) == 2
+    assert main(["eval", "--policy", str(path)]) == 2
+    run = tmp_path / "run"
+    run.mkdir()
+    torch.save(evil, run / "checkpoint.pt")
+    assert main(["train", "--resume", "--out", str(run)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 3 and all("policy.pt" in e or "checkpoint.pt" in e for e in err), err
+    assert not marker.exists(), "loading the file ran its code"
+    assert sorted(p.name for p in run.iterdir()) == ["checkpoint.pt"]

@@ -1,37 +1,37 @@
-"""Kinematics of the steadystep biped: model loading and checks, leg IK, CoM, support polygon.
+"""Kinematics of a biped: model loading and checks, leg IK, CoM, support polygon.
 
-The layer above ``urdf``: it imports only ``urdf`` and third-party packages (Pinocchio, numpy). Frames:
-world x forward, y left, z up; SI units (m, kg, rad).
+The room above ``urdf``: it imports only ``core``, ``urdf`` and third-party packages (Pinocchio,
+numpy). Frames: world x forward, y left, z up; SI units (m, kg, rad). The names below load their module
+(and Pinocchio) on first use.
 """
 
-from steadystep.kinematics.attitude import roll_pitch_from_quaternion_xyzw, roll_pitch_from_rotation
-from steadystep.kinematics.dh import DHRow, DHTable, dh_forward, dh_table, format_dh_table
-from steadystep.kinematics.leg_ik import LegGeometry, leg_forward, leg_inverse, legs_inverse_world
-from steadystep.kinematics.numerical_ik import solve_frame_ik
-from steadystep.kinematics.robot_model import KNOWN_ROBOTS, LEG_JOINTS, SIDES, Biped, RobotSpec, load_biped
-from steadystep.kinematics.support import convex_hull, foot_corners_world, polygon_margin, support_polygon
+from steadystep.core.lazy import lazy_exports
 
-__all__ = [
-    "KNOWN_ROBOTS",
-    "LEG_JOINTS",
-    "SIDES",
-    "Biped",
-    "DHRow",
-    "DHTable",
-    "LegGeometry",
-    "RobotSpec",
-    "convex_hull",
-    "dh_forward",
-    "dh_table",
-    "foot_corners_world",
-    "format_dh_table",
-    "leg_forward",
-    "leg_inverse",
-    "legs_inverse_world",
-    "load_biped",
-    "polygon_margin",
-    "roll_pitch_from_quaternion_xyzw",
-    "roll_pitch_from_rotation",
-    "solve_frame_ik",
-    "support_polygon",
-]
+_EXPORTS = {
+    "Biped": "robot_model",
+    "DHRow": "dh",
+    "DHTable": "dh",
+    "KNOWN_ROBOTS": "robot_model",
+    "LEG_JOINTS": "robot_model",
+    "LegGeometry": "leg_ik",
+    "RobotSpec": "robot_model",
+    "SIDES": "robot_model",
+    "convex_hull": "support",
+    "dh_forward": "dh",
+    "dh_table": "dh",
+    "foot_corners_world": "support",
+    "format_dh_table": "dh",
+    "leg_forward": "leg_ik",
+    "leg_inverse": "leg_ik",
+    "legs_inverse_world": "leg_ik",
+    "load_biped": "robot_model",
+    "polygon_margin": "support",
+    "roll_pitch_from_quaternion_xyzw": "attitude",
+    "roll_pitch_from_rotation": "attitude",
+    "solve_frame_ik": "numerical_ik",
+    "support_polygon": "support",
+}
+"""Each public name and the module that defines it."""
+
+__getattr__, __dir__ = lazy_exports(__name__, _EXPORTS)
+__all__ = sorted(_EXPORTS)

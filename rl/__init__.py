@@ -1,46 +1,38 @@
-"""Reinforcement learning layer: a DQN that works with any Gymnasium env with Discrete actions and a
-1-D Box observation (the biped env of ``sim`` is one of them; nothing here imports ``sim``).
+"""Reinforcement learning: a DQN for any Gymnasium env with Discrete actions and a 1-D Box observation.
 
-Main entry points: :class:`DQNConfig` / :func:`load_config`, :func:`train` -> :class:`TrainResult`,
-:func:`load_policy` -> :class:`GreedyPolicy`, :func:`export_torchscript`, :func:`evaluate`,
-:class:`GreedyEvaluation` (a stop-when-solved callback).
+Nothing here knows the biped: the room imports only ``core`` (tests/test_layering.py), and the CartPole
+tests prove it learns. Main entry points: :class:`DQNConfig` / :func:`load_config`, :func:`train` ->
+:class:`TrainResult`, :func:`load_policy` -> :class:`GreedyPolicy`, :func:`export_torchscript`,
+:func:`evaluate`, :class:`GreedyEvaluation` (a stop-when-solved callback). The names below load their
+module (and torch) on first use.
 """
 
-from steadystep.core.errors import CheckpointError, ConfigError, IncompatibleEnv, RunDirError
-from steadystep.rl.callbacks import GreedyEvaluation
-from steadystep.rl.collect import EpisodeCollector, EpisodeData, collect_episodes
-from steadystep.rl.config import DQNConfig, load_config, save_config, to_toml
-from steadystep.rl.dqn import DQNAgent
-from steadystep.rl.evaluate import Evaluation, evaluate
-from steadystep.rl.policy import GreedyPolicy, export_torchscript, load_policy, save_policy
-from steadystep.rl.q_network import QNetwork
-from steadystep.rl.replay_buffer import ReplayBatch, ReplayBuffer
-from steadystep.rl.trainer import METRICS_COLUMNS, TrainResult, train
+from steadystep.core.lazy import lazy_exports
 
-__all__ = [
-    "METRICS_COLUMNS",
-    "CheckpointError",
-    "ConfigError",
-    "DQNAgent",
-    "DQNConfig",
-    "EpisodeCollector",
-    "EpisodeData",
-    "Evaluation",
-    "GreedyEvaluation",
-    "GreedyPolicy",
-    "IncompatibleEnv",
-    "QNetwork",
-    "ReplayBatch",
-    "ReplayBuffer",
-    "RunDirError",
-    "TrainResult",
-    "collect_episodes",
-    "evaluate",
-    "export_torchscript",
-    "load_config",
-    "load_policy",
-    "save_config",
-    "save_policy",
-    "to_toml",
-    "train",
-]
+_EXPORTS = {
+    "DQNAgent": "dqn",
+    "DQNConfig": "config",
+    "EpisodeCollector": "collect",
+    "EpisodeData": "collect",
+    "Evaluation": "evaluate",
+    "GreedyEvaluation": "callbacks",
+    "GreedyPolicy": "policy",
+    "METRICS_COLUMNS": "trainer",
+    "QNetwork": "q_network",
+    "ReplayBatch": "replay_buffer",
+    "ReplayBuffer": "replay_buffer",
+    "TrainResult": "trainer",
+    "collect_episodes": "collect",
+    "evaluate": "evaluate",
+    "export_torchscript": "policy",
+    "load_config": "config",
+    "load_policy": "policy",
+    "save_config": "config",
+    "save_policy": "policy",
+    "to_toml": "config",
+    "train": "trainer",
+}
+"""Each public name and the module that defines it."""
+
+__getattr__, __dir__ = lazy_exports(__name__, _EXPORTS)
+__all__ = sorted(_EXPORTS)

@@ -8,10 +8,7 @@ from __future__ import annotations
 import argparse
 
 from steadystep.commands.common import number, output_path, positive_int, print_json
-from steadystep.gait.generator import plan_gait
 from steadystep.gait.params import PRESETS, preset
-from steadystep.gait.plan import GaitPlan
-from steadystep.kinematics import load_biped
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
@@ -61,6 +58,10 @@ def params_from_args(args: argparse.Namespace):
 
 
 def run(args: argparse.Namespace) -> int:
+    from steadystep.gait.generator import plan_gait
+    from steadystep.gait.plan import GaitPlan
+    from steadystep.kinematics import load_biped
+
     params = params_from_args(args)
     biped = load_biped()
     plan = GaitPlan(params, biped.foot_size)

@@ -13,20 +13,15 @@ import json
 import math
 import os
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from steadystep import kinematics  # its names load Pinocchio on first use, not at --help
 from steadystep.core.errors import InvalidParameter
-from steadystep.kinematics import (
-    Biped,
-    dh_table,
-    foot_corners_world,
-    format_dh_table,
-    load_biped,
-    polygon_margin,
-    support_polygon,
-)
+
+if TYPE_CHECKING:
+    from steadystep.kinematics.robot_model import Biped
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
@@ -103,10 +98,10 @@ def _links_table(biped: Biped) -> str:
 def _dh_text(biped: Biped) -> str:
     parts = []
     for side in ("left", "right"):
-        table = dh_table(biped, side)
+        table = kinematics.dh_table(biped, side)
         hip = ", ".join(f"{v:+.4f}" for v in table.hip_offset)
         parts.append(f"{side} leg (standard D-H; hip centre ({hip}) m in the trunk frame)\n")
-        parts.append(format_dh_table(table))
+        parts.append(kinematics.format_dh_table(table))
         parts.append("\nbase (hip frame -> frame 0):\n" + _matrix(table.base))
         parts.append("tool (frame 6 -> sole):\n" + _matrix(table.tool) + "\n")
     return "\n".join(parts)
@@ -177,7 +172,7 @@ def render_png(biped: Biped, q: np.ndarray, out: Path) -> None:
         sole = biped.frame_pose(q, biped.foot_frame(side)).translation
         ankle = data.oMi[model.getJointId(biped.leg_joint_names(side)[-1])].translation
         ax.plot(*zip(ankle, sole, strict=True), color="k", linewidth=0.8)
-    poly = support_polygon(biped, q)
+    poly = kinematics.support_polygon(biped, q)
     closed = np.vstack([poly, poly[:1]])
     ax.plot(closed[:, 0], closed[:, 1], np.zeros(len(closed)), color="tab:green", linewidth=1.2)
     com = biped.com(q)
@@ -198,7 +193,7 @@ def render_png(biped: Biped, q: np.ndarray, out: Path) -> None:
 
     top = fig.add_subplot(1, 2, 2)  # the ground seen from above
     for side in ("left", "right"):
-        corners = foot_corners_world(biped, q, side)
+        corners = kinematics.foot_corners_world(biped, q, side)
         top.fill(
             corners[:, 0],
             corners[:, 1],
@@ -206,7 +201,7 @@ def render_png(biped: Biped, q: np.ndarray, out: Path) -> None:
             label="soles" if side == "left" else None,
         )
     top.plot(closed[:, 0], closed[:, 1], color="tab:green", linewidth=1.2, label="support polygon")
-    margin = polygon_margin(com[:2], poly)
+    margin = kinematics.polygon_margin(com[:2], poly)
     top.plot(com[0], com[1], "x", color="tab:red", markersize=8, label=f"CoM (margin {margin * 1000:.0f} mm)")
     top.set_aspect("equal")
     top.set_xlabel("x (m), forward")
@@ -236,7 +231,7 @@ def run(args: argparse.Namespace) -> int:
             raise InvalidParameter("--render", args.render, f"folder {out.parent} does not exist")
         if out.suffix.lower() != ".png":
             raise InvalidParameter("--render", args.render, "expected a .png file")
-    biped = load_biped(args.urdf)
+    biped = kinematics.load_biped(args.urdf)
     summary = robot_summary(biped)
     if args.json:
         print(json.dumps(summary))

@@ -21,7 +21,7 @@ from steadystep.core.files import atomic_path
 from steadystep.gait.params import GaitParams
 from steadystep.gait.plan import GaitPlan
 from steadystep.gait.whole_body_ik import WholeBodyIK
-from steadystep.urdf import BIPED_URDF
+from steadystep.kinematics.robot_description import RobotDescription, describe_robot
 
 SUPPORT_CODES = {"both": 0, "left": 1, "right": 2}
 FOOT_TOLERANCE = 1e-3  # m: a sole farther than this from its target means the pose is out of reach
@@ -133,21 +133,22 @@ class GeneratorState:
 class GaitGenerator:
     """Steps a gait plan forward in time through the whole-body IK.
 
-    ``urdf_path`` is the robot (default: the project biped); ``foot_size`` the sole (length, width) in
-    metres. ``ik_iterations`` solver iterations run per control tick (2 tracks to a micrometre).
+    ``robot`` is the biped (default: the project's, :func:`~steadystep.kinematics.describe_robot`): its
+    frames and leg joints are the IK's, its sole size the plan's. ``ik_iterations`` solver iterations
+    run per control tick (2 track to a micrometre).
     """
 
     def __init__(
         self,
         params: GaitParams | None = None,
-        urdf_path: str | os.PathLike = BIPED_URDF,
-        foot_size: tuple[float, float] = (0.10, 0.06),
+        robot: RobotDescription | None = None,
         ik_iterations: int = 2,
     ):
         self.params = (params or GaitParams()).validated()
-        self.plan = GaitPlan(self.params, foot_size)
+        self.robot = robot if robot is not None else describe_robot()
+        self.plan = GaitPlan(self.params, self.robot.sole_size)
         self.dt = 1.0 / self.params.control_rate
-        self.ik = WholeBodyIK(urdf_path, self.dt)
+        self.ik = WholeBodyIK(self.robot, self.dt)
         self.ik_iterations = ik_iterations
         self.joint_names = self.ik.joint_names
         self.reset()
@@ -304,15 +305,15 @@ class GaitGenerator:
 def plan_gait(
     params: GaitParams | None = None,
     com_offsets=None,
-    urdf_path: str | os.PathLike = BIPED_URDF,
-    foot_size: tuple[float, float] = (0.10, 0.06),
+    robot: RobotDescription | None = None,
 ) -> JointTrajectory:
     """Plan a whole walk offline: joint targets at ``params.control_rate`` from standing to standing.
 
-    ``com_offsets`` is an optional (n_steps, 2) array of per-step CoM shifts (dx, dy) in metres.
-    Raises GaitError if the plan cannot be followed (offsets off the sole, targets out of reach).
+    ``com_offsets`` is an optional (n_steps, 2) array of per-step CoM shifts (dx, dy) in metres;
+    ``robot`` the biped (default: the project's). Raises GaitError if the plan cannot be followed
+    (offsets off the sole, targets out of reach).
     """
-    gen = GaitGenerator(params, urdf_path, foot_size)
+    gen = GaitGenerator(params, robot)
     if com_offsets is not None:
         offsets = np.asarray(com_offsets, dtype=float)
         if offsets.shape != (gen.params.n_steps, 2):

@@ -12,7 +12,6 @@ trunk orientation (soft), a small posture regularisation; joint position limits 
 from __future__ import annotations
 
 import math
-import os
 import warnings
 from pathlib import Path
 
@@ -20,12 +19,11 @@ import numpy as np
 
 from steadystep.core.c_stderr import capture_c_stderr
 from steadystep.core.errors import GaitError
+from steadystep.kinematics.robot_description import RobotDescription
 
 with warnings.catch_warnings():
     warnings.simplefilter("ignore")
     import placo
-
-LEG_JOINTS = ("hip_yaw", "hip_roll", "hip_pitch", "knee", "ankle_pitch", "ankle_roll")
 
 
 def _rot_y(angle: float) -> np.ndarray:
@@ -34,33 +32,36 @@ def _rot_y(angle: float) -> np.ndarray:
 
 
 class WholeBodyIK:
-    """placo whole-body IK for a biped whose URDF has frames trunk, left_foot, right_foot.
+    """placo whole-body IK for the biped ``robot`` describes (its trunk and sole frames, its legs).
 
     ``joint_names`` lists the actuated joints in the order joint vectors use (left leg then right
-    leg, hip to ankle). ``dt`` (s) is the control period: with velocity limits on, one solve moves
-    each joint at most ``velocity_limit * dt``.
+    leg, hip to ankle: :attr:`RobotDescription.joint_names`). ``dt`` (s) is the control period: with
+    velocity limits on, one solve moves each joint at most ``velocity_limit * dt``.
     """
 
-    def __init__(self, urdf_path: str | os.PathLike, dt: float, velocity_limits: bool = True):
-        self.urdf_path = Path(urdf_path)
+    def __init__(self, robot: RobotDescription, dt: float, velocity_limits: bool = True):
+        self.description = robot
+        self.urdf_path = Path(robot.urdf_path)
         self.dt = float(dt)
         self.placo_messages: list[str] = []  # placo warns about frames a biped without a head lacks
         with capture_c_stderr(self.placo_messages):
             self.robot = placo.HumanoidRobot(str(self.urdf_path), placo.Flags.ignore_collisions)
-        self.joint_names = [f"{side}_{j}" for side in ("left", "right") for j in LEG_JOINTS]
+        self.joint_names = robot.joint_names
+        self._frames = {"left": robot.sole_frames["left"], "right": robot.sole_frames["right"]}
+        self._trunk = robot.trunk_frame
         self.solver = placo.KinematicsSolver(self.robot)
         self.solver.mask_fbase(False)
         self.solver.enable_joint_limits(True)
         self.solver.enable_velocity_limits(velocity_limits)
         self.solver.dt = self.dt
         eye = np.eye(4)
-        self.left_task = self.solver.add_frame_task("left_foot", eye)
+        self.left_task = self.solver.add_frame_task(self._frames["left"], eye)
         self.left_task.configure("left_foot", "hard", 1.0, 1.0)
-        self.right_task = self.solver.add_frame_task("right_foot", eye)
+        self.right_task = self.solver.add_frame_task(self._frames["right"], eye)
         self.right_task.configure("right_foot", "hard", 1.0, 1.0)
         self.com_task = self.solver.add_com_task(np.zeros(3))
         self.com_task.configure("com", "soft", 1.0)
-        self.trunk_task = self.solver.add_orientation_task("trunk", np.eye(3))
+        self.trunk_task = self.solver.add_orientation_task(self._trunk, np.eye(3))
         self.trunk_task.configure("trunk", "soft", 1.0)
         self.posture_task = self.solver.add_joints_task()
         self.posture_task.configure("posture", "soft", 1e-4)
@@ -100,15 +101,15 @@ class WholeBodyIK:
 
     def trunk_pose(self) -> np.ndarray:
         """4x4 world pose of the trunk frame."""
-        return self.robot.get_T_world_frame("trunk").copy()
+        return self.robot.get_T_world_frame(self._trunk).copy()
 
     def reset_standing(self, left, right, com, trunk_pitch: float = 0.0, knee: float = 0.9) -> None:
         """Start from a bent-knee pose (a straight knee is singular) and converge on the given targets."""
         self.robot.reset()
-        for side in ("left", "right"):
-            self.robot.set_joint(f"{side}_hip_pitch", -knee / 2)
-            self.robot.set_joint(f"{side}_knee", knee)
-            self.robot.set_joint(f"{side}_ankle_pitch", -knee / 2)
+        for roles in self.description.joint_roles.values():
+            self.robot.set_joint(roles["hip_pitch"], -knee / 2)
+            self.robot.set_joint(roles["knee"], knee)
+            self.robot.set_joint(roles["ankle_pitch"], -knee / 2)
         T = np.eye(4)
         T[:3, 3] = [0.0, 0.0, com[2] + 0.05]
         self.robot.set_T_world_fbase(T)
@@ -159,8 +160,8 @@ class WholeBodyIK:
         """(left sole, right sole, CoM) position errors (m) of the current configuration."""
         robot = self.robot
         return (
-            _norm(robot.get_T_world_frame("left_foot")[:3, 3] - left),
-            _norm(robot.get_T_world_frame("right_foot")[:3, 3] - right),
+            _norm(robot.get_T_world_frame(self._frames["left"])[:3, 3] - left),
+            _norm(robot.get_T_world_frame(self._frames["right"])[:3, 3] - right),
             _norm(robot.com_world() - com),
         )
 

@@ -27,7 +27,7 @@ import numpy as np
 from steadystep.core.errors import InvalidParameter, UnsupportedLegGeometry
 
 if TYPE_CHECKING:
-    from steadystep.kinematics.robot_model import Biped
+    from steadystep.kinematics.biped import Biped
 
 _EPS = 1e-12
 

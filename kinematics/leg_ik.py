@@ -26,7 +26,7 @@ import numpy as np
 from steadystep.core.errors import InvalidParameter, UnreachablePose, UnsupportedLegGeometry
 
 if TYPE_CHECKING:
-    from steadystep.kinematics.robot_model import Biped
+    from steadystep.kinematics.biped import Biped
 
 LEG_JOINTS = ("hip_yaw", "hip_roll", "hip_pitch", "knee", "ankle_pitch", "ankle_roll")
 _AXES = ("JointModelRZ", "JointModelRX", "JointModelRY", "JointModelRY", "JointModelRY", "JointModelRX")

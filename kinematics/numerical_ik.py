@@ -18,7 +18,7 @@ import pinocchio as pin
 from steadystep.core.errors import InvalidParameter, UnreachablePose
 
 if TYPE_CHECKING:
-    from steadystep.kinematics.robot_model import Biped
+    from steadystep.kinematics.biped import Biped
 
 
 def supporting_joints(biped: Biped, frame: str | int) -> list[str]:

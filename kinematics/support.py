@@ -15,7 +15,7 @@ import numpy as np
 from steadystep.core.errors import InvalidParameter
 
 if TYPE_CHECKING:
-    from steadystep.kinematics.robot_model import Biped
+    from steadystep.kinematics.biped import Biped
 
 
 def foot_corners_world(biped: Biped, q: np.ndarray, side: str) -> np.ndarray:

@@ -6,7 +6,7 @@ from collections.abc import Callable
 from typing import Any
 
 from steadystep.rl.dqn import DQNAgent
-from steadystep.rl.evaluate import evaluate
+from steadystep.rl.evaluation import evaluate
 
 
 class GreedyEvaluation:

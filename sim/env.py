@@ -146,8 +146,7 @@ class UnevenWalkEnv(gym.Env):
             # the residual: the feedback law's shift from the attitude now, plus the action's
             bx, by = self.base_controller.shift(s.observation())
             dx, dy = (float(np.clip(v, -MAX_SHIFT, MAX_SHIFT)) for v in (bx + dx, by + dy))
-        roll0, pitch0 = s.max_abs_roll, s.max_abs_pitch
-        s.max_abs_roll = s.max_abs_pitch = 0.0  # per-step peaks for the tilt penalty
+        start = len(s.tilt)  # the step's peak attitude goes into the tilt penalty
         if self.decisions_per_step == 1:
             result = s.step((dx, dy))
         elif not s.in_single_support:
@@ -157,8 +156,7 @@ class UnevenWalkEnv(gym.Env):
             # the second decision moves the CoM again at lift-off; the total stays within the action range
             total = np.clip(self._landing_shift + np.array([dx, dy]), -MAX_SHIFT, MAX_SHIFT)
             result = s.finish_step(total - self._landing_shift)
-        step_peak = s.max_abs_roll + s.max_abs_pitch
-        s.max_abs_roll, s.max_abs_pitch = max(roll0, s.max_abs_roll), max(pitch0, s.max_abs_pitch)
+        step_peak = sum(s.tilt.peaks_since(start))
         self._decisions += 1
         terms = dict.fromkeys(
             ("reward_survive", "reward_fall", "reward_progress", "reward_tilt", "reward_shift"), 0.0

@@ -41,9 +41,11 @@ def run_episode(
     seed: int | None = None,
     record: str | os.PathLike | None = None,
     keep_series: bool = False,
+    meta: dict | None = None,
 ) -> dict:
     """Walk one episode; return the summary (keys :data:`SUMMARY_KEYS` plus ``success``, ``return`` and,
-    with ``keep_series``, the per-sample ``roll``/``pitch`` arrays in rad and the time ``t`` in s)."""
+    with ``keep_series``, the per-sample ``roll``/``pitch`` arrays in rad and the time ``t`` in s).
+    ``record``: also write the episode to that NPZ file, with ``meta`` in its metadata."""
     start = time.perf_counter()
     obs, info = env.reset(seed=seed, options={"record": bool(record)})
     if hasattr(controller, "reset"):
@@ -60,9 +62,9 @@ def run_episode(
     out["success"] = bool(info.get("success", False))
     out["return"] = total
     if record:
-        env.session.save_record(Path(record), meta={"seed": seed})
+        env.session.save_record(Path(record), meta={"seed": seed, **(meta or {})})
     if keep_series:
-        log = np.asarray(env.session.tilt_log, dtype=float).reshape(-1, 3)
+        log = np.asarray(env.session.tilt.entries, dtype=float).reshape(-1, 3)
         out["t"], out["roll"], out["pitch"] = log[:, 0], log[:, 1], log[:, 2]
     return out
 

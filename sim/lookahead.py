@@ -118,7 +118,7 @@ class LookaheadController:
 
     def _rollout(self, s: WalkSession, action: int) -> float:
         cfg = self.config
-        start_distance, start_log = s.distance(), len(s.tilt_log)
+        start_distance, start_log = s.distance(), len(s.tilt)
         plan = [action] + [cfg.follow_action] * cfg.horizon
         for a in plan:
             if s.fell or s.step_index >= s.n_decisions:
@@ -126,7 +126,7 @@ class LookaheadController:
             result = s.step(action_to_shift(a))
             if result.finished:
                 break
-        log = np.asarray(s.tilt_log[start_log:], dtype=float).reshape(-1, 3)
+        log = np.asarray(s.tilt.entries[start_log:], dtype=float).reshape(-1, 3)
         if s.fell:
             return FALL_SCORE + len(log)
         peak = float(np.abs(log[:, 1]).max() + np.abs(log[:, 2]).max()) if len(log) else 0.0

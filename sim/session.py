@@ -17,16 +17,17 @@ from pathlib import Path
 import numpy as np
 
 from steadystep.core.errors import InvalidParameter
-from steadystep.core.files import atomic_path
 from steadystep.core.validate import is_finite_number
 from steadystep.gait.generator import GaitGenerator, GeneratorState, JointTrajectory
 from steadystep.gait.params import GaitParams
 from steadystep.kinematics.attitude import roll_pitch_from_quaternion_xyzw as roll_pitch
+from steadystep.kinematics.robot_description import RobotDescription, describe_robot
 from steadystep.sim.env_config import MAX_COM_BIAS
-from steadystep.sim.stabilizer import ANKLE_ROLL_SUFFIX, AnkleStabilizer
+from steadystep.sim.record import Recorder, save_record
+from steadystep.sim.stabilizer import AnkleStabilizer
 from steadystep.sim.terrain import TerrainConfig, generate_obstacles
+from steadystep.sim.tilt import TiltLog, TiltMark
 from steadystep.sim.world import PhysicsConfig, World
-from steadystep.urdf import BIPED_URDF
 
 FALL_TILT = math.radians(60.0)  # the paper's rule: |roll| or |pitch| >= 60 deg is a fall
 
@@ -111,11 +112,6 @@ _RUN_STATE = (
     "fell",
     "fall_reason",
     "crossed_goal",
-    "max_abs_roll",
-    "max_abs_pitch",
-    "sum_sq_roll",
-    "sum_sq_pitch",
-    "n_samples",
     "_last_tilt",
     "last_base",
     "last_trajectory",
@@ -131,67 +127,31 @@ class SessionSnapshot:
     physics_state: int
     generator: GeneratorState
     values: dict
-    tilt_log_length: int
+    tilt: TiltMark
     recorder_length: int
     recorded_actions: tuple
 
 
-class Recorder:
-    """Collects the time series of an episode at the control rate (see :meth:`arrays` for the format)."""
-
-    def __init__(self):
-        self.rows: dict[str, list] = {
-            k: []
-            for k in (
-                "t",
-                "q_joints",
-                "base_pos",
-                "base_quat_xyzw",
-                "roll",
-                "pitch",
-                "roll_rate",
-                "pitch_rate",
-                "com",
-                "com_target",
-                "left_foot",
-                "right_foot",
-                "contacts",
-                "foot_forces",
-                "step_index",
-            )
-        }
-        self.actions: list[np.ndarray] = []
-
-    def add(self, **values) -> None:
-        for k, v in values.items():
-            self.rows[k].append(v)
-
-    def arrays(self) -> dict[str, np.ndarray]:
-        out = {k: np.asarray(v) for k, v in self.rows.items()}
-        out["actions"] = np.asarray(self.actions, dtype=float).reshape(-1, 2)
-        return out
-
-
 class WalkSession:
-    """One PyBullet world reused across episodes of the offline gait plus per-step CoM offsets."""
+    """One PyBullet world reused across episodes of the offline gait plus per-step CoM offsets.
 
-    def __init__(self, config: EpisodeConfig | None = None, urdf_path: str | os.PathLike = BIPED_URDF):
+    ``robot`` is the biped (default: the project's): the gait's IK and the world use its frames, leg
+    joints and sole size.
+    """
+
+    def __init__(self, config: EpisodeConfig | None = None, robot: RobotDescription | None = None):
         self.config = (config or EpisodeConfig()).validated()
-        self.urdf_path = Path(urdf_path)
+        self.robot = robot if robot is not None else describe_robot()
+        self.urdf_path = Path(self.robot.urdf_path)
         gait = self.config.gait
         self.generator = GaitGenerator(
-            gait.replace(n_steps=gait.n_steps + self.config.extra_steps), self.urdf_path
+            gait.replace(n_steps=gait.n_steps + self.config.extra_steps), self.robot
         )
-        self.world = World(self.urdf_path, self.generator.joint_names, self.config.physics)
+        self.world = World(self.robot, self.generator.joint_names, self.config.physics)
         self.world.set_friction(self.config.terrain.friction)
         self.substeps = max(1, round(self.config.physics.physics_rate / self.config.gait.control_rate))
-        self._ankle_rolls = [
-            i for i, name in enumerate(self.generator.joint_names) if name.endswith(ANKLE_ROLL_SUFFIX)
-        ]
-        if self.config.stabilizer is not None and not self._ankle_rolls:
-            raise InvalidParameter(
-                "stabilizer", self.config.stabilizer, f"the robot has no joint named *{ANKLE_ROLL_SUFFIX}"
-            )
+        names = self.generator.joint_names
+        self._ankle_rolls = [names.index(name) for name in self.robot.joints_of("ankle_roll")]
         self._com_bias = np.asarray(self.config.com_bias, dtype=float)
         self._standing = self._standing_state()
         self.recorder: Recorder | None = None
@@ -204,7 +164,7 @@ class WalkSession:
         gen = self.generator
         q = gen.standing_joints()
         trunk = gen.ik.trunk_pose()
-        # the IK state after reset is the standing pose; trunk orientation from its rotation matrix
+        # the IK state after reset is the standing pose; the trunk upright, pitched as the gait holds it
         from pybullet import getQuaternionFromEuler
 
         pitch = self.config.gait.trunk_pitch
@@ -246,13 +206,8 @@ class WalkSession:
         self.fell = False
         self.fall_reason: str | None = None
         self.crossed_goal = False
-        self.max_abs_roll = 0.0
-        self.max_abs_pitch = 0.0
-        self.sum_sq_roll = 0.0
-        self.sum_sq_pitch = 0.0
-        self.n_samples = 0
-        self.tilt_log: list[tuple[float, float, float]] = []
-        """(t s, roll rad, pitch rad) at every control tick: cheap, always kept."""
+        self.tilt = TiltLog()
+        """The trunk's roll and pitch at every control tick."""
         self._last_tilt = (0.0, 0.0)
         self.last_base = self._standing[0].copy()  # until the first tick (a diverged one keeps it)
         self.recorder = Recorder() if record else None
@@ -275,8 +230,8 @@ class WalkSession:
             physics_state=self.world.save_state(),
             generator=self.generator.state(),
             values=values,
-            tilt_log_length=len(self.tilt_log),
-            recorder_length=len(rec.rows["t"]) if rec is not None else 0,
+            tilt=self.tilt.mark(),
+            recorder_length=len(rec) if rec is not None else 0,
             recorded_actions=tuple(a.copy() for a in rec.actions) if rec is not None else (),
         )
 
@@ -288,11 +243,9 @@ class WalkSession:
         self.generator.restore(snap.generator)
         for name, value in snap.values.items():
             setattr(self, name, value.copy() if isinstance(value, np.ndarray) else value)
-        del self.tilt_log[snap.tilt_log_length :]
+        self.tilt.truncate(snap.tilt)
         if self.recorder is not None:
-            for rows in self.recorder.rows.values():
-                del rows[snap.recorder_length :]
-            self.recorder.actions = [a.copy() for a in snap.recorded_actions]
+            self.recorder.truncate(snap.recorder_length, list(snap.recorded_actions))
 
     def discard(self, snap: SessionSnapshot) -> None:
         """Free the physics state ``snap`` holds (a snapshot of an earlier episode is already gone)."""
@@ -350,17 +303,14 @@ class WalkSession:
         return StepResult(self.observation(), self.fell, self.fall_reason, finished, reached, self.summary())
 
     def _run(self, traj: JointTrajectory) -> None:
-        w = self.world
+        w, tilt = self.world, self.tilt
         stabilizer, tick = self.config.stabilizer, 1.0 / self.config.gait.control_rate
         # PyBullet reads lists of floats faster than array rows (the values are the same doubles)
         q_rows, qd_rows = traj.q.tolist(), traj.qd.tolist()
         for i in range(len(traj)):
             q = q_rows[i]
             if stabilizer is not None:  # the trunk roll at the last two ticks (0 before the first)
-                log = self.tilt_log
-                roll = log[-1][1] if log else 0.0
-                previous = log[-2][1] if len(log) > 1 else 0.0
-                offset = stabilizer.offset(roll, previous, tick)
+                offset = stabilizer.offset(tilt.roll_at(0), tilt.roll_at(1), tick)
                 q = q.copy()
                 for j in self._ankle_rolls:
                     q[j] += offset
@@ -374,12 +324,7 @@ class WalkSession:
                 return
             roll, pitch = roll_pitch(quat)
             self._last_tilt = (roll, pitch)
-            self.max_abs_roll = max(self.max_abs_roll, abs(roll))
-            self.max_abs_pitch = max(self.max_abs_pitch, abs(pitch))
-            self.sum_sq_roll += roll * roll
-            self.sum_sq_pitch += pitch * pitch
-            self.n_samples += 1
-            self.tilt_log.append((traj.t[i], roll, pitch))
+            tilt.add(traj.t[i], roll, pitch)
             self.last_base = pos
             if self.recorder is not None:
                 feet = w.foot_positions()
@@ -423,25 +368,23 @@ class WalkSession:
         return float(self.last_base[0] - self._standing[0][0])
 
     def summary(self) -> dict:
-        n = max(self.n_samples, 1)
+        """The walk so far: its outcome, the steps done, the distance (m), the trunk's attitude (deg) and
+        the simulated time (s)."""
         return {
             "fell": self.fell,
             "fall_reason": self.fall_reason,
             "steps_completed": self.step_index,
             "reached_goal": self.reached_goal(),
             "distance_m": self.distance(),
-            "max_abs_roll_deg": math.degrees(self.max_abs_roll),
-            "max_abs_pitch_deg": math.degrees(self.max_abs_pitch),
-            "rms_roll_deg": math.degrees(math.sqrt(self.sum_sq_roll / n)),
-            "rms_pitch_deg": math.degrees(math.sqrt(self.sum_sq_pitch / n)),
-            "sim_time_s": self.n_samples * self.generator.dt,
+            **self.tilt.summary(),
+            "sim_time_s": len(self.tilt) * self.generator.dt,
         }
 
     def save_record(self, path: str | os.PathLike, meta: dict | None = None) -> Path:
-        """Write the recorded time series (reset with ``record=True``) to NPZ atomically."""
+        """Write the recorded time series (reset with ``record=True``) to NPZ atomically
+        (:mod:`steadystep.sim.record` has the format)."""
         if self.recorder is None:
             raise RuntimeError("this episode was not recorded: reset(record=True)")
-        path = Path(path)
         arrays = self.recorder.arrays()
         arrays["joint_names"] = np.array(self.generator.joint_names)
         arrays["footsteps"] = self.generator.plan.footsteps()
@@ -449,9 +392,7 @@ class WalkSession:
         arrays["urdf"] = np.array(str(self.urdf_path))
         info = {"seed": self.seed, "terrain": self.config.terrain.kind, **self.summary(), **(meta or {})}
         arrays["meta_json"] = np.array(json.dumps(info))
-        with atomic_path(path, ".npz") as tmp:
-            np.savez_compressed(tmp, **arrays)
-        return path
+        return save_record(arrays, path)
 
     def close(self) -> None:
         self.world.close()

@@ -21,9 +21,6 @@ from dataclasses import dataclass
 from steadystep.core.errors import InvalidParameter
 from steadystep.core.validate import is_finite_number
 
-ANKLE_ROLL_SUFFIX = "ankle_roll"
-"""The stabilizer drives every joint whose name ends with this (``left_ankle_roll``, ``right_ankle_roll``)."""
-
 
 @dataclass(frozen=True)
 class AnkleStabilizer:

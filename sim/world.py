@@ -1,18 +1,20 @@
 """The PyBullet world: ground, obstacle boxes and the position-controlled biped.
 
-Physics runs at ``physics_rate`` (default 1 kHz): at 240 Hz the 100 x 60 mm soles' contacts flicker and
-the feet slip (measured in docs/regime.md). Joints are position-controlled by PyBullet's motors with
-the gains below, capped at the URDF's effort limits, with the planned joint velocities fed forward.
-Joints are mapped by name: PyBullet's joint indices count fixed joints too.
+Physics runs at ``physics_rate`` (default 500 Hz, 20 solver iterations: docs/regime.md has the
+measurements behind it). Joints are position-controlled by PyBullet's motors with the gains below,
+capped at the URDF's effort limits, with the planned joint velocities fed forward. Joints and links are
+mapped by name (PyBullet's joint indices count fixed joints too); the robot description
+(:class:`~steadystep.kinematics.robot_description.RobotDescription`) names the sole frames and the links
+that carry the soles' collision geometry.
 
-One world lives for many episodes: :meth:`World.reset_robot` and :meth:`World.set_obstacles` reuse the
-connection and the robot body (reconnecting or ``resetSimulation`` per episode leaks memory).
+One connection lives for many episodes; each episode :meth:`World.rebuild` empties the simulation with
+``resetSimulation`` and loads ground and robot anew, so that an episode repeats bit for bit whatever ran
+before it (contact caches and solver warm starts survive a mere teleport).
 """
 
 from __future__ import annotations
 
 import contextlib
-import os
 from dataclasses import dataclass
 
 import numpy as np
@@ -23,6 +25,8 @@ with capture_c_stderr([]):  # PyBullet prints its build time on import
     import pybullet as pb
 
 from steadystep.core.errors import SimulationError
+from steadystep.kinematics.robot_description import RobotDescription
+from steadystep.kinematics.robots import SIDES
 
 
 @dataclass(frozen=True)
@@ -48,15 +52,14 @@ class PhysicsConfig:
 class World:
     """A PyBullet client with a ground plane, optional obstacle boxes and the biped."""
 
-    def __init__(
-        self, urdf_path: str | os.PathLike, joint_names: list[str], config: PhysicsConfig | None = None
-    ):
+    def __init__(self, robot: RobotDescription, joint_names: list[str], config: PhysicsConfig | None = None):
         self.config = config or PhysicsConfig()
         mode = pb.GUI if self.config.gui else pb.DIRECT
         self.client = pb.connect(mode)
         if self.client < 0:
             raise SimulationError("cannot connect to PyBullet (is a GUI display available?)")
-        self.urdf_path = str(urdf_path)
+        self.robot_description = robot
+        self.urdf_path = str(robot.urdf_path)
         self.joint_names = list(joint_names)
         self.dt = 1.0 / self.config.physics_rate
         self.friction = 1.0
@@ -99,7 +102,13 @@ class World:
         self.joint_ids = [by_name[n][0] for n in names]
         self.effort = [by_name[n][1][10] for n in names]
         self.velocity_limit = np.array([by_name[n][1][11] for n in names])
-        self.foot_links = {side: self.link_index[f"{side}_foot_link"] for side in ("left", "right")}
+        robot = self.robot_description
+        links = [robot.foot_links[s] for s in SIDES] + [robot.sole_frames[s] for s in SIDES]
+        unknown = [name for name in links if name not in self.link_index]
+        if unknown:
+            raise SimulationError(f"{self.urdf_path}: links {unknown} not in the URDF (PyBullet's links)")
+        self.foot_links = {side: self.link_index[robot.foot_links[side]] for side in SIDES}
+        self.sole_links = {side: self.link_index[robot.sole_frames[side]] for side in SIDES}
         n_links = pb.getNumJoints(self.robot, physicsClientId=c)
         self.all_links = list(range(n_links))
         self.masses = np.array(
@@ -218,21 +227,21 @@ class World:
         """Sole-centre positions (m, world)."""
         c = self.client
         out = {}
-        for side in ("left", "right"):
-            state = pb.getLinkState(self.robot, self.link_index[f"{side}_foot"], physicsClientId=c)
+        for side in SIDES:
+            state = pb.getLinkState(self.robot, self.sole_links[side], physicsClientId=c)
             out[side] = np.array(state[4])
         return out
 
     def foot_pose(self, side: str) -> tuple[np.ndarray, float]:
         """Sole-centre position (m, world) and heading (yaw about world z, rad) of the ``side`` sole."""
-        state = pb.getLinkState(self.robot, self.link_index[f"{side}_foot"], physicsClientId=self.client)
+        state = pb.getLinkState(self.robot, self.sole_links[side], physicsClientId=self.client)
         return np.array(state[4]), pb.getEulerFromQuaternion(state[5])[2]
 
     def foot_forces(self) -> np.ndarray:
         """Total normal contact force (N) on the (left, right) sole."""
         c = self.client
         out = np.zeros(2)
-        for i, side in enumerate(("left", "right")):
+        for i, side in enumerate(SIDES):
             for pt in pb.getContactPoints(
                 bodyA=self.robot, linkIndexA=self.foot_links[side], physicsClientId=c
             ):
@@ -246,13 +255,13 @@ class World:
         c = self.client
         centres = np.zeros((2, 2))
         forces = np.zeros(2)
-        for i, side in enumerate(("left", "right")):
+        for i, side in enumerate(SIDES):
             points = pb.getContactPoints(
                 bodyA=self.robot, linkIndexA=self.foot_links[side], physicsClientId=c
             )
             if not points:
                 continue
-            sole = pb.getLinkState(self.robot, self.link_index[f"{side}_foot"], physicsClientId=c)[4]
+            sole = pb.getLinkState(self.robot, self.sole_links[side], physicsClientId=c)[4]
             xy = np.array([pt[5][:2] for pt in points]) - np.array(sole[:2])
             f = np.array([pt[9] for pt in points])
             forces[i] = f.sum()

@@ -168,7 +168,7 @@ CLI_CASES = [
     (["view", "--record", "missing.npz"], "missing.npz: no such file"),
     (["view", "--record", "@garbage.npz"], "garbage.npz: not an .npz archive"),
     (["view", "--record", "@dir"], ": not a file"),
-    (["view", "--terrain", "lava"], "terrain='lava': unknown terrain"),
+    (["view", "--terrain", "lava"], "--terrain: terrain='lava': must be one of flat, uneven"),
     (["view", "--terrain", "flat", "--seed", "-2"], "--seed: -2 must be >= 0"),
     (
         ["view", "--terrain", "flat", "--policy", "@cartpole.pt"],

@@ -1,6 +1,7 @@
-"""Property-based tests (hypothesis) over gait and terrain parameters (issue 9): any parameters give
-either a valid, finite plan or a SteadystepError with a one-line message — never another exception,
-never NaN. Budgets are small (planning costs ~10 ms per step), so each run samples a few dozen cases.
+"""Property-based tests (hypothesis) over gait and terrain parameters: any parameters give either a
+valid, finite plan or the error meant for them (InvalidParameter for a bad value, GaitError for a gait
+out of the robot's reach) with a one-line message: never another exception, never NaN. Budgets are
+small (planning costs ~10 ms per step), so each run samples a few dozen cases.
 """
 
 from __future__ import annotations
@@ -12,13 +13,15 @@ import numpy as np
 from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
 
-from steadystep.core.errors import SteadystepError
+from steadystep.core.errors import GaitError, InvalidParameter
 from steadystep.gait.generator import plan_gait
 from steadystep.gait.params import GaitParams
 from steadystep.gait.plan import GaitPlan
 from steadystep.sim.terrain import TerrainConfig, generate_obstacles
 
 FOOT = (0.10, 0.06)  # the project biped's sole (m)
+GAIT_ERRORS = (InvalidParameter, GaitError)
+TERRAIN_ERRORS = (InvalidParameter,)
 BUDGET = settings(
     max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow], derandomize=False
 )
@@ -60,8 +63,8 @@ def gait_changes(draw) -> dict:
     return changes
 
 
-def _assert_clear(exc: BaseException) -> None:
-    assert isinstance(exc, SteadystepError), f"{type(exc).__name__}: {exc}"
+def _assert_clear(exc: BaseException, meant: tuple[type, ...]) -> None:
+    assert isinstance(exc, meant), f"{type(exc).__name__}: {exc}"
     event(f"{type(exc).__name__}: {str(exc).split(':')[0][:40]}")
     message = str(exc)
     assert message and "\n" not in message
@@ -72,9 +75,9 @@ def _assert_clear(exc: BaseException) -> None:
 def test_any_gait_parameters_plan_or_raise_a_clear_error(changes):
     try:
         params = dataclasses.replace(GaitParams(), **changes).validated()
-        traj = plan_gait(params, foot_size=FOOT)
+        traj = plan_gait(params)
     except Exception as exc:
-        _assert_clear(exc)
+        _assert_clear(exc, GAIT_ERRORS)
         return
     event("planned")
     assert len(traj) >= 2 and np.all(np.diff(traj.t) > 0)
@@ -107,7 +110,7 @@ def test_task_space_plan_with_offsets_is_finite_or_a_clear_error(changes, offset
         for k, offset in enumerate(offsets[: params.n_steps]):
             plan.set_com_offset(k, offset)
     except Exception as exc:
-        _assert_clear(exc)
+        _assert_clear(exc, GAIT_ERRORS)
         return
     event("planned")
     assert math.isfinite(plan.duration) and plan.duration > 0
@@ -149,7 +152,7 @@ def test_any_terrain_parameters_give_boxes_on_the_path_or_a_clear_error(config, 
     try:
         boxes = generate_obstacles(config, length, np.random.default_rng(seed))
     except Exception as exc:
-        _assert_clear(exc)
+        _assert_clear(exc, TERRAIN_ERRORS)
         return
     event("boxes" if len(boxes) else "no boxes")
     assert boxes.ndim == 2 and boxes.shape[1] == 6 and np.all(np.isfinite(boxes))

@@ -9,6 +9,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from steadystep.core.errors import RecordError
+
 
 def _listing(folder: Path) -> list[str]:
     return sorted(str(p.relative_to(folder)) for p in folder.rglob("*"))
@@ -57,14 +59,16 @@ def test_exploding_velocity_ends_the_episode_as_sim_diverged(flat_env):
 
 
 def test_a_failed_episode_record_leaves_no_file(flat_env, tmp_path, monkeypatch):
-    from steadystep.sim import session
-    from steadystep.sim.viewer import load_record
+    from steadystep.sim import record as record_module
+    from steadystep.sim.record import load_record
 
     flat_env.reset(seed=0, options={"record": True})
     flat_env.step(0)
     with monkeypatch.context() as m:
-        m.setattr(session.np, "savez_compressed", lambda *a, **k: (_ for _ in ()).throw(OSError("full")))
-        with pytest.raises(OSError):
+        m.setattr(
+            record_module.np, "savez_compressed", lambda *a, **k: (_ for _ in ()).throw(OSError("full"))
+        )
+        with pytest.raises(RecordError, match=r"ep\.npz: cannot write"):
             flat_env.session.save_record(tmp_path / "ep.npz")
     assert _listing(tmp_path) == []
     record = load_record(flat_env.session.save_record(tmp_path / "ep.npz"))

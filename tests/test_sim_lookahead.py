@@ -49,7 +49,7 @@ def test_restore_is_exact_with_the_stabilizer_too():
 def _check_restore_is_exact(session):
     session.reset(10003)
     reference = _trace(session, SHIFTS)
-    log = list(session.tilt_log)
+    log = list(session.tilt.entries)
     session.reset(10003)
     replayed = []
     for shift in SHIFTS[: len(reference)]:
@@ -61,7 +61,7 @@ def _check_restore_is_exact(session):
     assert len(replayed) == len(reference)
     for (o1, d1, f1), (o2, d2, f2) in zip(reference, replayed, strict=True):
         assert np.array_equal(o1, o2) and d1 == d2 and f1 == f2  # bit for bit
-    assert session.tilt_log == log
+    assert session.tilt.entries == log
 
 
 def test_a_snapshot_belongs_to_its_episode(session):
@@ -78,10 +78,10 @@ def test_lookahead_leaves_the_walk_as_it_found_it():
     try:
         controller = LookaheadController(LookaheadConfig(candidates=(0, 6))).bind(env)
         obs, info = env.reset(seed=10000)
-        before = (env.session.distance(), list(env.session.tilt_log))
+        before = (env.session.distance(), list(env.session.tilt.entries))
         action = controller(obs, info)
         assert action in (0, 6) and set(controller.last_scores) == {0, 6}
-        assert (env.session.distance(), env.session.tilt_log) == before
+        assert (env.session.distance(), env.session.tilt.entries) == before
         # its choice plays out as its own rollout scored it: the walk after it is the one it simulated
         result = env.step(action)
         assert result[2] is False or controller.last_scores[action] < -1e5

@@ -54,7 +54,7 @@ def test_a_walk_that_reaches_the_line_stands_there_for_the_hold():
         session = WalkSession(config)
         try:
             result = _walk(session, 0)
-            return result, session.summary(), np.array(session.tilt_log)
+            return result, session.summary(), np.array(session.tilt.entries)
         finally:
             session.close()
 

@@ -9,7 +9,7 @@ import pinocchio as pin
 import pybullet as p
 import pytest
 
-from steadystep.kinematics.robot_model import check_link_inertias
+from steadystep.kinematics.urdf_checks import check_link_inertias
 from steadystep.urdf import BIPED_URDF
 
 

@@ -22,21 +22,22 @@ import pytest
 import umsgpack
 
 from steadystep.cli import main
-from steadystep.core.errors import RecordError
-from steadystep.sim import viewer
-from steadystep.sim.viewer import ARROW_GAIN, SceneViewer, ViewerError
+from steadystep.core.errors import RecordError, ViewerError
+from steadystep.sim.record import RECORD_ARRAYS, load_record, make_record, save_record
+from steadystep.viewer import export_static_html, record_to_animation, synthetic_record
+from steadystep.viewer.scene import ARROW_GAIN, SceneViewer
 
 ROOT = Path(__file__).resolve().parents[1]
 
 
 @pytest.fixture(scope="module")
 def record(biped):
-    return viewer.synthetic_record(duration=1.0, rate=50.0, biped=biped)
+    return synthetic_record(duration=1.0, rate=50.0, biped=biped)
 
 
 @pytest.fixture()
 def npz(record, tmp_path):
-    return viewer.save_record(record, tmp_path / "episode.npz")
+    return save_record(record, tmp_path / "episode.npz")
 
 
 def html_commands(page: str) -> list[dict]:
@@ -66,18 +67,18 @@ def test_synthetic_record_has_the_format(record):
 
 
 def test_record_round_trips_through_npz(record, npz):
-    back = viewer.load_record(npz)
+    back = load_record(npz)
     assert back.source == str(npz)
-    for name in viewer.RECORD_ARRAYS:
+    for name in RECORD_ARRAYS:
         a, b = getattr(record, name), getattr(back, name)
         assert np.array_equal(a, b) if isinstance(a, np.ndarray) else a == b, name
     assert not [p for p in npz.parent.iterdir() if p.name.endswith(".tmp")]
 
 
 def test_extra_arrays_are_ignored(record, tmp_path):
-    arrays = record.arrays() | {"foot_forces": np.zeros((record.n_samples, 2))}
-    path = viewer.save_record(arrays, tmp_path / "extra.npz")
-    assert viewer.load_record(path).n_samples == record.n_samples
+    arrays = record.arrays() | {"corner_forces": np.zeros((record.n_samples, 8))}
+    path = save_record(arrays, tmp_path / "extra.npz")
+    assert load_record(path).n_samples == record.n_samples
 
 
 @pytest.mark.parametrize(
@@ -102,36 +103,36 @@ def test_extra_arrays_are_ignored(record, tmp_path):
 def test_bad_arrays_name_the_file_and_the_array(record, tmp_path, change, needle):
     arrays = record.arrays()
     change(arrays)
-    path = viewer.save_record(arrays, tmp_path / "bad.npz")
+    path = save_record(arrays, tmp_path / "bad.npz")
     with pytest.raises(RecordError) as err:
-        viewer.load_record(path)
+        load_record(path)
     assert str(path) in str(err.value) and needle in str(err.value)
 
 
 def test_unreadable_files(tmp_path):
     with pytest.raises(RecordError, match="no such file"):
-        viewer.load_record(tmp_path / "nope.npz")
+        load_record(tmp_path / "nope.npz")
     text = tmp_path / "text.npz"
     text.write_text("not an archive")
     with pytest.raises(RecordError, match=r"text\.npz: not an \.npz archive"):
-        viewer.load_record(text)
+        load_record(text)
     single = tmp_path / "single.npz"
     with single.open("wb") as fh:
         np.save(fh, np.zeros(3))
     with pytest.raises(RecordError, match=r"single \.npy array"):
-        viewer.load_record(single)
+        load_record(single)
     pickled = tmp_path / "pickled.npz"
     np.savez(pickled, joint_names=np.array(["x"], dtype=object))
     with pytest.raises(RecordError, match="array 'joint_names' is stored as Python objects"):
-        viewer.load_record(pickled)
+        load_record(pickled)
 
 
 def test_joint_names_must_match_the_robot(record, biped):
     names = list(record.joint_names)
     names[0] = "left_hip_twist"
-    bad = viewer.make_record(source="rec.npz", **(record.arrays() | {"joint_names": np.array(names)}))
+    bad = make_record(source="rec.npz", **(record.arrays() | {"joint_names": np.array(names)}))
     with pytest.raises(RecordError, match=r"rec\.npz: array 'joint_names' does not match .*left_hip_twist"):
-        viewer.record_to_animation(bad, biped=biped)
+        record_to_animation(bad, biped=biped)
 
 
 def test_joint_order_of_the_record_is_followed(record, biped):
@@ -140,10 +141,10 @@ def test_joint_order_of_the_record_is_followed(record, biped):
     arrays = record.arrays()
     arrays["joint_names"] = np.array(record.joint_names)[perm]
     arrays["q_joints"] = record.q_joints[:, perm]
-    shuffled = viewer.make_record(**arrays)
+    shuffled = make_record(**arrays)
 
     def robot_tracks(rec):
-        anim = viewer.record_to_animation(rec, biped=biped)
+        anim = record_to_animation(rec, biped=biped)
         return {p.lower(): c.lower()["tracks"] for p, c in anim.clips.items() if "/robot/" in p.lower()}
 
     assert robot_tracks(shuffled) == robot_tracks(record)
@@ -153,7 +154,7 @@ def test_joint_order_of_the_record_is_followed(record, biped):
 
 
 def test_static_html_holds_scene_and_animation(record, biped, tmp_path):
-    out = viewer.export_static_html(record, tmp_path / "replay.html", fps=30, biped=biped)
+    out = export_static_html(record, tmp_path / "replay.html", fps=30, biped=biped)
     page = out.read_text(encoding="utf-8")
     assert page.startswith("<!DOCTYPE html>") and "MeshCat.Viewer" in page
     # self-contained: no external scripts or stylesheets, the three.js bundle inlined
@@ -197,7 +198,7 @@ def test_static_html_holds_scene_and_animation(record, biped, tmp_path):
 
 
 def test_arrow_is_scaled_by_the_shift(record, biped):
-    anim = viewer.record_to_animation(record, fps=10, biped=biped)
+    anim = record_to_animation(record, fps=10, biped=biped)
     tracks = {
         p.lower(): {t["name"]: t["keys"] for t in c.lower()["tracks"]}
         for p, c in anim.clips.items()
@@ -216,7 +217,7 @@ def test_export_failure_keeps_the_old_file(tmp_path):
     out = tmp_path / "replay.html"
     out.write_text("previous")
     with pytest.raises(RecordError):
-        viewer.export_static_html(tmp_path / "missing.npz", out)
+        export_static_html(tmp_path / "missing.npz", out)
     assert out.read_text() == "previous" and sorted(p.name for p in tmp_path.iterdir()) == ["replay.html"]
 
 
@@ -259,7 +260,7 @@ def test_server_listens_on_loopback_only_and_stops(biped, record):
 
 def test_server_exits_when_its_parent_dies_without_cleanup(tmp_path):
     script = (
-        "import os\nfrom sim.viewer_server import ViewerServer\n"
+        "import os\nfrom steadystep.viewer.server import ViewerServer\n"
         "print(ViewerServer().pid, flush=True)\nos._exit(0)  # no atexit, as after a SIGKILL\n"
     )
     proc = subprocess.run(
@@ -274,7 +275,7 @@ def test_server_exits_when_its_parent_dies_without_cleanup(tmp_path):
     finally:
         with contextlib.suppress(psutil.NoSuchProcess):
             server = psutil.Process(pid)
-            if "steadystep.sim.viewer_server" in " ".join(server.cmdline()):
+            if "steadystep.viewer.server" in " ".join(server.cmdline()):
                 server.kill()  # the server this test started, by its pid
 
 
@@ -309,7 +310,7 @@ def test_cli_missing_record_exits_2_with_one_line(tmp_path):
 def test_cli_bad_record_names_the_array(record, tmp_path, capsys):
     arrays = record.arrays()
     del arrays["obstacles"]
-    bad = viewer.save_record(arrays, tmp_path / "bad.npz")
+    bad = save_record(arrays, tmp_path / "bad.npz")
     out = tmp_path / "x.html"
     assert main(["view", "--record", str(bad), "--html", str(out)]) == 2
     err = capsys.readouterr().err.strip().splitlines()
@@ -343,7 +344,7 @@ def test_cli_replays_live_and_stops_its_server(npz, capsys):
 def test_cli_bad_options(argv, needle, tmp_path, capsys, monkeypatch):
     monkeypatch.chdir(tmp_path)
     if "--host" in argv:
-        viewer.save_record(viewer.synthetic_record(duration=0.2), tmp_path / "x.npz")
+        save_record(synthetic_record(duration=0.2), tmp_path / "x.npz")
     assert main(["view", *argv]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and needle in err[0]

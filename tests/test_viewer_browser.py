@@ -1,7 +1,7 @@
 """The static HTML replay really draws the robot: headless Chromium renders it (WebGL on SwiftShader).
 
 Skipped only when no Chromium is installed (``.ci/run`` installs Debian's ``chromium``). The flags that
-make WebGL work headless are in ``sim.viewer_browser.CHROMIUM_FLAGS``.
+make WebGL work headless are in ``steadystep.viewer.browser.CHROMIUM_FLAGS``.
 """
 
 from __future__ import annotations
@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from steadystep.sim import viewer
-from steadystep.sim.viewer_browser import find_chromium, screenshot_html
+from steadystep.viewer import export_static_html, synthetic_record
+from steadystep.viewer.browser import find_chromium, screenshot_html
 
 pytestmark = pytest.mark.browser
 
@@ -29,8 +29,8 @@ def chromium():
 @pytest.fixture(scope="module")
 def page(tmp_path_factory, biped):
     # 2 s replay: the trunk sways, and the CoM-shift arrow turns at the second decision (t = 1 s)
-    record = viewer.synthetic_record(duration=2.0, biped=biped)
-    return viewer.export_static_html(record, tmp_path_factory.mktemp("html") / "replay.html")
+    record = synthetic_record(duration=2.0, biped=biped)
+    return export_static_html(record, tmp_path_factory.mktemp("html") / "replay.html")
 
 
 def rgb(png) -> np.ndarray:

@@ -60,13 +60,13 @@ def params_from_args(args: argparse.Namespace):
 def run(args: argparse.Namespace) -> int:
     from steadystep.gait.generator import plan_gait
     from steadystep.gait.plan import GaitPlan
-    from steadystep.kinematics import load_biped
+    from steadystep.kinematics import describe_robot
 
     params = params_from_args(args)
-    biped = load_biped()
-    plan = GaitPlan(params, biped.foot_size)
+    robot = describe_robot()
+    plan = GaitPlan(params, robot.sole_size)
     com_margin, zmp_margin = plan.com_margins()
-    traj = plan_gait(params, urdf_path=biped.urdf_path, foot_size=biped.foot_size)
+    traj = plan_gait(params, robot=robot)
     summary = {
         "steps": params.n_steps,
         "duration_s": round(float(traj.t[-1]), 4),
@@ -84,7 +84,7 @@ def run(args: argparse.Namespace) -> int:
     if args.plot:
         from steadystep.gait.plotting import plot_gait
 
-        plot_gait(traj, biped.foot_size, args.plot)
+        plot_gait(traj, robot.sole_size, args.plot)
     if args.json:
         print_json(summary)
     else:

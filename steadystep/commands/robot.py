@@ -21,7 +21,7 @@ from steadystep import kinematics  # its names load Pinocchio on first use, not 
 from steadystep.core.errors import InvalidParameter
 
 if TYPE_CHECKING:
-    from steadystep.kinematics.robot_model import Biped
+    from steadystep.kinematics.biped import Biped
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:

@@ -88,22 +88,24 @@ def _check_args(args) -> None:
             raise ViewArgumentError(f"--html writes a file and starts no server: drop {', '.join(extra)}")
 
 
-# --- adapters to the gait and sim layers --------------------------------------------------------------
+# --- the episode to show ------------------------------------------------------------------------------
 
 
-def gait_record(params=None):
-    """The offline gait plan (``gait.generator.plan_gait``) as an episode record: joint targets, the
-    IK trunk position (orientation: ``params.trunk_pitch`` about y), planned CoM as both measured and
-    target CoM, planned soles and footsteps, zero CoM shifts, no obstacles."""
+def gait_record(params=None, robot=None):
+    """The offline gait plan (:func:`steadystep.gait.generator.plan_gait`) of ``robot`` (default: the
+    project's biped) as an episode record: joint targets, the IK trunk position (orientation:
+    ``params.trunk_pitch`` about y), planned CoM as both measured and target CoM, planned soles and
+    footsteps, zero CoM shifts, no obstacles, no rates or forces."""
     import numpy as np
 
     from steadystep.gait.generator import plan_gait
     from steadystep.gait.params import GaitParams
-    from steadystep.sim.viewer import make_record
-    from steadystep.urdf import BIPED_URDF
+    from steadystep.kinematics import describe_robot
+    from steadystep.sim.record import make_record
 
     params = params or GaitParams()
-    traj = plan_gait(params)
+    robot = robot or describe_robot()
+    traj = plan_gait(params, robot=robot)
     n = len(traj)
     pitch = float(params.trunk_pitch)
     quat = np.tile([0.0, math.sin(pitch / 2), 0.0, math.cos(pitch / 2)], (n, 1))
@@ -118,69 +120,62 @@ def gait_record(params=None):
         base_quat_xyzw=quat,
         roll=np.zeros(n),
         pitch=np.full(n, pitch),
+        roll_rate=np.zeros(n),
+        pitch_rate=np.zeros(n),
         com=traj.com,
         com_target=traj.com,
         left_foot=traj.left_foot,
         right_foot=traj.right_foot,
         contacts=contacts,
+        foot_forces=np.zeros((n, 2)),
         step_index=traj.step,
         actions=np.zeros((params.n_steps, 2)),
         footsteps=traj.footsteps,
         obstacles=np.zeros((0, 6)),
-        urdf=np.array(str(BIPED_URDF)),
+        urdf=np.array(str(robot.urdf_path)),
         meta_json={"mode": "gait", "n_steps": params.n_steps, "step_length": params.step_length},
     )
 
 
-def _shift_controller(policy_path: str | None):
-    """obs (roll, pitch) -> CoM shift (dx, dy) m. Without a policy: no shift (the offline gait)."""
-    if policy_path is None:
-        return lambda obs: (0.0, 0.0)
-    if not Path(policy_path).is_file():
-        raise ViewArgumentError(f"--policy {policy_path}: no such file")
-    from steadystep.core.errors import CheckpointError
-    from steadystep.rl.policy import load_policy
-    from steadystep.sim.actions import N_ACTIONS, action_to_shift  # the env's action index -> (dx, dy) table
-
-    policy = load_policy(policy_path)
-    if (policy.obs_dim, policy.n_actions) != (2, N_ACTIONS):  # the session observes (roll, pitch)
-        raise CheckpointError(
-            policy_path,
-            f"the policy takes {policy.obs_dim} observations and gives {policy.n_actions} actions; "
-            f"--terrain replays need the paper's state (2) and {N_ACTIONS} actions",
-        )
-    return lambda obs: tuple(action_to_shift(policy.act(obs)))
-
-
 def live_record(terrain: str, seed: int = 0, policy_path: str | None = None):
-    """Simulate one episode (``sim.session.WalkSession``) on ``terrain`` with ``seed``, the CoM shift of
-    each step chosen by the policy (none: zero shift), and return its record."""
-    from steadystep.sim.terrain import TerrainConfig
+    """Simulate one episode on ``terrain`` with ``seed``, open loop or with the policy (walked on its own
+    env, as ``steadystep walk --policy`` does), and return its record."""
+    from steadystep.experiments.controllers import (
+        ControllerSpec,
+        check_policy_fits,
+        controller_env,
+        policy_env_config,
+    )
+    from steadystep.sim.env_config import EnvConfig
 
-    terrain_config = TerrainConfig(kind=terrain).validated()  # before the physics engine is imported
-    controller = _shift_controller(policy_path)
+    config, spec, policy = EnvConfig(), ControllerSpec("open-loop"), None
+    if policy_path is not None:
+        if not Path(policy_path).is_file():
+            raise ViewArgumentError(f"--policy {policy_path}: no such file")
+        from steadystep.rl.policy import load_policy
 
-    from steadystep.sim.session import EpisodeConfig, WalkSession
-    from steadystep.sim.viewer import load_record
+        policy = load_policy(policy_path)
+        config, spec = policy_env_config(policy).for_evaluation(), ControllerSpec("policy", path=policy_path)
+    config = config.replace("--terrain", terrain=terrain)  # before the physics engine is imported
 
-    session = WalkSession(EpisodeConfig(terrain=terrain_config))
+    from steadystep.sim.episodes import run_episode
+    from steadystep.sim.record import load_record
+
+    controller, env = controller_env(spec, config)
     try:
-        obs = session.reset(seed=seed, record=True)
-        while True:
-            result = session.step(controller(obs))
-            obs = result.observation
-            if result.fell or result.finished:
-                break
+        if policy is not None:
+            check_policy_fits(policy, env)
         with tempfile.TemporaryDirectory(prefix="steadystep-view-") as tmp:
+            path = Path(tmp) / f"{terrain}-seed{seed}.npz"
             meta = {"policy": Path(policy_path).name if policy_path else "none"}
-            path = session.save_record(Path(tmp) / f"{terrain}-seed{seed}.npz", meta=meta)
+            run_episode(env, controller, seed=seed, record=path, meta=meta)
             return load_record(path)
     finally:
-        session.close()
+        env.close()
 
 
 def _source_record(args):
-    from steadystep.sim.viewer import load_record
+    from steadystep.sim.record import load_record
 
     if args.record is not None:
         return load_record(args.record)
@@ -194,7 +189,7 @@ def _source_record(args):
 
 def run(args) -> int:
     _check_args(args)
-    from steadystep.sim.viewer import SceneViewer, export_static_html
+    from steadystep.viewer import SceneViewer, export_static_html
 
     record = _source_record(args)
     follow = not args.no_follow

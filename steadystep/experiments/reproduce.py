@@ -329,7 +329,7 @@ def _replay(out: Path, spec: ControllerSpec, config: EnvConfig, seed: int) -> st
     """Record scenario 3 again and export it as a static meshcat HTML."""
     from steadystep.experiments.controllers import controller_env
     from steadystep.sim.episodes import run_episode
-    from steadystep.sim.viewer import export_static_html
+    from steadystep.viewer import export_static_html
 
     controller, env = controller_env(spec, config)
     try:

@@ -7,7 +7,7 @@ WebGL context). The old ``--use-gl=swiftshader`` is no longer accepted: the page
 ``--virtual-time-budget`` lets the page run that many milliseconds of (virtual) time, animation included,
 before the screenshot is taken.
 
-    python -m sim.viewer_browser replay.html replay.png [--size 800x600] [--budget-ms 3000] [--at 1.5]
+    python -m steadystep.viewer.browser replay.html replay.png [--size 800x600] [--budget-ms 3000] [--at 1.5]
 """
 
 from __future__ import annotations
@@ -22,7 +22,7 @@ import sys
 import tempfile
 from pathlib import Path
 
-from steadystep.sim.viewer_server import ViewerError
+from steadystep.core.errors import ViewerError
 
 CHROMIUM_NAMES = ("chromium", "chromium-browser", "google-chrome", "google-chrome-stable")
 

@@ -6,7 +6,7 @@ and no address, which listens on every interface (0.0.0.0 and ::). This module r
 the web server bound to the requested loopback address as well, so nothing it serves is reachable from
 another machine.
 
-Run as ``python -m sim.viewer_server --host 127.0.0.1``: it prints ``zmq_url=...`` and ``web_url=...``
+Run as ``python -m steadystep.viewer.server --host 127.0.0.1``: it prints ``zmq_url=...`` and ``web_url=...``
 on stdout, then serves until SIGTERM or SIGINT. :class:`ViewerServer` starts it as a child process.
 """
 
@@ -124,7 +124,7 @@ class ViewerServer:
                 sys.executable,
                 "-u",
                 "-m",
-                "steadystep.sim.viewer_server",
+                "steadystep.viewer.server",
                 "--host",
                 self.host,
                 "--parent-pid",

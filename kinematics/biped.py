@@ -1,0 +1,460 @@
+"""Load a biped URDF into Pinocchio, check it, and answer the questions the other layers ask of it.
+
+``load_biped()`` returns the project's 12-DoF biped (``urdf.BIPED_URDF``); ``load_biped(path)`` any URDF
+laid out like it; ``load_biped("talos")`` a humanoid from example-robot-data, whose frames are mapped to
+ours by a :class:`RobotSpec`. The model always has a free-flyer root joint, so ``q`` is
+``[x, y, z, qx, qy, qz, qw, joint angles...]`` (position of the trunk in the world, its orientation as a
+unit quaternion x-y-z-w, then the actuated joints in model order) and ``v`` has ``6 + dof`` entries.
+
+Frames and units: metres, kilograms, radians; world x forward, y left, z up. The ``trunk`` frame is the
+root link's frame; each ``<side>_foot`` frame sits at the centre of the sole, z up, x forward.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+
+from steadystep.core.c_stderr import capture_c_stderr
+from steadystep.core.errors import FrameNotFound, InvalidParameter, MalformedURDF, NotABiped, UnreachablePose
+from steadystep.kinematics.attitude import roll_pitch_from_quaternion_xyzw, roll_pitch_from_rotation
+from steadystep.kinematics.leg_ik import LegGeometry, leg_inverse
+from steadystep.kinematics.robot_description import RobotDescription
+from steadystep.kinematics.robots import KNOWN_ROBOTS, SIDES, RobotSpec, resolve_robot
+from steadystep.kinematics.sole import sole_patch
+from steadystep.kinematics.urdf_checks import (
+    build_model,
+    check_link_inertias,
+    leg_chains,
+    one_line,
+    parse_xml,
+)
+
+DEFAULT_CROUCH_RATIO = 0.9
+"""Height of the sole-to-hip-centre distance used by :meth:`Biped.standing_q` when a robot's spec does
+not give one, as a fraction of the straight-leg length (hip centre to sole)."""
+
+
+def _side(side: str) -> str:
+    if side not in SIDES:
+        raise InvalidParameter("side", side, "expected 'left' or 'right'")
+    return side
+
+
+class Biped:
+    """A loaded, checked biped: the Pinocchio model plus the names and dimensions of its legs.
+
+    Built by :func:`load_biped`. Methods reuse one ``pin.Data`` (``self.data``), so a Biped is not
+    thread-safe; the arrays they return are copies. Lengths in metres, masses in kilograms.
+
+    Attributes:
+        name: the URDF's robot name.
+        urdf_path: the URDF file.
+        model, data: Pinocchio model (free-flyer root) and its data.
+        spec: the :class:`RobotSpec` that maps frame and joint names.
+        joint_names: actuated joint names in model (configuration) order.
+        dof: number of actuated joints.
+        link_masses: mass of every URDF link, as written in the file.
+        mass: total mass.
+        foot_size: ``(length, width)`` of the sole rectangle.
+        foot_center: ``(x, y)`` of the sole rectangle's centre in the sole frame (0, 0 for ours).
+        thigh_length, shin_length: hip centre to knee axis, knee axis to ankle centre.
+        ankle_height: ankle centre to sole.
+        leg_length: hip centre to sole with the leg straight.
+        hip_offset_x, hip_offset_y, hip_offset_z: left hip centre in the trunk frame (the right one
+            mirrors y).
+    """
+
+    __slots__ = (
+        "_collision_model",
+        "_frame_ids",
+        "_leg_geoms",
+        "_leg_idx_q",
+        "_trunk_is_base",
+        "_visual_model",
+        "ankle_height",
+        "data",
+        "dof",
+        "foot_center",
+        "foot_links",
+        "foot_size",
+        "hip_offset_x",
+        "hip_offset_y",
+        "hip_offset_z",
+        "joint_names",
+        "leg_length",
+        "link_masses",
+        "mass",
+        "model",
+        "name",
+        "package_dirs",
+        "shin_length",
+        "spec",
+        "thigh_length",
+        "urdf_path",
+    )
+
+    def __init__(
+        self,
+        name: str,
+        urdf_path: Path,
+        model: pin.Model,
+        spec: RobotSpec,
+        link_masses: Mapping[str, float],
+        foot_size: tuple[float, float],
+        foot_center: tuple[float, float] = (0.0, 0.0),
+        package_dirs: Sequence[Path] = (),
+        foot_links: Mapping[str, str] | None = None,
+    ):
+        self.name = name
+        self.urdf_path = Path(urdf_path)
+        self.model = model
+        self.data = model.createData()
+        self.spec = spec
+        self.link_masses = dict(link_masses)
+        self.foot_size = (float(foot_size[0]), float(foot_size[1]))
+        self.foot_center = (float(foot_center[0]), float(foot_center[1]))
+        self.package_dirs = [Path(d) for d in package_dirs]
+        self.foot_links = dict(foot_links or {s: spec.feet[s] for s in SIDES})
+        self._visual_model: pin.GeometryModel | None = None
+        self._collision_model: pin.GeometryModel | None = None
+        self._frame_ids: dict[str, int] = {}
+        self._leg_geoms: dict[str, LegGeometry] = {}
+        self.joint_names = [model.names[j] for j in range(2, model.njoints) if model.joints[j].nq > 0]
+        self.dof = model.nv - 6
+        self.mass = float(sum(inertia.mass for inertia in model.inertias))
+        self._leg_idx_q = {
+            s: np.array([model.joints[model.getJointId(n)].idx_q for n in spec.leg_joints[s]]) for s in SIDES
+        }
+        hip, knee, ankle, sole = self._leg_points("left")
+        self.hip_offset_x, self.hip_offset_y, self.hip_offset_z = hip.tolist()
+        self.thigh_length = float(np.linalg.norm(knee - hip))
+        self.shin_length = float(np.linalg.norm(ankle - knee))
+        self.ankle_height = float(np.linalg.norm(sole - ankle))
+        self.leg_length = float(np.linalg.norm(sole - hip))
+        trunk = model.frames[self.frame_id(spec.trunk)]
+        self._trunk_is_base = trunk.parentJoint == 1 and np.allclose(trunk.placement.rotation, np.eye(3))
+
+    def __repr__(self) -> str:
+        return f"Biped({self.name!r}, dof={self.dof}, mass={self.mass:.3f} kg, urdf={str(self.urdf_path)!r})"
+
+    def description(self) -> RobotDescription:
+        """The frames, leg joints and dimensions the gait and the physics take (no Pinocchio object)."""
+        return RobotDescription(
+            name=self.name,
+            urdf_path=self.urdf_path,
+            package_dirs=tuple(self.package_dirs),
+            trunk_frame=self.spec.trunk,
+            sole_frames={s: self.spec.feet[s] for s in SIDES},
+            foot_links=dict(self.foot_links),
+            leg_joints={s: tuple(self.spec.leg_joints[s]) for s in SIDES},
+            joint_roles={s: self.joint_roles(s) for s in SIDES},
+            sole_size=self.foot_size,
+            sole_centre=self.foot_center,
+            mass=self.mass,
+            leg_length=self.leg_length,
+        )
+
+    # -- names ------------------------------------------------------------------------------------------
+
+    @property
+    def trunk_frame(self) -> str:
+        """Name of the trunk frame (the legs hang from it)."""
+        return self.spec.trunk
+
+    @property
+    def imu_frame(self) -> str:
+        """Name of the IMU frame (the trunk frame when the robot has none)."""
+        imu = self.spec.imu
+        return imu if imu is not None and self.model.existFrame(imu) else self.spec.trunk
+
+    def foot_frame(self, side: str) -> str:
+        """Name of the sole frame of ``side`` ("left" or "right")."""
+        return self.spec.feet[_side(side)]
+
+    def leg_joint_names(self, side: str) -> list[str]:
+        """The six joint names of one leg, hip yaw, hip roll, hip pitch, knee, ankle pitch, ankle roll."""
+        return list(self.spec.leg_joints[_side(side)])
+
+    def leg_q_indices(self, side: str) -> np.ndarray:
+        """Indices in ``q`` of one leg's six joints, in :meth:`leg_joint_names` order."""
+        return self._leg_idx_q[_side(side)].copy()
+
+    def frame_id(self, frame: str | int) -> int:
+        """Pinocchio id of a frame given by name (or an id, returned as is). Raises FrameNotFound."""
+        if isinstance(frame, (int, np.integer)):
+            return int(frame)
+        fid = self._frame_ids.get(frame)
+        if fid is None:
+            if not self.model.existFrame(frame):
+                raise FrameNotFound(self.name, [frame], [f.name for f in self.model.frames])
+            fid = self._frame_ids[frame] = self.model.getFrameId(frame)
+        return fid
+
+    def hip_offset(self, side: str) -> np.ndarray:
+        """Hip centre of ``side`` in the trunk frame (m)."""
+        return self._leg_points(_side(side))[0]
+
+    def joint_roles(self, side: str) -> dict[str, str]:
+        """The leg joints of ``side`` by role ("hip_yaw", "hip_roll", "hip_pitch", "knee", "ankle_pitch",
+        "ankle_roll"), from their axes in the trunk frame at the neutral pose: a leg is three hip joints,
+        the knee, then two ankle joints, but robots order the hip's three differently."""
+        q = pin.neutral(self.model)
+        pin.computeJointJacobians(self.model, self.data, q)
+        pin.updateFramePlacements(self.model, self.data)
+        to_trunk = self.data.oMf[self.frame_id(self.spec.trunk)].rotation.T
+        names = list(self.spec.leg_joints[_side(side)])
+        axes = []
+        for name in names:
+            jid = self.model.getJointId(name)
+            J = pin.getJointJacobian(self.model, self.data, jid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
+            axes.append(to_trunk @ J[3:, self.model.joints[jid].idx_v])
+        roles = {"knee": names[3]}
+        for group, labels in (
+            (range(3), ("hip_roll", "hip_pitch", "hip_yaw")),
+            ((4, 5), ("ankle_roll", "ankle_pitch")),
+        ):
+            for k in group:
+                roles[labels[int(np.argmax(np.abs(axes[k])))]] = names[k]
+        missing = {"hip_yaw", "hip_roll", "hip_pitch", "ankle_pitch", "ankle_roll"} - set(roles)
+        if missing:
+            raise NotABiped(
+                f"{self.urdf_path}: the {side} leg's joint axes do not give one hip yaw, roll and pitch and "
+                f"one ankle pitch and roll (missing {', '.join(sorted(missing))})"
+            )
+        return roles
+
+    def _leg_points(self, side: str) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Hip centre, knee, ankle centre and sole in the trunk frame, at the neutral pose."""
+        q = pin.neutral(self.model)
+        pin.forwardKinematics(self.model, self.data, q)
+        pin.updateFramePlacements(self.model, self.data)
+        to_trunk = self.data.oMf[self.frame_id(self.spec.trunk)].inverse()
+        ids = [self.model.getJointId(n) for n in self.spec.leg_joints[side]]
+        points = [to_trunk.act(self.data.oMi[ids[k]].translation) for k in (2, 3, 4)]
+        points.append(to_trunk.act(self.data.oMf[self.frame_id(self.spec.feet[side])].translation))
+        return points[0], points[1], points[2], points[3]
+
+    # -- geometry models (built on first use) ------------------------------------------------------------
+
+    @property
+    def visual_model(self) -> pin.GeometryModel:
+        """Visual geometry (pin.GeometryModel), built on first access."""
+        if self._visual_model is None:
+            self._visual_model = self._build_geometry(pin.GeometryType.VISUAL)
+        return self._visual_model
+
+    @property
+    def collision_model(self) -> pin.GeometryModel:
+        """Collision geometry (pin.GeometryModel), built on first access."""
+        if self._collision_model is None:
+            self._collision_model = self._build_geometry(pin.GeometryType.COLLISION)
+        return self._collision_model
+
+    def _build_geometry(self, kind: pin.GeometryType) -> pin.GeometryModel:
+        dirs = [str(d) for d in self.package_dirs]
+        printed: list[str] = []
+        try:
+            with capture_c_stderr(printed):
+                return pin.buildGeomFromUrdf(self.model, str(self.urdf_path), kind, package_dirs=dirs)
+        except Exception as exc:
+            detail = one_line(" ".join(printed) or str(exc))
+            raise MalformedURDF(f"{self.urdf_path}: cannot build the {kind} geometry: {detail}") from exc
+
+    # -- configurations ---------------------------------------------------------------------------------
+
+    def neutral_q(self) -> np.ndarray:
+        """All joints at zero (legs straight), trunk at the world origin, upright."""
+        return pin.neutral(self.model)
+
+    def q_from_joints(
+        self,
+        base_pos: Sequence[float] | np.ndarray,
+        base_quat_xyzw: Sequence[float] | np.ndarray,
+        joint_angles: Mapping[str, float] | Sequence[float] | np.ndarray,
+    ) -> np.ndarray:
+        """Configuration from the trunk position (m, world), its orientation (quaternion x-y-z-w,
+        normalised here) and joint angles (rad): a mapping name -> angle (unnamed joints stay at 0) or
+        a sequence of ``dof`` angles in :attr:`joint_names` order."""
+        q = pin.neutral(self.model)
+        pos = np.asarray(base_pos, dtype=float)
+        quat = np.asarray(base_quat_xyzw, dtype=float)
+        if pos.shape != (3,):
+            raise InvalidParameter("base_pos", base_pos, "expected 3 numbers (x, y, z) in metres")
+        norm = float(np.linalg.norm(quat)) if quat.shape == (4,) else 0.0
+        if not norm > 1e-12 or not math.isfinite(norm):
+            raise InvalidParameter(
+                "base_quat_xyzw", base_quat_xyzw, "expected a non-zero quaternion x, y, z, w"
+            )
+        q[:3] = pos
+        q[3:7] = quat / norm
+        if isinstance(joint_angles, Mapping):
+            for name, angle in joint_angles.items():
+                if not self.model.existJointName(name) or self.model.getJointId(name) < 2:
+                    raise InvalidParameter("joint_angles", name, f"no such joint in {self.name}")
+                q[self.model.joints[self.model.getJointId(name)].idx_q] = float(angle)
+        else:
+            angles = np.asarray(joint_angles, dtype=float)
+            if angles.shape != (self.dof,):
+                raise InvalidParameter(
+                    "joint_angles", angles.shape, f"expected {self.dof} angles in joint_names order"
+                )
+            q[7:] = angles
+        return q
+
+    def standing_q(self, com_height: float | None = None) -> np.ndarray:
+        """A symmetric bent-knee standing pose: trunk upright at x = y = 0, both soles flat on z = 0
+        directly under the hip centres, other joints at zero.
+
+        With ``com_height=None`` the hip centres are at ``spec.standing_hip_height`` (0.185 m for the
+        project biped) or else ``DEFAULT_CROUCH_RATIO`` times :attr:`leg_length`; otherwise the hip
+        height is chosen so that the CoM is ``com_height`` metres above the ground (InvalidParameter
+        if no reachable stance gives it).
+        """
+        if com_height is None:
+            hip_height = self.spec.standing_hip_height or DEFAULT_CROUCH_RATIO * self.leg_length
+            return self._stance(hip_height)
+        return self._stance(self._hip_height_for_com(float(com_height)))
+
+    def _stance(self, hip_height: float) -> np.ndarray:
+        q = pin.neutral(self.model)
+        q[2] = hip_height - self.hip_offset_z
+        for side in SIDES:
+            geom = self.leg_geometry(side)
+            target = np.eye(4)
+            target[:3, 3] = (geom.hip_offset[0], geom.hip_offset[1], -q[2])
+            q[self._leg_idx_q[side]] = leg_inverse(geom, target)
+        return q
+
+    def leg_geometry(self, side: str) -> LegGeometry:
+        """The closed-form IK geometry of one leg (built once; UnsupportedLegGeometry if the leg does
+        not have the layout :mod:`kinematics.leg_ik` solves)."""
+        geom = self._leg_geoms.get(_side(side))
+        if geom is None:
+            geom = self._leg_geoms[side] = LegGeometry.from_biped(self, side)
+        return geom
+
+    def _hip_height_for_com(self, com_height: float) -> float:
+        if not math.isfinite(com_height):
+            raise InvalidParameter("com_height", com_height, "must be a finite height in metres")
+
+        def com_z(h: float) -> float | None:
+            try:
+                return float(self.com(self._stance(h))[2])
+            except UnreachablePose:
+                return None
+
+        hi = self.leg_length * (1 - 1e-9)
+        lo_feasible, lo_bad = hi, self.ankle_height
+        for _ in range(40):  # lowest feasible hip height, by bisection on feasibility
+            mid = 0.5 * (lo_feasible + lo_bad)
+            if com_z(mid) is None:
+                lo_bad = mid
+            else:
+                lo_feasible = mid
+        lo = lo_feasible
+        z_lo, z_hi = com_z(lo), com_z(hi)
+        if z_lo is None or z_hi is None:
+            raise InvalidParameter(
+                "com_height", com_height, "no standing pose of this robot is within its limits"
+            )
+        if not min(z_lo, z_hi) <= com_height <= max(z_lo, z_hi):
+            raise InvalidParameter(
+                "com_height", com_height, f"a standing pose gives a CoM height in [{z_lo:.4f}, {z_hi:.4f}] m"
+            )
+        for _ in range(60):
+            mid = 0.5 * (lo + hi)
+            z = com_z(mid)
+            if (z - com_height) * (z_hi - z_lo) > 0:
+                hi = mid
+            else:
+                lo = mid
+        return 0.5 * (lo + hi)
+
+    # -- kinematics -------------------------------------------------------------------------------------
+
+    def frame_pose(self, q: np.ndarray, frame: str | int) -> pin.SE3:
+        """World pose of ``frame`` at configuration ``q``."""
+        fid = self.frame_id(frame)
+        pin.forwardKinematics(self.model, self.data, q)
+        return pin.updateFramePlacement(self.model, self.data, fid).copy()
+
+    def com(self, q: np.ndarray) -> np.ndarray:
+        """Centre of mass (m, world), shape (3,)."""
+        return pin.centerOfMass(self.model, self.data, q, False).copy()
+
+    def com_jacobian(self, q: np.ndarray) -> np.ndarray:
+        """Jacobian of the CoM (world) with respect to the velocity ``v`` (Pinocchio's convention: base
+        linear and angular velocity in the trunk frame, then joint rates), shape (3, nv)."""
+        return pin.jacobianCenterOfMass(self.model, self.data, q, False).copy()
+
+    def trunk_roll_pitch(self, q: np.ndarray) -> tuple[float, float]:
+        """Roll and pitch (rad) of the trunk frame in the world, Z-Y-X convention
+        (see :mod:`kinematics.attitude`)."""
+        if self._trunk_is_base:  # the trunk frame is the free-flyer body: read the base quaternion
+            return roll_pitch_from_quaternion_xyzw(q[3:7])
+        return roll_pitch_from_rotation(self.frame_pose(q, self.spec.trunk).rotation)
+
+
+def load_biped(source: str | os.PathLike | None = None) -> Biped:
+    """Load and check a biped.
+
+    Args:
+        source: None for the project biped (``urdf.BIPED_URDF``); a path to a URDF whose names follow
+            the project's (``trunk``, ``<side>_foot``, ``<side>_<hip_yaw|...|ankle_roll>``); or the
+            name of a known robot (``KNOWN_ROBOTS``: "steadystep_biped", "talos").
+
+    Raises:
+        RobotFileNotFound: no such file, or unknown robot name (the message lists the known ones).
+        MalformedURDF: not XML, not a URDF, or a link with a non-physical mass or inertia.
+        NotABiped: fewer than two legs of six revolute joints hanging from the root link, or the named
+            leg joints are not such a chain.
+        FrameNotFound: the trunk, foot or leg-joint names are missing (lists what exists).
+    """
+    path, spec, package_dirs = resolve_robot(source)
+    root = parse_xml(path)
+    robot_name = root.get("name", path.stem)
+    if spec is None:
+        spec = next(
+            (s for s in KNOWN_ROBOTS.values() if s.urdf_robot_name == robot_name),
+            RobotSpec(name=robot_name, standing_hip_height=None),
+        )
+    link_masses = check_link_inertias(root, path, strict=spec.strict_inertia)
+    model = build_model(path)
+
+    chains = leg_chains(model)
+    if len(chains) < 2:
+        found = "; ".join(" -> ".join(model.names[j] for j in c) for c in chains) or "none"
+        raise NotABiped(
+            f"{path}: a biped needs two legs of 6 revolute joints hanging from the root link "
+            f"{model.frames[2].name if len(model.frames) > 2 else '?'!r}; found {len(chains)} ({found})"
+        )
+    required = [spec.trunk, *spec.feet.values(), *(n for s in SIDES for n in spec.leg_joints[s])]
+    missing = [n for n in required if not model.existFrame(n)]
+    if missing:
+        raise FrameNotFound(str(path), missing, [f.name for f in model.frames])
+    for side in SIDES:
+        ids = [model.getJointId(n) if model.existJointName(n) else -1 for n in spec.leg_joints[side]]
+        if ids not in chains:
+            raise NotABiped(
+                f"{path}: the {side} leg joints {', '.join(spec.leg_joints[side])} are not a chain of 6 "
+                "revolute joints from the root link to a foot, in that order"
+            )
+        foot = model.frames[model.getFrameId(spec.feet[side])]
+        if foot.parentJoint != ids[-1]:
+            raise NotABiped(
+                f"{path}: frame {spec.feet[side]!r} is not attached to the {side} ankle joint "
+                f"{spec.leg_joints[side][-1]!r}"
+            )
+    links_xml = {link.get("name", ""): link for link in root.findall("link")}
+    length, width, cx, cy = sole_patch(model, links_xml, spec.feet["left"], path, package_dirs)
+    children = {j.get("name"): j.find("child") for j in root.findall("joint")}
+    foot_links = {s: children[spec.leg_joints[s][-1]].get("link", "") for s in SIDES}
+    return Biped(
+        robot_name, path, model, spec, link_masses, (length, width), (cx, cy), package_dirs, foot_links
+    )

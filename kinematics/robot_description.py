@@ -1,0 +1,70 @@
+"""What the gait, the physics and the viewer need to know of a robot, in one record.
+
+:class:`RobotDescription` is measured once from a loaded :class:`~steadystep.kinematics.biped.Biped`
+(``Biped.description()``, or :func:`describe_robot` by name or path) and passed down: the gait's IK
+tasks name its frames and leg joints, the plan's support polygon uses its sole size, the PyBullet world
+finds its feet by its link names. It holds no Pinocchio object, so it pickles to worker processes.
+Lengths in metres, masses in kilograms; sole frames are at the centre of the sole, z up, x forward.
+"""
+
+from __future__ import annotations
+
+import functools
+import os
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
+
+from steadystep.kinematics.robots import SIDES
+
+
+@dataclass(frozen=True)
+class RobotDescription:
+    """One robot's frames, leg joints and dimensions (see the module docstring)."""
+
+    name: str
+    """The robot's name (its URDF's ``<robot name>``)."""
+    urdf_path: Path
+    package_dirs: tuple[Path, ...]
+    """Folders that resolve the URDF's ``package://`` paths."""
+    trunk_frame: str
+    """The frame the legs hang from; its orientation is the trunk attitude."""
+    sole_frames: Mapping[str, str]
+    """Per side, the frame at the centre of the sole (a URDF link)."""
+    foot_links: Mapping[str, str]
+    """Per side, the URDF link that carries the sole's collision geometry (its contacts are the foot's)."""
+    leg_joints: Mapping[str, tuple[str, ...]]
+    """Per side, the six leg joints from the hip to the ankle."""
+    joint_roles: Mapping[str, Mapping[str, str]]
+    """Per side, the leg joints by role: "hip_yaw", "hip_roll", "hip_pitch", "knee", "ankle_pitch",
+    "ankle_roll" (from their axes: :meth:`~steadystep.kinematics.biped.Biped.joint_roles`)."""
+    sole_size: tuple[float, float]
+    """(length, width) of the sole rectangle, measured from the collision geometry."""
+    sole_centre: tuple[float, float]
+    """(x, y) of the sole rectangle's centre in the sole frame."""
+    mass: float
+    leg_length: float
+    """Hip centre to sole with the leg straight."""
+
+    @property
+    def joint_names(self) -> list[str]:
+        """The joints the gait drives, in the order of its joint vectors: the left leg, then the right,
+        each hip to ankle."""
+        return [name for side in SIDES for name in self.leg_joints[side]]
+
+    def joints_of(self, role: str) -> list[str]:
+        """The (left, right) joints of a role, e.g. "ankle_roll"."""
+        return [self.joint_roles[side][role] for side in SIDES]
+
+
+@functools.lru_cache(maxsize=16)
+def _describe(key: str | None) -> RobotDescription:
+    from steadystep.kinematics.biped import load_biped
+
+    return load_biped(key).description()
+
+
+def describe_robot(source: str | os.PathLike | None = None) -> RobotDescription:
+    """The description of the robot ``source`` names, as :func:`~steadystep.kinematics.biped.load_biped`
+    takes it (None: the project's biped); computed once per process and source."""
+    return _describe(None if source is None else os.fspath(source))

@@ -37,56 +37,41 @@ multiple of K episodes (rounds are aligned to multiples of K).
 from __future__ import annotations
 
 import contextlib
-import csv
 import math
-import random
 import time
-from collections.abc import Callable, Iterable, Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from os import PathLike
 from pathlib import Path
-from typing import Any, TextIO
+from typing import Any
 
 import numpy as np
-import torch
 
-from steadystep.core.errors import CheckpointError, ConfigError, InvalidParameter, RunDirError
-from steadystep.core.files import atomic_write, atomic_write_text
+from steadystep.core.errors import InvalidParameter, RunDirError
+from steadystep.core.files import atomic_write_text
+from steadystep.core.validate import is_int
+from steadystep.rl.checkpoint import (
+    CHECKPOINT_FILE,
+    checkpoint_dict,
+    read_checkpoint,
+    resolve_config,
+    restore,
+)
 from steadystep.rl.collect import EpisodeCollector, EpisodeData
-from steadystep.rl.config import DQNConfig, config_from_dict, load_config, save_config
+from steadystep.rl.config import DQNConfig, load_config, save_config
 from steadystep.rl.dqn import DQNAgent, env_action, space_dims
 from steadystep.rl.episode import InfoTracker, episode_seed
 from steadystep.rl.policy import save_policy
 from steadystep.rl.replay_buffer import ReplayBuffer
-from steadystep.rl.serialization import atomic_torch_save, load_torch_file
+from steadystep.rl.run_log import METRICS_COLUMNS, METRICS_FILE, Progress, RunLog
+from steadystep.rl.serialization import atomic_torch_save
 
-METRICS_COLUMNS = (
-    "episode",  # 0-based episode index
-    "return",  # undiscounted sum of rewards
-    "fell",  # the episode ended `terminated`
-    "steps",  # env steps in the episode
-    "global_step",  # env steps in the run so far, this episode included
-    "distance_m",  # info["distance_m"] at the episode's end, NaN if the env does not report it
-    "max_abs_roll_deg",  # max of info["max_abs_roll_deg"] over the episode, else NaN
-    "max_abs_pitch_deg",  # max of info["max_abs_pitch_deg"] over the episode, else NaN
-    "loss_mean",  # mean TD loss of the episode's gradient steps, NaN if none
-    "epsilon",  # ε of the episode's last step (1.0 during warm-up)
-    "wall_s",  # wall-clock seconds of training so far (summed over resumed segments)
-)
-CONFIG_FILE, METRICS_FILE, CHECKPOINT_FILE, POLICY_FILE, TB_DIR = (
-    "config.toml",
-    "metrics.csv",
-    "checkpoint.pt",
-    "policy.pt",
-    "tb",
-)
-CHECKPOINT_FORMAT = "steadystep.rl.checkpoint"
-CHECKPOINT_VERSION = 1
-# config fields that may differ between a checkpoint and the run resuming it
-RESUMABLE_CHANGES = frozenset({"checkpoint_every"})
+CONFIG_FILE, POLICY_FILE = "config.toml", "policy.pt"
 
 Callback = Callable[[dict[str, Any], DQNAgent], "bool | None"]
 """Called after every episode with its metrics row and the agent; returning ``False`` stops training."""
+
+__all__ = ["METRICS_COLUMNS", "Callback", "TrainResult", "train"]
 
 
 @dataclass
@@ -205,169 +190,139 @@ def _learn_from_collected(data: EpisodeData, learner: _Learner, epsilon: float, 
 # -- run directory: metrics.csv, TensorBoard, config.toml --------------------------------------------
 
 
-def _format_cell(value: object) -> str:
-    return repr(value) if isinstance(value, float) else str(value)  # repr: shortest exact float
-
-
-def _csv_text(rows: Iterable[dict[str, Any]]) -> str:
-    lines = [",".join(METRICS_COLUMNS)]
-    lines += [",".join(_format_cell(row[c]) for c in METRICS_COLUMNS) for row in rows]
-    return "\n".join(lines) + "\n"
-
-
-class _RunLog:
-    """metrics.csv (append + flush per row) and TensorBoard scalars of one run directory."""
-
-    def __init__(self, run_dir: Path, rows_so_far: Sequence[dict[str, Any]], resumed: bool):
-        from torch.utils.tensorboard import SummaryWriter  # imported only when logging to a run dir
-
-        csv_path = run_dir / METRICS_FILE
-        # on resume, rows written after the checkpoint are dropped: they are about to be replayed
-        atomic_write(csv_path, lambda fh: fh.write(_csv_text(rows_so_far).encode()))
-        self._csv: TextIO = csv_path.open("a", newline="", encoding="utf-8")
-        self._writer = csv.writer(self._csv, lineterminator="\n")
-        self._tb = SummaryWriter(str(run_dir / TB_DIR), purge_step=len(rows_so_far) if resumed else None)
-
-    def write(self, row: dict[str, Any]) -> None:
-        self._writer.writerow([_format_cell(row[c]) for c in METRICS_COLUMNS])
-        self._csv.flush()
-        k = row["episode"]
-        for tag, key in (
-            ("episode/return", "return"),
-            ("episode/steps", "steps"),
-            ("episode/fell", "fell"),
-            ("episode/distance_m", "distance_m"),
-            ("episode/max_abs_roll_deg", "max_abs_roll_deg"),
-            ("episode/max_abs_pitch_deg", "max_abs_pitch_deg"),
-            ("train/loss_mean", "loss_mean"),
-            ("train/epsilon", "epsilon"),
-            ("train/global_step", "global_step"),
-        ):
-            value = float(row[key])
-            if not math.isnan(value):
-                self._tb.add_scalar(tag, value, k)
-
-    def flush(self) -> None:
-        self._csv.flush()
-        self._tb.flush()
-
-    def close(self) -> None:
-        self._csv.close()
-        self._tb.close()
-
-
-class _Progress:
-    """tqdm bar over episodes (or env steps when only ``total_steps`` is given)."""
-
-    def __init__(
-        self, enabled: bool, episodes: int | None, total_steps: int | None, done_eps: int, done_steps: int
-    ):
-        from tqdm.auto import tqdm
-
-        by_episode = episodes is not None
-        self._by_episode = by_episode
-        self._bar = tqdm(
-            total=episodes if by_episode else total_steps,
-            initial=done_eps if by_episode else min(done_steps, total_steps or 0),
-            unit="ep" if by_episode else "step",
-            disable=not enabled,
-            dynamic_ncols=True,
-        )
-        self._t0 = time.perf_counter()
-        self._steps0 = done_steps
-        self.falls = 0
-
-    def update(self, row: dict[str, Any]) -> None:
-        self.falls += bool(row["fell"])
-        sps = (row["global_step"] - self._steps0) / max(time.perf_counter() - self._t0, 1e-9)
-        self._bar.set_postfix_str(
-            f"ep={row['episode']} ret={row['return']:.1f} falls={self.falls} eps={row['epsilon']:.3f} "
-            f"loss={row['loss_mean']:.3g} sps={sps:.0f}",
-            refresh=False,
-        )
-        if self._by_episode:
-            self._bar.update(1)
-        else:  # the last episode may overshoot the step budget: fill the bar, no further
-            self._bar.update(max(0, min(row["steps"], (self._bar.total or 0) - self._bar.n)))
-
-    def close(self) -> None:
-        self._bar.close()
-
-
-# -- checkpoints -----------------------------------------------------------------------------------
-
-
-def _rng_state(gen: np.random.Generator) -> dict[str, Any]:
-    return gen.bit_generator.state  # nested dict of str/int: weights_only-safe
-
-
-def _checkpoint(config, learner: _Learner, act_rng, metrics, wall_s: float) -> dict[str, Any]:
+def _row(
+    episode: int,
+    ret: float,
+    fell: bool,
+    steps: int,
+    learner: _Learner,
+    info: dict,
+    epsilon: float,
+    wall_s: float,
+):
     return {
-        "format": CHECKPOINT_FORMAT,
-        "version": CHECKPOINT_VERSION,
-        "config": config.to_dict(),
-        "architecture": learner.agent.online.architecture(),
-        "agent": learner.agent.state_dict(),  # online + target weights, Adam state
-        "replay": learner.buffer.state_dict(),
-        "counters": {"episode": len(metrics), "global_step": learner.global_step, "wall_s": wall_s},
-        "rng": {
-            "python": random.getstate(),
-            "numpy_act": _rng_state(act_rng),
-            "numpy_sample": _rng_state(learner.sample_rng),
-            "torch": torch.get_rng_state(),
-        },
-        "metrics": [dict(row) for row in metrics],
+        "episode": episode,
+        "return": float(ret),
+        "fell": bool(fell),
+        "steps": int(steps),
+        "global_step": learner.global_step,
+        **info,
+        "loss_mean": learner.take_episode_loss(),
+        "epsilon": float(epsilon),
+        "wall_s": wall_s,
     }
 
 
-def _read_checkpoint(path: Path) -> dict[str, Any]:
-    ckpt = load_torch_file(path, "checkpoint")
-    if not isinstance(ckpt, dict) or ckpt.get("format") != CHECKPOINT_FORMAT:
-        raise CheckpointError(path, "not a steadystep DQN training checkpoint")
-    if ckpt.get("version") != CHECKPOINT_VERSION:
-        raise CheckpointError(
-            path, f"checkpoint version {ckpt.get('version')!r}, expected {CHECKPOINT_VERSION}"
-        )
-    missing = {"config", "architecture", "agent", "replay", "counters", "rng", "metrics"} - set(ckpt)
-    if missing:
-        raise CheckpointError(path, f"checkpoint lacks {', '.join(sorted(missing))}")
-    return ckpt
+def _play_and_learn(
+    env, learner: _Learner, act_rng: np.random.Generator, episode: int, clock
+) -> dict[str, Any]:
+    """Lines 5-16 for one episode in this process; returns its metrics row."""
+    cfg, agent = learner.config, learner.agent
+    obs, info = env.reset(seed=episode_seed(cfg.seed, episode))  # 5
+    tracker = InfoTracker()
+    tracker.update(info)
+    ret, steps, eps = 0.0, 0, 1.0
+    terminated = truncated = False
+    while not (terminated or truncated):  # 6
+        eps = cfg.epsilon_at(learner.global_step)  # 7
+        action = agent.act(obs, act_rng, eps)
+        next_obs, reward, terminated, truncated, info = env.step(env_action(env.action_space, action))  # 8
+        learner.observe(obs, action, float(reward), next_obs, terminated, truncated)  # 9-14
+        tracker.update(info)
+        ret += float(reward)
+        steps += 1
+        obs = next_obs  # 15
+    return _row(episode, ret, terminated, steps, learner, tracker.as_dict(), eps, clock())  # 16
 
 
-def _restore(path: Path, ckpt: dict[str, Any], learner: _Learner, act_rng: np.random.Generator) -> None:
-    arch = learner.agent.online.architecture()
-    if ckpt["architecture"] != arch:
-        raise CheckpointError(path, f"network {ckpt['architecture']} does not fit this env/config ({arch})")
-    try:
-        learner.agent.load_state_dict(ckpt["agent"])
-        learner.buffer.load_state_dict(ckpt["replay"])
-        learner.global_step = int(ckpt["counters"]["global_step"])
-        rng = ckpt["rng"]
-        random.setstate(rng["python"])
-        act_rng.bit_generator.state = rng["numpy_act"]
-        learner.sample_rng.bit_generator.state = rng["numpy_sample"]
-        torch.set_rng_state(rng["torch"])
-    except (KeyError, ValueError, RuntimeError, TypeError, AttributeError) as exc:
-        raise CheckpointError(
-            path, f"checkpoint does not fit this run ({type(exc).__name__}: {exc})"
-        ) from None
+def _learn_from_collected(data: EpisodeData, learner: _Learner, epsilon: float, clock) -> dict[str, Any]:
+    """Lines 9-16 over an episode that a worker played (lines 5-8)."""
+    obs, last = data.observations, data.steps - 1
+    for t in range(data.steps):
+        end = t == last
+        learner.observe(
+            obs[t], int(data.actions[t]), float(data.rewards[t]), obs[t + 1],
+            data.terminated and end, data.truncated and end,
+        )  # fmt: skip
+    ret = float(data.rewards.sum())
+    return _row(data.episode, ret, data.terminated, data.steps, learner, data.info, epsilon, clock())
 
 
-def _resolve_config(config: DQNConfig | None, ckpt: dict[str, Any] | None, path: Path | None) -> DQNConfig:
-    if ckpt is None:
-        return config if config is not None else DQNConfig()
-    saved = config_from_dict(ckpt["config"], source=f"{path} (config)")
-    if config is None:
-        return saved
-    for name, value in config.to_dict().items():
-        if name not in RESUMABLE_CHANGES and saved.to_dict()[name] != value:
-            raise ConfigError(
-                path or "checkpoint",
-                name,
-                value,
-                f"differs from the checkpoint's {saved.to_dict()[name]!r}; resume with the same config",
-            )
-    return config
+class _Run:
+    """What one run keeps between episodes: the learner, the ε-greedy stream, the metrics, the clock, the
+    log, the bar and the checkpoint (lines 16-17 of the algorithm)."""
+
+    def __init__(self, config: DQNConfig, learner: _Learner, callbacks: Sequence[Callback]):
+        self.config = config
+        self.learner = learner
+        self.act_rng = np.random.default_rng([config.seed, 0xAC])  # ε-greedy stream (one-process loop)
+        self.callbacks = callbacks
+        self.metrics: list[dict[str, Any]] = []
+        self.wall_before = 0.0
+        self.t0 = time.perf_counter()
+        self.log: RunLog | None = None
+        self.bar: Progress | None = None
+        self.checkpoint_path: Path | None = None
+
+    def clock(self) -> float:
+        return self.wall_before + (time.perf_counter() - self.t0)
+
+    def finish_episode(self, row: dict[str, Any]) -> bool:
+        """Line 16: log and call back; False when a callback asks to stop."""
+        self.metrics.append(row)
+        if self.log is not None:
+            self.log.write(row)
+        if self.bar is not None:
+            self.bar.update(row)
+        agent = self.learner.agent
+        return all([cb(row, agent) is not False for cb in self.callbacks])  # every callback sees every row
+
+    def checkpoint_due(self, before: int) -> bool:
+        every = self.config.checkpoint_every
+        return every > 0 and len(self.metrics) // every > before // every
+
+    def save_checkpoint(self) -> None:
+        if self.checkpoint_path is not None and self.log is not None:
+            state = checkpoint_dict(self.config, self.learner, self.act_rng, self.metrics, self.clock())
+            atomic_torch_save(state, self.checkpoint_path)
+            self.log.flush()
+
+
+def _loop_in_process(run: _Run, env, budget_left: Callable[[], bool]) -> bool:
+    """Lines 4-17 in this process, one episode at a time; True if a callback stopped the run."""
+    while budget_left():  # 4
+        before = len(run.metrics)
+        row = _play_and_learn(env, run.learner, run.act_rng, len(run.metrics), run.clock)  # 5-16
+        stopped = not run.finish_episode(row)
+        if run.checkpoint_due(before):  # 17
+            run.save_checkpoint()
+        if stopped:
+            return True
+    return False
+
+
+def _loop_with_workers(
+    run: _Run, collector: EpisodeCollector, budget_left: Callable[[], bool], episodes: int | None
+) -> bool:
+    """Lines 4-17 in rounds of K episodes played by the workers; True if a callback stopped the run."""
+    config, learner = run.config, run.learner
+    while budget_left():  # 4
+        first = len(run.metrics)
+        end = (first // config.workers + 1) * config.workers  # rounds aligned to multiples of K
+        if episodes is not None:
+            end = min(end, episodes)
+        eps = config.epsilon_at(learner.global_step)
+        played = collector.collect(
+            learner.agent.online.state_dict(), range(first, end), seed=config.seed, epsilon=eps
+        )  # 5-8, in the workers
+        for data in played:  # 9-16
+            if not run.finish_episode(_learn_from_collected(data, learner, eps, run.clock)):
+                if run.checkpoint_due(first):  # the round's later episodes are dropped
+                    run.save_checkpoint()
+                return True
+        if run.checkpoint_due(first):  # 17
+            run.save_checkpoint()
+    return False
 
 
 def _prepare_run_dir(run_dir: Path, resume: bool) -> None:
@@ -383,6 +338,14 @@ def _prepare_run_dir(run_dir: Path, resume: bool) -> None:
 
 def _budget_left(done_eps: int, done_steps: int, episodes: int | None, total_steps: int | None) -> bool:
     return (episodes is None or done_eps < episodes) and (total_steps is None or done_steps < total_steps)
+
+
+def _check_budget(episodes: int | None, total_steps: int | None) -> None:
+    if episodes is None and total_steps is None:
+        raise InvalidParameter("episodes/total_steps", None, "give a budget: episodes, total_steps or both")
+    for name, value in (("episodes", episodes), ("total_steps", total_steps)):
+        if value is not None and (not is_int(value) or value < 0):
+            raise InvalidParameter(name, value, "must be an integer >= 0")
 
 
 # -- the algorithm ---------------------------------------------------------------------------------
@@ -413,18 +376,14 @@ def train(
     ``run_dir``: write config.toml, metrics.csv, tb/, checkpoint.pt (every ``config.checkpoint_every``
     episodes, at the end and on Ctrl-C) and policy.pt; a directory holding a run needs ``resume=True``,
     which continues from its checkpoint.pt, or from the start when the run was stopped before its first
-    checkpoint (with ``config``, else the run's config.toml, else ``default_config``; metrics.csv is cut
-    back to the episodes the checkpoint holds). ``run_files`` are text files written into the run
+    checkpoint (with ``config``, else the run's config.toml, else ``default_config``); metrics.csv is
+    cut back to the episodes the checkpoint holds. ``run_files`` are text files written into the run
     directory before the first episode (e.g. the env's settings); ``policy_metadata`` goes into
     policy.pt's metadata. ``callbacks`` run after each episode (see ``Callback``).
     KeyboardInterrupt stops the run cleanly: an unfinished episode is dropped (a resume replays it),
     a checkpoint and the policy are saved, and ``TrainResult.interrupted`` is set.
     """
-    if episodes is None and total_steps is None:
-        raise InvalidParameter("episodes/total_steps", None, "give a budget: episodes, total_steps or both")
-    for name, value in (("episodes", episodes), ("total_steps", total_steps)):
-        if value is not None and (isinstance(value, bool) or not isinstance(value, int) or value < 0):
-            raise InvalidParameter(name, value, "must be an integer >= 0")
+    _check_budget(episodes, total_steps)
     run_path = Path(run_dir) if run_dir is not None else None
     if resume and run_path is None:
         raise InvalidParameter("resume", resume, "needs run_dir (the directory holding checkpoint.pt)")
@@ -433,10 +392,10 @@ def train(
     if run_path is not None:
         _prepare_run_dir(run_path, resume)
         if resume and ckpt_path is not None and ckpt_path.exists():
-            ckpt = _read_checkpoint(ckpt_path)
+            ckpt = read_checkpoint(ckpt_path)
         elif resume and config is None and (run_path / CONFIG_FILE).exists():
             config = load_config(run_path / CONFIG_FILE)  # stopped before its first checkpoint
-    config = _resolve_config(config or (None if ckpt is not None else default_config), ckpt, ckpt_path)
+    config = resolve_config(config or (None if ckpt is not None else default_config), ckpt, ckpt_path)
 
     with contextlib.ExitStack() as cleanup:  # closes env, workers, log and bar however train() ends
         env = env_fn()
@@ -444,15 +403,12 @@ def train(
         obs_dim, n_actions = space_dims(env.observation_space, env.action_space)
         buffer = ReplayBuffer(config.buffer_size, obs_dim, n_step=config.n_step, gamma=config.gamma)  # 1
         agent = DQNAgent(obs_dim, n_actions, config)  # 2-3
-        learner = _Learner(config, agent, buffer)
-        act_rng = np.random.default_rng([config.seed, 0xAC])  # ε-greedy stream (one-process loop)
-        metrics: list[dict[str, Any]] = []
-        wall_before = 0.0
+        run = _Run(config, _Learner(config, agent, buffer), callbacks)
         if ckpt is not None:
             assert ckpt_path is not None
-            _restore(ckpt_path, ckpt, learner, act_rng)
-            metrics = [dict(row) for row in ckpt["metrics"]]
-            wall_before = float(ckpt["counters"]["wall_s"])
+            restore(ckpt_path, ckpt, run.learner, run.act_rng)
+            run.metrics = [dict(row) for row in ckpt["metrics"]]
+            run.wall_before = float(ckpt["counters"]["wall_s"])
         collector = None
         if config.workers > 1:  # started before the log's and the bar's threads exist (matters for fork)
             collector = cleanup.enter_context(
@@ -461,67 +417,30 @@ def train(
                     start_method=config.worker_start_method, torch_threads=config.torch_threads,
                 )
             )  # fmt: skip
-        log: _RunLog | None = None
         if run_path is not None:
             run_path.mkdir(parents=True, exist_ok=True)
             save_config(config, run_path / CONFIG_FILE)
             for name, text in (run_files or {}).items():
                 atomic_write_text(run_path / name, text)
-            log = _RunLog(run_path, metrics, resumed=ckpt is not None)
-            cleanup.callback(log.close)
-        bar = _Progress(progress, episodes, total_steps, len(metrics), learner.global_step)
-        cleanup.callback(bar.close)
-        t0 = time.perf_counter()
+            run.log = RunLog(run_path, run.metrics, resumed=ckpt is not None)
+            run.checkpoint_path = ckpt_path
+            cleanup.callback(run.log.close)
+        run.bar = Progress(progress, episodes, total_steps, len(run.metrics), run.learner.global_step)
+        cleanup.callback(run.bar.close)
+        run.t0 = time.perf_counter()
 
-        def clock() -> float:
-            return wall_before + (time.perf_counter() - t0)
-
-        def save_checkpoint() -> None:
-            if ckpt_path is not None and log is not None:
-                atomic_torch_save(_checkpoint(config, learner, act_rng, metrics, clock()), ckpt_path)
-                log.flush()
-
-        def finish_episode(row: dict[str, Any]) -> bool:
-            """Line 16: log and call back; False when a callback asks to stop."""
-            metrics.append(row)
-            if log is not None:
-                log.write(row)
-            bar.update(row)
-            return all([cb(row, agent) is not False for cb in callbacks])  # every callback sees every row
-
-        def checkpoint_due(before: int) -> bool:
-            every = config.checkpoint_every
-            return every > 0 and len(metrics) // every > before // every
+        def budget_left() -> bool:
+            done_eps, done_steps = len(run.metrics), run.learner.global_step
+            return (episodes is None or done_eps < episodes) and (
+                total_steps is None or done_steps < total_steps
+            )
 
         interrupted = stopped = False
         try:
             if collector is None:
-                while _budget_left(len(metrics), learner.global_step, episodes, total_steps):  # 4
-                    before = len(metrics)
-                    row = _play_and_learn(env, learner, act_rng, len(metrics), clock)  # 5-16
-                    stopped = not finish_episode(row)
-                    if checkpoint_due(before):  # 17
-                        save_checkpoint()
-                    if stopped:
-                        break
+                stopped = _loop_in_process(run, env, budget_left)
             else:
-                while _budget_left(len(metrics), learner.global_step, episodes, total_steps):  # 4
-                    first = len(metrics)
-                    end = (first // config.workers + 1) * config.workers  # rounds aligned to multiples of K
-                    if episodes is not None:
-                        end = min(end, episodes)
-                    eps = config.epsilon_at(learner.global_step)
-                    played = collector.collect(
-                        agent.online.state_dict(), range(first, end), seed=config.seed, epsilon=eps
-                    )  # 5-8, in the workers
-                    for data in played:  # 9-16
-                        stopped = not finish_episode(_learn_from_collected(data, learner, eps, clock))
-                        if stopped:  # the round's later episodes are dropped
-                            break
-                    if checkpoint_due(first):  # 17
-                        save_checkpoint()
-                    if stopped:
-                        break
+                stopped = _loop_with_workers(run, collector, budget_left, episodes)
         except KeyboardInterrupt:
             interrupted = True
             buffer.drop_pending()  # the unfinished episode is dropped; a resume replays it
@@ -530,18 +449,22 @@ def train(
 
         policy_path = None
         if run_path is not None:
-            save_checkpoint()
-            meta = {"episodes": len(metrics), "global_step": learner.global_step, "config": config.to_dict()}
+            run.save_checkpoint()
+            meta = {
+                "episodes": len(run.metrics),
+                "global_step": run.learner.global_step,
+                "config": config.to_dict(),
+            }
             meta.update(policy_metadata or {})
             policy_path = save_policy(run_path / POLICY_FILE, agent, meta)  # 18
         return TrainResult(
             agent=agent,
-            metrics=metrics,
-            episodes=len(metrics),
-            global_step=learner.global_step,
+            metrics=run.metrics,
+            episodes=len(run.metrics),
+            global_step=run.learner.global_step,
             interrupted=interrupted,
             stopped_by_callback=stopped,
-            wall_s=clock(),
+            wall_s=run.clock(),
             run_dir=run_path,
             checkpoint_path=ckpt_path,
             policy_path=policy_path,

@@ -2,6 +2,7 @@
 are real images, the report shows them."""
 
 import json
+import re
 import subprocess
 import sys
 
@@ -47,7 +48,9 @@ def test_reproduce_quick_writes_the_report(quick_in_one_process):
         assert f"({name})" in report
     assert {"fig6a", "fig6b", "fig7a", "fig7b", "fig8", "returns"} <= set(summary["figures"])
     assert (out / "replay.html").stat().st_size > 100_000
-    assert "[" in run.stderr  # the progress display goes to stderr
+    stages = re.findall(r"^\[\s*\d+\.\d s\] (\w[^\n]*)$", run.stderr, flags=re.M)  # one line per stage
+    assert stages[0].startswith("training the DQN") and stages[-1].startswith("done in"), run.stderr
+    assert any(s.startswith("evaluating dqn on 2 unseen seeds") for s in stages), stages
 
 
 def test_baselines_walked_in_the_background_give_the_same_figures(quick_in_one_process, tmp_path):

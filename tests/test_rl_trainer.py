@@ -243,9 +243,12 @@ def test_budget_by_steps_and_callbacks_stop():
     assert seen == [0, 1, 2] and res.episodes == 3 and res.stopped_by_callback
 
 
-def test_progress_bar_runs(capsys):
+def test_progress_bar_counts_the_episodes(capsys):
     train(toy_env, TINY, episodes=2, progress=True)
-    assert "ep" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert "2/2" in err and "ep=1 " in err and "falls=" in err, err  # the last episode, 0-based
+    train(toy_env, TINY, episodes=2, progress=False)
+    assert capsys.readouterr().err == ""
 
 
 def test_incompatible_env_rejected():

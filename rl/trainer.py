@@ -340,6 +340,57 @@ def _budget_left(done_eps: int, done_steps: int, episodes: int | None, total_ste
     return (episodes is None or done_eps < episodes) and (total_steps is None or done_steps < total_steps)
 
 
+def _new_run(env, config: DQNConfig, callbacks, ckpt: dict | None, ckpt_path: Path | None) -> _Run:
+    """Lines 1-3: replay memory, Q and its target, for ``env``'s spaces; restored from ``ckpt``."""
+    obs_dim, n_actions = space_dims(env.observation_space, env.action_space)
+    buffer = ReplayBuffer(config.buffer_size, obs_dim, n_step=config.n_step, gamma=config.gamma)  # 1
+    agent = DQNAgent(obs_dim, n_actions, config)  # 2-3
+    run = _Run(config, _Learner(config, agent, buffer), callbacks)
+    if ckpt is not None:
+        assert ckpt_path is not None
+        restore(ckpt_path, ckpt, run.learner, run.act_rng)
+        run.metrics = [dict(row) for row in ckpt["metrics"]]
+        run.wall_before = float(ckpt["counters"]["wall_s"])
+    return run
+
+
+def _save_policy(run: _Run, run_path: Path, policy_metadata: Mapping[str, Any] | None) -> Path:
+    """The last checkpoint and line 18: the greedy policy, with the run's counters and config."""
+    run.save_checkpoint()
+    learner = run.learner
+    meta = {"episodes": len(run.metrics), "global_step": learner.global_step, "config": run.config.to_dict()}
+    meta.update(policy_metadata or {})
+    return save_policy(run_path / POLICY_FILE, learner.agent, meta)
+
+
+def _resolve_run(run_dir, resume: bool, config: DQNConfig | None, default_config: DQNConfig | None):
+    """(run directory or None, checkpoint or None, the run's config) before anything is written."""
+    run_path = Path(run_dir) if run_dir is not None else None
+    if resume and run_path is None:
+        raise InvalidParameter("resume", resume, "needs run_dir (the directory holding checkpoint.pt)")
+    ckpt = None
+    ckpt_path = run_path / CHECKPOINT_FILE if run_path is not None else None
+    if run_path is not None:
+        _prepare_run_dir(run_path, resume)
+        if resume and ckpt_path is not None and ckpt_path.exists():
+            ckpt = read_checkpoint(ckpt_path)
+        elif resume and config is None and (run_path / CONFIG_FILE).exists():
+            config = load_config(run_path / CONFIG_FILE)  # stopped before its first checkpoint
+    config = resolve_config(config or (None if ckpt is not None else default_config), ckpt, ckpt_path)
+    return run_path, ckpt, config
+
+
+def _open_run_dir(run: _Run, run_path: Path, run_files: Mapping[str, str], resumed: bool) -> None:
+    """Make the run directory: config.toml, the caller's files, the log (metrics.csv cut back to the
+    checkpoint's rows on resume)."""
+    run_path.mkdir(parents=True, exist_ok=True)
+    save_config(run.config, run_path / CONFIG_FILE)
+    for name, text in run_files.items():
+        atomic_write_text(run_path / name, text)
+    run.log = RunLog(run_path, run.metrics, resumed=resumed)
+    run.checkpoint_path = run_path / CHECKPOINT_FILE
+
+
 def _check_budget(episodes: int | None, total_steps: int | None) -> None:
     if episodes is None and total_steps is None:
         raise InvalidParameter("episodes/total_steps", None, "give a budget: episodes, total_steps or both")
@@ -384,31 +435,14 @@ def train(
     a checkpoint and the policy are saved, and ``TrainResult.interrupted`` is set.
     """
     _check_budget(episodes, total_steps)
-    run_path = Path(run_dir) if run_dir is not None else None
-    if resume and run_path is None:
-        raise InvalidParameter("resume", resume, "needs run_dir (the directory holding checkpoint.pt)")
+    run_path, ckpt, config = _resolve_run(run_dir, resume, config, default_config)
     ckpt_path = run_path / CHECKPOINT_FILE if run_path is not None else None
-    ckpt = None
-    if run_path is not None:
-        _prepare_run_dir(run_path, resume)
-        if resume and ckpt_path is not None and ckpt_path.exists():
-            ckpt = read_checkpoint(ckpt_path)
-        elif resume and config is None and (run_path / CONFIG_FILE).exists():
-            config = load_config(run_path / CONFIG_FILE)  # stopped before its first checkpoint
-    config = resolve_config(config or (None if ckpt is not None else default_config), ckpt, ckpt_path)
 
     with contextlib.ExitStack() as cleanup:  # closes env, workers, log and bar however train() ends
         env = env_fn()
         cleanup.callback(env.close)
-        obs_dim, n_actions = space_dims(env.observation_space, env.action_space)
-        buffer = ReplayBuffer(config.buffer_size, obs_dim, n_step=config.n_step, gamma=config.gamma)  # 1
-        agent = DQNAgent(obs_dim, n_actions, config)  # 2-3
-        run = _Run(config, _Learner(config, agent, buffer), callbacks)
-        if ckpt is not None:
-            assert ckpt_path is not None
-            restore(ckpt_path, ckpt, run.learner, run.act_rng)
-            run.metrics = [dict(row) for row in ckpt["metrics"]]
-            run.wall_before = float(ckpt["counters"]["wall_s"])
+        run = _new_run(env, config, callbacks, ckpt, ckpt_path)  # 1-3, or the checkpoint's
+        agent, buffer = run.learner.agent, run.learner.buffer
         collector = None
         if config.workers > 1:  # started before the log's and the bar's threads exist (matters for fork)
             collector = cleanup.enter_context(
@@ -418,12 +452,7 @@ def train(
                 )
             )  # fmt: skip
         if run_path is not None:
-            run_path.mkdir(parents=True, exist_ok=True)
-            save_config(config, run_path / CONFIG_FILE)
-            for name, text in (run_files or {}).items():
-                atomic_write_text(run_path / name, text)
-            run.log = RunLog(run_path, run.metrics, resumed=ckpt is not None)
-            run.checkpoint_path = ckpt_path
+            _open_run_dir(run, run_path, run_files or {}, resumed=ckpt is not None)
             cleanup.callback(run.log.close)
         run.bar = Progress(progress, episodes, total_steps, len(run.metrics), run.learner.global_step)
         cleanup.callback(run.bar.close)
@@ -447,26 +476,9 @@ def train(
             if collector is not None:
                 collector.close(terminate=True)  # do not wait for the workers' running episodes
 
-        policy_path = None
-        if run_path is not None:
-            run.save_checkpoint()
-            meta = {
-                "episodes": len(run.metrics),
-                "global_step": run.learner.global_step,
-                "config": config.to_dict(),
-            }
-            meta.update(policy_metadata or {})
-            policy_path = save_policy(run_path / POLICY_FILE, agent, meta)  # 18
+        policy_path = _save_policy(run, run_path, policy_metadata) if run_path is not None else None  # 18
         return TrainResult(
-            agent=agent,
-            metrics=run.metrics,
-            episodes=len(run.metrics),
-            global_step=run.learner.global_step,
-            interrupted=interrupted,
-            stopped_by_callback=stopped,
-            wall_s=run.clock(),
-            run_dir=run_path,
-            checkpoint_path=ckpt_path,
-            policy_path=policy_path,
-            config=config,
-        )
+            agent=agent, metrics=run.metrics, episodes=len(run.metrics), global_step=run.learner.global_step,
+            interrupted=interrupted, stopped_by_callback=stopped, wall_s=run.clock(), run_dir=run_path,
+            checkpoint_path=ckpt_path, policy_path=policy_path, config=config,
+        )  # fmt: skip

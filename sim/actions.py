@@ -36,8 +36,3 @@ def shift_to_action(dx: float, dy: float) -> int:
     i = int(np.argmin(np.abs(values - dx)))
     j = int(np.argmin(np.abs(values - dy)))
     return i * N_AXIS + j
-
-
-def action_table() -> np.ndarray:
-    """(64, 2) array of every action's (dx, dy) in metres."""
-    return _TABLE.copy()

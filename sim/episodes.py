@@ -147,14 +147,6 @@ def run_seeds(
     return episodes
 
 
-def evaluate_controller(
-    env: UnevenWalkEnv, controller: Controller | None, seeds: Sequence[int], progress: Callable | None = None
-) -> tuple[Stats, list[dict]]:
-    """Run one episode per seed; return the statistics and the per-episode summaries (with series)."""
-    episodes = run_seeds(env, controller, seeds, progress)
-    return summarise(episodes), episodes
-
-
 def outcome(episode: dict) -> str:
     """A walk's outcome: "fell", "success" (reached the end and stood) or "short" (stopped short of the
     end without falling)."""

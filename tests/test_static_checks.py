@@ -94,3 +94,28 @@ def test_no_config_field_is_a_path():
     for field in ("terrain", "gait_preset", "observation", "reward", "stabilizer"):
         with pytest.raises(ConfigError, match=field):
             EnvConfig().replace(**{field: escape})
+
+
+MAX_MODULE_LINES = 500
+MAX_FUNCTION_LINES = 80
+LONG_ON_PURPOSE = {
+    "urdf/generate_biped.py:leg_links",  # a table of the leg's links, one row each
+}
+"""Functions that read better as one (a table), reviewed."""
+
+
+def test_modules_and_functions_stay_short():
+    """No source module over about 500 lines, no function over about 80 (docs/architecture.md)."""
+    long_modules, long_functions = [], []
+    for package in PACKAGES:
+        for path in sorted((ROOT / package).rglob("*.py")):
+            text = path.read_text(encoding="utf-8")
+            where = str(path.relative_to(ROOT))
+            if text.count("\n") > MAX_MODULE_LINES:
+                long_modules.append(f"{where}: {text.count(chr(10))} lines")
+            for fn in ast.walk(ast.parse(text)):
+                if isinstance(fn, (ast.FunctionDef, ast.AsyncFunctionDef)):
+                    length = fn.end_lineno - fn.lineno + 1
+                    if length > MAX_FUNCTION_LINES and f"{where}:{fn.name}" not in LONG_ON_PURPOSE:
+                        long_functions.append(f"{where}:{fn.name}: {length} lines")
+    assert long_modules == [] and long_functions == []

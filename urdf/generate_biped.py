@@ -137,146 +137,57 @@ def frame_link(name: str) -> Link:
     return Link(name, FRAME_MASS, (0, 0, 0), (tiny, tiny, tiny), [], [])
 
 
-def leg(side: str) -> tuple[list[Link], list[str]]:
-    sign = 1.0 if side == "left" else -1.0
-    p = f"{side}_"
-    links: list[Link] = []
-    joints: list[str] = []
+MIRRORED = ("hip_yaw", "hip_roll", "ankle_roll")
+"""Joints whose limits the right leg mirrors."""
+HUB = 0.018
+"""Radius of the joint hubs drawn at the hip."""
 
-    def lim(name):
-        lo, hi = LIMITS[name]
-        if side == "right" and name in ("hip_yaw", "hip_roll", "ankle_roll"):
-            lo, hi = -hi, -lo
-        return lo, hi
 
-    hub = 0.018  # radius of the joint hubs drawn at the hip and ankle
-    links.append(
-        Link(
-            p + "hip_yaw_link",
-            HIP_YAW_MASS,
-            (0, 0, 0),
-            cylinder_inertia(HIP_YAW_MASS, hub, 0.02),
-            [cylinder(hub, 0.02, rpy=(0, 0, 0))],
-            [],
-        )
-    )
-    links.append(
-        Link(
-            p + "hip_roll_link",
-            HIP_ROLL_MASS,
-            (0, 0, 0),
-            cylinder_inertia(HIP_ROLL_MASS, hub, 0.03),
-            [cylinder(hub, 0.03, rpy=(0, math.pi / 2, 0))],
-            [],
-        )
-    )
-    thigh_box = (0.035, 0.040, THIGH_LENGTH)
-    links.append(
-        Link(
-            p + "thigh",
-            THIGH_MASS,
-            (0, 0, -THIGH_LENGTH / 2),
-            box_inertia(THIGH_MASS, thigh_box),
-            [box((0.030, 0.036, THIGH_LENGTH - 0.02), (0, 0, -THIGH_LENGTH / 2))],
-            [],
-        )
-    )
-    shin_box = (0.035, 0.040, SHIN_LENGTH)
-    links.append(
-        Link(
-            p + "shin",
-            SHIN_MASS,
-            (0, 0, -SHIN_LENGTH / 2),
-            box_inertia(SHIN_MASS, shin_box),
-            [
-                cylinder(0.016, 0.042, rpy=(math.pi / 2, 0, 0)),
-                box((0.028, 0.032, SHIN_LENGTH - 0.02), (0, 0, -SHIN_LENGTH / 2)),
-            ],
-            [],
-        )
-    )
-    links.append(
-        Link(
-            p + "ankle_link",
-            ANKLE_MASS,
-            (0, 0, 0),
-            cylinder_inertia(ANKLE_MASS, 0.015, 0.03),
-            [cylinder(0.015, 0.03, rpy=(math.pi / 2, 0, 0))],
-            [],
-        )
-    )
+def leg_links(p: str) -> list[Link]:
+    """The links of one leg, hip to sole (``p``: the side's name prefix), one row each."""
     fx, fy, fz = FOOT_SIZE
     sole_centre = (0.0, 0.0, -ANKLE_HEIGHT + fz / 2)
-    links.append(
-        Link(
-            p + "foot_link",
-            FOOT_MASS,
-            (0, 0, -ANKLE_HEIGHT + fz),
-            box_inertia(FOOT_MASS, (fx, fy, 2 * fz)),
-            [
-                box(FOOT_SIZE, sole_centre, "foot"),
-                box((0.03, 0.03, ANKLE_HEIGHT - fz), (0, 0, -(ANKLE_HEIGHT - fz) / 2), "limb"),
-            ],
-            [box(FOOT_SIZE, sole_centre)],
-        )
-    )
-    links.append(frame_link(p + "foot"))
+    half_thigh, half_shin = (0, 0, -THIGH_LENGTH / 2), (0, 0, -SHIN_LENGTH / 2)
+    return [
+        Link(p + "hip_yaw_link", HIP_YAW_MASS, (0, 0, 0), cylinder_inertia(HIP_YAW_MASS, HUB, 0.02),
+             [cylinder(HUB, 0.02, rpy=(0, 0, 0))], []),
+        Link(p + "hip_roll_link", HIP_ROLL_MASS, (0, 0, 0), cylinder_inertia(HIP_ROLL_MASS, HUB, 0.03),
+             [cylinder(HUB, 0.03, rpy=(0, math.pi / 2, 0))], []),
+        Link(p + "thigh", THIGH_MASS, half_thigh, box_inertia(THIGH_MASS, (0.035, 0.040, THIGH_LENGTH)),
+             [box((0.030, 0.036, THIGH_LENGTH - 0.02), half_thigh)], []),
+        Link(p + "shin", SHIN_MASS, half_shin, box_inertia(SHIN_MASS, (0.035, 0.040, SHIN_LENGTH)),
+             [cylinder(0.016, 0.042, rpy=(math.pi / 2, 0, 0)),
+              box((0.028, 0.032, SHIN_LENGTH - 0.02), half_shin)], []),
+        Link(p + "ankle_link", ANKLE_MASS, (0, 0, 0), cylinder_inertia(ANKLE_MASS, 0.015, 0.03),
+             [cylinder(0.015, 0.03, rpy=(math.pi / 2, 0, 0))], []),
+        Link(p + "foot_link", FOOT_MASS, (0, 0, -ANKLE_HEIGHT + fz), box_inertia(FOOT_MASS, (fx, fy, 2 * fz)),
+             [box(FOOT_SIZE, sole_centre, "foot"),
+              box((0.03, 0.03, ANKLE_HEIGHT - fz), (0, 0, -(ANKLE_HEIGHT - fz) / 2), "limb")],
+             [box(FOOT_SIZE, sole_centre)]),
+        frame_link(p + "foot"),
+    ]  # fmt: skip
 
-    hip = (0.0, sign * HIP_OFFSET_Y, HIP_OFFSET_Z)
-    joints.append(
-        joint_xml(p + "hip_yaw", "revolute", "trunk", p + "hip_yaw_link", hip, (0, 0, 1), lim("hip_yaw"))
-    )
-    joints.append(
-        joint_xml(
-            p + "hip_roll",
-            "revolute",
-            p + "hip_yaw_link",
-            p + "hip_roll_link",
-            (0, 0, 0),
-            (1, 0, 0),
-            lim("hip_roll"),
-        )
-    )
-    joints.append(
-        joint_xml(
-            p + "hip_pitch",
-            "revolute",
-            p + "hip_roll_link",
-            p + "thigh",
-            (0, 0, 0),
-            (0, 1, 0),
-            lim("hip_pitch"),
-        )
-    )
-    joints.append(
-        joint_xml(
-            p + "knee", "revolute", p + "thigh", p + "shin", (0, 0, -THIGH_LENGTH), (0, 1, 0), lim("knee")
-        )
-    )
-    joints.append(
-        joint_xml(
-            p + "ankle_pitch",
-            "revolute",
-            p + "shin",
-            p + "ankle_link",
-            (0, 0, -SHIN_LENGTH),
-            (0, 1, 0),
-            lim("ankle_pitch"),
-        )
-    )
-    joints.append(
-        joint_xml(
-            p + "ankle_roll",
-            "revolute",
-            p + "ankle_link",
-            p + "foot_link",
-            (0, 0, 0),
-            (1, 0, 0),
-            lim("ankle_roll"),
-        )
-    )
+
+def leg_joints(side: str) -> list[str]:
+    """The joints of one leg: each (joint, parent link, child link, origin, axis) in order, hip to sole."""
+    p, sign = f"{side}_", 1.0 if side == "left" else -1.0
+    chain = [
+        ("hip_yaw", "trunk", "hip_yaw_link", (0.0, sign * HIP_OFFSET_Y, HIP_OFFSET_Z), (0, 0, 1)),
+        ("hip_roll", "hip_yaw_link", "hip_roll_link", (0, 0, 0), (1, 0, 0)),
+        ("hip_pitch", "hip_roll_link", "thigh", (0, 0, 0), (0, 1, 0)),
+        ("knee", "thigh", "shin", (0, 0, -THIGH_LENGTH), (0, 1, 0)),
+        ("ankle_pitch", "shin", "ankle_link", (0, 0, -SHIN_LENGTH), (0, 1, 0)),
+        ("ankle_roll", "ankle_link", "foot_link", (0, 0, 0), (1, 0, 0)),
+    ]
+    joints = []
+    for name, parent, child, xyz, axis in chain:
+        lo, hi = LIMITS[name]
+        if side == "right" and name in MIRRORED:
+            lo, hi = -hi, -lo
+        parent = parent if parent == "trunk" else p + parent
+        joints.append(joint_xml(p + name, "revolute", parent, p + child, xyz, axis, (lo, hi)))
     joints.append(joint_xml(p + "sole", "fixed", p + "foot_link", p + "foot", (0, 0, -ANKLE_HEIGHT)))
-    return links, joints
+    return joints
 
 
 def build() -> str:
@@ -295,9 +206,8 @@ def build() -> str:
     links = [trunk, frame_link("imu")]
     joints = [joint_xml("imu_mount", "fixed", "trunk", "imu", (0, 0, 0))]
     for side in ("left", "right"):
-        ls, js = leg(side)
-        links += ls
-        joints += js
+        links += leg_links(f"{side}_")
+        joints += leg_joints(side)
     materials = "\n".join(
         f'  <material name="{name}"><color rgba="{fmt(rgba)}"/></material>' for name, rgba in COLOURS.items()
     )

@@ -333,5 +333,6 @@ def markdown_table(cls: type) -> str:
     rows = ["| field | default | unit | option | meaning |", "|---|---|---|---|---|"]
     for name, (spec, _, default) in specs(cls).items():
         shown = "none" if default is None else _shown(default)
-        rows.append(f"| `{name}` | {shown} | {spec.unit or '-'} | {spec.cli or '-'} | {spec.help} |")
+        meaning = spec.help.replace("|", "\\|")  # a cell of its own, not a column
+        rows.append(f"| `{name}` | {shown} | {spec.unit or '-'} | {spec.cli or '-'} | {meaning} |")
     return "\n".join(rows)

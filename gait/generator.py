@@ -1,10 +1,10 @@
 """From a task-space plan to joint targets at the control rate, offline or step by step online.
 
-:class:`GaitGenerator` walks a :class:`~gait.plan.GaitPlan` forward in time, solving the whole-body IK at
-each control tick. Offline, :func:`plan_gait` runs it to the end and returns a :class:`JointTrajectory`.
-Online, the simulator sets step k's CoM offset just before step k starts and asks for the targets up to
-the step's end (:meth:`GaitGenerator.advance_step`): the CoM transfer into step k then starts from where
-step k-1 left it, so the targets stay continuous.
+:class:`GaitGenerator` walks a :class:`~steadystep.gait.plan.GaitPlan` forward in time, solving the whole-body
+IK at each control tick. Offline, :func:`plan_gait` runs it to the end and returns a :class:`JointTrajectory`.
+Online, the simulator sets step k's CoM offset just before step k starts and asks for the targets up to the
+step's end (:meth:`GaitGenerator.advance_step`): the CoM transfer into step k then starts from where step k-1
+left it, so the targets stay continuous.
 """
 
 from __future__ import annotations

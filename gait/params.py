@@ -58,8 +58,8 @@ class GaitParams:
     """Where the CoM sits laterally in single support, as a fraction of the support sole's offset from
     the centre line: 1.0 puts the CoM projection at the sole centre, as in the paper; the default 0.75
     holds it 10 mm inside the centre (20 mm from the inner edge, 40 mm from the outer one). On a sole
-    tilted by a box the robot topples outwards; with 1.0 a single 3 mm box under a sole fells the gait
-    and a per-step policy's best move is just to re-tune this ratio (docs/regime.md)."""
+    tilted by a box the robot topples outwards; with 1.0 a single box under a sole fells the gait and a
+    per-step policy's best move is just to re-tune this ratio (docs/regime.md, "Mechanism of the falls")."""
 
     support_adjust: float = 0.2
     """Duration of the CoM move made by a support offset at the start of single support (s)."""

@@ -1,8 +1,8 @@
 """The task-space walking plan: footprints, CoM and swing-foot trajectories, support phases.
 
-World frame: x forward, y left, z up, origin on the ground midway between the two soles at the start.
-Times in seconds, positions in metres. The plan knows nothing about joints; :mod:`gait.generator` turns
-it into joint targets with the whole-body IK.
+World frame: x forward, y left, z up, origin on the ground midway between the two soles at the start. Times in
+seconds, positions in metres. The plan knows nothing about joints; :mod:`steadystep.gait.generator` turns it
+into joint targets with the whole-body IK.
 
 Timeline: ``start_settle`` standing, then for each step k a double support (the CoM transfers from its
 previous target to step k's target along a compound cycloid), then a single support (the swing foot

@@ -1,10 +1,10 @@
 """Load a biped URDF into Pinocchio, check it, and answer the questions the other layers ask of it.
 
-``load_biped()`` returns the project's 12-DoF biped (``urdf.BIPED_URDF``); ``load_biped(path)`` any URDF
-laid out like it; ``load_biped("talos")`` a humanoid from example-robot-data, whose frames are mapped to
-ours by a :class:`RobotSpec`. The model always has a free-flyer root joint, so ``q`` is
-``[x, y, z, qx, qy, qz, qw, joint angles...]`` (position of the trunk in the world, its orientation as a
-unit quaternion x-y-z-w, then the actuated joints in model order) and ``v`` has ``6 + dof`` entries.
+``load_biped()`` returns the project's 12-DoF biped (``steadystep.urdf.BIPED_URDF``); ``load_biped(path)`` any
+URDF laid out like it; ``load_biped("talos")`` a humanoid from example-robot-data, whose frames are mapped to
+ours by a :class:`RobotSpec`. The model always has a free-flyer root joint, so ``q`` is ``[x, y, z, qx, qy,
+qz, qw, joint angles...]`` (position of the trunk in the world, its orientation as a unit quaternion x-y-z-w,
+then the actuated joints in model order) and ``v`` has ``6 + dof`` entries.
 
 Frames and units: metres, kilograms, radians; world x forward, y left, z up. The ``trunk`` frame is the
 root link's frame; each ``<side>_foot`` frame sits at the centre of the sole, z up, x forward.
@@ -333,7 +333,7 @@ class Biped:
 
     def leg_geometry(self, side: str) -> LegGeometry:
         """The closed-form IK geometry of one leg (built once; UnsupportedLegGeometry if the leg does
-        not have the layout :mod:`kinematics.leg_ik` solves)."""
+        not have the layout :mod:`steadystep.kinematics.leg_ik` solves)."""
         geom = self._leg_geoms.get(_side(side))
         if geom is None:
             geom = self._leg_geoms[side] = LegGeometry.from_biped(self, side)
@@ -395,7 +395,7 @@ class Biped:
 
     def trunk_roll_pitch(self, q: np.ndarray) -> tuple[float, float]:
         """Roll and pitch (rad) of the trunk frame in the world, Z-Y-X convention
-        (see :mod:`kinematics.attitude`)."""
+        (see :mod:`steadystep.kinematics.attitude`)."""
         if self._trunk_is_base:  # the trunk frame is the free-flyer body: read the base quaternion
             return roll_pitch_from_quaternion_xyzw(q[3:7])
         return roll_pitch_from_rotation(self.frame_pose(q, self.spec.trunk).rotation)
@@ -405,7 +405,8 @@ def load_biped(source: str | os.PathLike | None = None) -> Biped:
     """Load and check a biped.
 
     Args:
-        source: None for the project biped (``urdf.BIPED_URDF``); a path to a URDF whose names follow
+        source: None for the project biped (``steadystep.urdf.BIPED_URDF``); a path to a URDF whose names
+        follow
             the project's (``trunk``, ``<side>_foot``, ``<side>_<hip_yaw|...|ankle_roll>``); or the
             name of a known robot (``KNOWN_ROBOTS``: "steadystep_biped", "talos").
 

@@ -1,6 +1,6 @@
 """Numerical inverse kinematics: damped least squares on Pinocchio's frame Jacobian.
 
-Slower than :mod:`kinematics.leg_ik` but needs no particular leg layout: it moves the joints that
+Slower than :mod:`steadystep.kinematics.leg_ik` but needs no particular leg layout: it moves the joints that
 support a frame (by default the leg the frame belongs to; the free-flyer base stays put) until the frame
 reaches a target pose. The error is ``e = log6(T_target^-1 T_frame)`` (a twist in the frame, m and rad),
 its Jacobian ``Jlog6(.) @ J_local``; each step solves ``(J J^T + damping I) y = e`` and moves

@@ -1,4 +1,4 @@
-"""Speed measurements of the DQN on CartPole-v1: ``python -m rl.benchmark [--workers K]``.
+"""Speed measurements of the DQN on CartPole-v1: ``python -m steadystep.rl.benchmark [--workers K]``.
 
 Prints (i) the cost of one update against the floor (bare forward + backward + Adam of the same MLP),
 (ii) episode-collection throughput with 1 vs K worker processes, for long (greedy, trained policy)

@@ -1,4 +1,5 @@
-"""Ready-made :func:`rl.trainer.train` callbacks (called after every episode with ``(row, agent)``)."""
+"""Ready-made :func:`steadystep.rl.trainer.train` callbacks (called after every episode with ``(row,
+agent)``)."""
 
 from __future__ import annotations
 
@@ -11,8 +12,8 @@ from steadystep.rl.evaluation import evaluate
 
 class GreedyEvaluation:
     """Every ``every`` training episodes, play ``episodes`` greedy episodes on fresh envs from ``env_fn``
-    (evaluation seeds, see :func:`rl.evaluate.evaluate`); with a ``threshold``, stop training once the
-    mean greedy return reaches it (e.g. 195 for CartPole-v1).
+    (evaluation seeds, see :func:`steadystep.rl.evaluation.evaluate`); with a ``threshold``, stop training
+    once the mean greedy return reaches it (e.g. 195 for CartPole-v1).
 
     Evaluation uses its own env and no random stream of the trainer, so it does not change the run.
     ``history`` holds ``(episode, global_step, mean_return)`` per evaluation; ``solved_at`` the first

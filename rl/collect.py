@@ -9,7 +9,7 @@ exactly the per-environment-step schedule of the one-process loop. So the only d
 ``workers = 1`` is that the acting policy is up to one round stale.
 
 Each episode is a pure function of ``(weights, config.seed, episode index, ε)``: its env seed and its
-random stream are derived from the seed and the index (:mod:`rl.episode`), so results do not depend
+random stream are derived from the seed and the index (:mod:`steadystep.rl.episode`), so results do not depend
 on which process played which episode, and a run is deterministic given its seed and K.
 
 Every worker owns one env (made once by ``env_fn`` in the worker) and one Q-network, and runs torch
@@ -18,7 +18,7 @@ a module-level function or ``functools.partial(gymnasium.make, "CartPole-v1")``,
 Workers ignore SIGINT from their start (rl/worker_signals.py); a Ctrl-C reaches the learner, which
 stops the pool.
 
-When it pays (``python -m rl.benchmark``): each episode costs ~1-3 ms of inter-process traffic, and
+When it pays (``python -m steadystep.rl.benchmark``): each episode costs ~1-3 ms of inter-process traffic, and
 starting a worker costs an import of torch and the env's stack (spawn: seconds). On CartPole, whose
 steps take microseconds and whose training time is gradient steps, workers do not speed training
 up. On the biped env (~0.5 s of physics per decision) collection is nearly all the time and K

@@ -8,7 +8,8 @@ A policy file (``policy.pt``) is a ``torch.save`` dict of tensors and primitives
      "state_dict": {name: tensor}, "metadata": {...primitives...}}
 
 Actions are indices ``0 … n_actions-1``; for an env with ``Discrete(n, start)`` add ``start``
-(:func:`rl.dqn.env_action`). Observations are float vectors of shape (obs_dim,), batches (B, obs_dim).
+(:func:`steadystep.rl.dqn.env_action`). Observations are float vectors of shape (obs_dim,), batches (B,
+obs_dim).
 """
 
 from __future__ import annotations

@@ -1,6 +1,6 @@
 """Named DQN hyper-parameter sets.
 
-``paper`` is the paper's Table 2 (the :class:`~rl.config.DQNConfig` defaults). ``tuned`` keeps its
+``paper`` is the paper's Table 2 (the :class:`~steadystep.rl.config.DQNConfig` defaults). ``tuned`` keeps its
 learning rate, discount, target-copy interval and final epsilon, and adds what measured best on the
 walking env within the 360-episode budget (docs/reproduction.md): Double DQN, 3-step returns, the Huber
 loss, 300 initial experience steps and epsilon decaying from 1 to 0.01 over 1500 steps.

@@ -2,7 +2,7 @@
 
 Shapes: input ``(B, obs_dim)`` float32, output ``(B, n_actions)`` float32 (Q-values in the env's reward
 units, discounted). Optional dueling head (Wang et al. 2016): Q = V + A - mean(A). The module is
-TorchScript-able (see :func:`rl.policy.export_torchscript`).
+TorchScript-able (see :func:`steadystep.rl.policy.export_torchscript`).
 """
 
 from __future__ import annotations

@@ -22,11 +22,11 @@
     18  save the greedy policy
 
 With ``workers = K > 1`` lines 5-8 run for K episodes at a time in worker processes (see
-:mod:`rl.collect`); lines 9-14 then run over their transitions on the same per-step schedule.
+:mod:`steadystep.rl.collect`); lines 9-14 then run over their transitions on the same per-step schedule.
 
 A run directory holds ``config.toml`` (the resolved config), ``metrics.csv`` (one row per episode,
 flushed as written), ``tb/`` (TensorBoard events), ``checkpoint.pt`` (latest checkpoint, replaced
-atomically) and ``policy.pt`` (the final greedy policy, :func:`rl.policy.load_policy`).
+atomically) and ``policy.pt`` (the final greedy policy, :func:`steadystep.rl.policy.load_policy`).
 
 Determinism: the same config (seed) gives bitwise-identical metrics (``wall_s`` aside) and weights,
 and a run resumed from a checkpoint continues exactly as if it had not stopped — provided the env's

@@ -1,9 +1,9 @@
 """Classical baselines for the per-step CoM shift: a PD feedback law and a constant action.
 
-Both act once per walking step, like the DQN, on the environment's observation (``"paper"``: trunk roll
-and pitch in rad; ``"extended"``: also their rates in rad/s, see :mod:`sim.env`), and return an index into
-the 64 actions of :mod:`sim.actions`. Each has ``reset()`` (call at the start of an episode) and
-``act(observation, info=None) -> action index``.
+Both act once per walking step, like the DQN, on the environment's observation (``"paper"``: trunk roll and
+pitch in rad; ``"extended"``: also their rates in rad/s, see :mod:`steadystep.sim.env`), and return an index
+into the 64 actions of :mod:`steadystep.sim.actions`. Each has ``reset()`` (call at the start of an episode)
+and ``act(observation, info=None) -> action index``.
 
 The feedback law (``--controller feedback``)::
 
@@ -11,11 +11,11 @@ The feedback law (``--controller feedback``)::
     dy = kp_roll * roll + kd_roll * roll_rate
 
 in metres (world frame), clipped to +-15 mm and quantised to the nearest action
-(:func:`sim.actions.shift_to_action`). With the paper observation the rates are not observed; they are
-estimated by differencing successive decisions' angles over ``decision_period`` seconds (0 on the first
-decision; call ``reset()`` between episodes). The default gains come from the sweep in docs/regime.md:
-``dy = -0.3 m/rad * roll`` -- shift the CoM target *against* the roll, i.e. stop short of the new
-support sole's centre when the trunk already leans towards that side -- and no fore-aft term.
+(:func:`steadystep.sim.actions.shift_to_action`). With the paper observation the rates are not observed; they
+are estimated by differencing successive decisions' angles over ``decision_period`` seconds (0 on the first
+decision; call ``reset()`` between episodes). The default gains come from the sweep in docs/regime.md: ``dy =
+-0.3 m/rad * roll`` -- shift the CoM target *against* the roll, i.e. stop short of the new support sole's
+centre when the trunk already leans towards that side -- and no fore-aft term.
 """
 
 from __future__ import annotations

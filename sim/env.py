@@ -15,15 +15,15 @@ a policy can shift the CoM towards the inside of the sole it is about to stand o
 ``observation="terrain"`` appends to the phase state what a robot with a depth camera would see: the
 tallest ground height (mm) under each cell of a 3 x 3 grid over the sole the CoM is about to move onto
 (where it is now; entries 3-11), then over the next swing's planned landing (12-20); heel to toe, right
-to left within a row (:func:`sim.terrain.sole_height_map`).
+to left within a row (:func:`steadystep.sim.terrain.sole_height_map`).
 ``observation="extended"`` appends instead: 2-3 roll and pitch rates (rad/s), 4 next support side (+1 left,
 -1 right), 5 walk progress (steps done / steps), 6-7 contact centre (x, y) of the next support sole
 relative to its centre (m), 8 the share of the weight that sole carries (0-1).
 
-Action: ``Discrete(64)``, a CoM shift (dx, dy) for the step, see :mod:`sim.actions`. With
+Action: ``Discrete(64)``, a CoM shift (dx, dy) for the step, see :mod:`steadystep.sim.actions`. With
 ``base_controller="feedback"`` the action is a residual: the step's shift is the feedback law's
-(:class:`sim.controllers.FeedbackController`, from the roll at the decision) plus the action's, clipped
-to +-15 mm per axis; ``info["action_shift_m"]`` is the shift applied.
+(:class:`steadystep.sim.controllers.FeedbackController`, from the roll at the decision) plus the action's,
+clipped to +-15 mm per axis; ``info["action_shift_m"]`` is the shift applied.
 
 Reward (paper, Eq. 4): -10 when the robot falls (|roll| or |pitch| >= 60 deg, or the trunk drops),
 +50 otherwise. ``reward="shaped"`` adds a forward-progress term (``progress_weight`` per metre) and a

@@ -1,11 +1,11 @@
 """A lookahead reference controller: it tries candidate CoM shifts in the simulation itself.
 
 At each decision :class:`LookaheadController` takes a snapshot of the walk
-(:meth:`sim.session.WalkSession.snapshot`), plays each candidate action for the coming step followed by
-``horizon`` steps of ``follow_action``, scores the outcome, goes back to the snapshot and returns the
-best candidate. It sees the terrain through the simulator, so it is *privileged*: not a controller a
-robot could run, but an estimate of how far a per-step CoM shift can go on a terrain -- the ceiling
-against which the DQN and the baselines are read (docs/regime.md).
+(:meth:`steadystep.sim.session.WalkSession.snapshot`), plays each candidate action for the coming step
+followed by ``horizon`` steps of ``follow_action``, scores the outcome, goes back to the snapshot and returns
+the best candidate. It sees the terrain through the simulator, so it is *privileged*: not a controller a robot
+could run, but an estimate of how far a per-step CoM shift can go on a terrain -- the ceiling against which
+the DQN and the baselines are read (docs/regime.md).
 
 Score of a rollout (higher is better): ``progress_weight`` per metre the trunk moves forward, less
 ``tilt_weight`` per radian of the rollout's peak |roll| + |pitch|; a rollout that falls scores
@@ -72,9 +72,9 @@ class LookaheadConfig:
 class LookaheadController:
     """Chooses each step's action by simulating every candidate from a snapshot of the walk.
 
-    Call :meth:`bind` with the env (or its :class:`~sim.session.WalkSession`) before the first decision;
-    the controller is then the callable ``act(observation, info) -> action`` of :mod:`sim.episodes`. The
-    walk it leaves behind is exactly the one it found before the decision.
+    Call :meth:`bind` with the env (or its :class:`~steadystep.sim.session.WalkSession`) before the first
+    decision; the controller is then the callable ``act(observation, info) -> action`` of
+    :mod:`steadystep.sim.episodes`. The walk it leaves behind is exactly the one it found before the decision.
     """
 
     observation = "paper"

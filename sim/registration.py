@@ -2,7 +2,7 @@
 
 ``gymnasium.make("steadystep.sim:steadystep/UnevenWalk-v0")`` imports this package (Gymnasium's ``module:id``
 form) and so registers the id; after ``import sim``, ``gymnasium.make("steadystep/UnevenWalk-v0")``
-works too. Keyword arguments of ``make`` go to :class:`sim.env.UnevenWalkEnv`.
+works too. Keyword arguments of ``make`` go to :class:`steadystep.sim.env.UnevenWalkEnv`.
 """
 
 from __future__ import annotations

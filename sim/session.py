@@ -52,8 +52,8 @@ class EpisodeConfig:
     goal_margin: float = 0.01
     """The goal line lies half a step length plus this (m) short of the course's end."""
     stabilizer: AnkleStabilizer | None = None
-    """In-step trunk-roll feedback on the ankle-roll targets (:mod:`sim.stabilizer`); None: the joint
-    targets are the gait's alone."""
+    """In-step trunk-roll feedback on the ankle-roll targets (:mod:`steadystep.sim.stabilizer`); None:
+    the joint targets are the gait's alone."""
     com_bias: tuple[float, float] = (0.0, 0.0)
     """A constant (dx, dy) in m (world) added to every step's CoM offset: a perturbation probe, far
     below what the action grid resolves when it is a fraction of a millimetre (see
@@ -61,7 +61,7 @@ class EpisodeConfig:
     goal_hold: float = 0.5
     """Seconds the robot must stand, holding its last joint targets, after the step that crosses the
     goal line; a fall then is a fall. Without it a walk toppling over the line would count as
-    reaching the end (the lookahead reference of :mod:`sim.lookahead` found such walks)."""
+    reaching the end (the lookahead reference of :mod:`steadystep.sim.lookahead` found such walks)."""
 
     def validated(self) -> EpisodeConfig:
         if (

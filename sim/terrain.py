@@ -31,8 +31,8 @@ class TerrainConfig:
 
     obstacle_density: float = 30.0
     """Boxes per metre of path, counted over the whole path width (both feet's lanes). The default (30/m,
-    about ten boxes on the 0.27 m course) fells the open-loop default gait in about half the seeds
-    (26/50): the calibration is in docs/regime.md."""
+    about ten boxes on the 0.27 m course) is calibrated to fell the open-loop gait often: the fall rates
+    are in docs/regime.md."""
 
     obstacle_size: float = 0.010
     """Side of the square boxes (m). Paper: 10 mm."""

@@ -1,7 +1,7 @@
 """The ``steadystep`` command line: one console script, one subcommand per module in ``commands/``.
 
 Every subcommand module exposes ``add_parser(subparsers)`` and ``run(args) -> int``. A user mistake
-(any :class:`kinematics.errors.SteadystepError`, or a bad argument) prints one line on stderr and exits
+(any :class:`steadystep.core.errors.SteadystepError`, or a bad argument) prints one line on stderr and exits
 with code 2, never a traceback; Ctrl-C exits with code 130 after one line.
 """
 
@@ -68,7 +68,7 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def _load() -> tuple[argparse.ArgumentParser, type[Exception]]:
-    """The parser and :class:`kinematics.errors.SteadystepError`, imported with SIGINT blocked.
+    """The parser and :class:`steadystep.core.errors.SteadystepError`, imported with SIGINT blocked.
 
     The imports (torch, PyBullet, placo, Pinocchio) take about 2 s, and a KeyboardInterrupt raised while
     a C++ extension initialises aborts the process (pybind11: ``std::terminate``). Held until they are

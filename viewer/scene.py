@@ -92,7 +92,7 @@ class SceneViewer:
 
     Make one with :meth:`open` (a live meshcat server on the loopback interface, or an existing one at
     ``zmq_url``) or :meth:`offline` (no server: build a scene and write it as static HTML). The robot is
-    loaded with ``kinematics.load_biped`` when first needed (or pass ``biped``).
+    loaded with ``steadystep.kinematics.load_biped`` when first needed (or pass ``biped``).
     """
 
     ROOT = "steadystep"

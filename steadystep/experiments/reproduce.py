@@ -64,7 +64,7 @@ class ReproduceOptions:
     sb3: bool = True
     """Also train Stable-Baselines3's DQN when it is installed."""
     lookahead: bool = False
-    """Also evaluate the privileged lookahead reference (:mod:`sim.lookahead`), the ceiling of a
+    """Also evaluate the privileged lookahead reference (:mod:`steadystep.sim.lookahead`), the ceiling of a
     per-step CoM shift; about 15 times the cost of another controller's evaluation."""
 
 

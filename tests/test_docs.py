@@ -1,0 +1,60 @@
+"""The docs say what the code does: the README's library examples run as printed, the env's settings
+table in docs/architecture.md is the one the code declares, and a built wheel holds one package."""
+
+from __future__ import annotations
+
+import re
+import subprocess
+import sys
+import zipfile
+from pathlib import Path
+
+from steadystep.core.settings import markdown_table
+from steadystep.sim.env_config import EnvConfig
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _python_blocks(markdown: str) -> list[str]:
+    return re.findall(r"```python\n(.*?)```", markdown, flags=re.S)
+
+
+def test_the_readme_library_examples_run_as_printed(tmp_path):
+    blocks = _python_blocks((ROOT / "README.md").read_text(encoding="utf-8"))
+    assert len(blocks) >= 2
+    for i, code in enumerate(blocks):
+        run = subprocess.run(
+            [sys.executable, "-c", code], cwd=tmp_path, capture_output=True, text=True, timeout=300
+        )
+        assert run.returncode == 0, f"README python block {i + 1} failed:\n{code}\n{run.stderr}"
+
+
+def test_the_architecture_doc_lists_the_env_settings_the_code_declares():
+    assert markdown_table(EnvConfig) in (ROOT / "docs" / "architecture.md").read_text(encoding="utf-8")
+
+
+def test_the_wheel_installs_one_top_level_package(tmp_path):
+    subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "pip",
+            "wheel",
+            "--no-deps",
+            "--no-build-isolation",
+            "-q",
+            "-w",
+            str(tmp_path),
+            str(ROOT),
+        ],
+        check=True,
+        capture_output=True,
+        timeout=300,
+    )
+    (wheel,) = tmp_path.glob("steadystep-*.whl")
+    names = zipfile.ZipFile(wheel).namelist()
+    top = {name.split("/")[0] for name in names if not name.split("/")[0].endswith(".dist-info")}
+    assert top == {"steadystep"}, top
+    for room in ("core", "urdf", "kinematics", "gait", "sim", "viewer", "rl", "experiments", "commands"):
+        assert f"steadystep/{room}/__init__.py" in names, room
+    assert "steadystep/urdf/steadystep_biped.urdf" in names

@@ -43,9 +43,9 @@ class WholeBodyIK:
         self.description = robot
         self.urdf_path = Path(robot.urdf_path)
         self.dt = float(dt)
-        self.placo_messages: list[str] = []  # placo warns about frames a biped without a head lacks
+        self.placo_messages: list[str] = []  # what placo prints while it loads the URDF
         with capture_c_stderr(self.placo_messages):
-            self.robot = placo.HumanoidRobot(str(self.urdf_path), placo.Flags.ignore_collisions)
+            self.robot = placo.RobotWrapper(str(self.urdf_path), placo.Flags.ignore_collisions)
         self.joint_names = robot.joint_names
         self._frames = {"left": robot.sole_frames["left"], "right": robot.sole_frames["right"]}
         self._trunk = robot.trunk_frame

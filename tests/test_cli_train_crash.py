@@ -1,4 +1,4 @@
-"""Crash safety (issue 9): ``steadystep train`` killed with SIGKILL mid-run resumes and finishes, losing
+"""Crash safety: ``steadystep train`` killed with SIGKILL mid-run resumes and finishes, losing
 at most the last checkpoint interval; the checkpoint on disk is always whole (written atomically)."""
 
 from __future__ import annotations

@@ -177,8 +177,12 @@ def _check_value(source: str, name: str, value: Any, spec: FieldSpec, hint: Any)
 
 
 def _range_problem(spec: FieldSpec, value: Any) -> str:
-    if spec.choices is not None and value not in spec.choices:
-        return f"must be one of {', '.join(spec.choices)}"
+    if spec.choices is not None:
+        chosen = value if isinstance(value, tuple) else (value,)
+        if any(v not in spec.choices for v in chosen):
+            return f"{'each ' if isinstance(value, tuple) else ''}must be one of {', '.join(spec.choices)}"
+        if isinstance(value, tuple) and len(set(value)) != len(value):
+            return "names an entry twice"
     numbers = value if isinstance(value, tuple) else (value,)
     if all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in numbers):
         lo, hi, above = spec.minimum, spec.maximum, spec.above
@@ -207,6 +211,8 @@ def _kind(hint: Any) -> tuple[str, bool]:
     if typing.get_origin(hint) is tuple:
         if len(args) == 2 and args[1] is Ellipsis and args[0] is int:
             return "int_tuple", False
+        if len(args) == 2 and args[1] is Ellipsis and args[0] is str:
+            return "str_tuple", False
         if args and all(a is float for a in args):
             return f"float_{len(args)}", False
     raise TypeError(f"no settings kind for the annotation {hint!r}")
@@ -218,6 +224,7 @@ _KIND_NAMES = {
     "float": "a finite number",
     "str": "a string",
     "int_tuple": "a list of integers",
+    "str_tuple": "a list of strings",
     "float_2": "a list of two finite numbers",
     "float_3": "a list of three finite numbers",
 }
@@ -240,6 +247,9 @@ def _coerce(kind: str, value: Any) -> tuple[bool, Any]:
     if kind == "int_tuple":
         ok = isinstance(value, (list, tuple)) and all(is_int(v) for v in value)
         return (True, tuple(value)) if ok else (False, value)
+    if kind == "str_tuple":
+        ok = isinstance(value, (list, tuple)) and all(isinstance(v, str) for v in value)
+        return (True, tuple(value)) if ok else (False, value)
     n = int(kind.split("_")[1])
     ok = isinstance(value, (list, tuple)) and len(value) == n and all(_finite(v) for v in value)
     return (True, tuple(float(v) for v in value)) if ok else (False, value)
@@ -261,7 +271,10 @@ def add_options(parser: argparse.ArgumentParser, cls: type, groups: tuple[str, .
         origin = f"{base}, else {_shown(shown)}" if base else _shown(shown)
         text = f"{spec.help}" + (f", {unit}" if unit else "") + f" (default: {origin})"
         kwargs: dict[str, Any] = {"dest": name, "default": None, "help": text, "metavar": _METAVARS.get(kind)}
-        if spec.choices is not None:
+        if kind == "str_tuple":
+            kwargs["type"] = _cli_names(spec)
+            kwargs["metavar"] = ",".join(spec.choices or ("NAME",))
+        elif spec.choices is not None:
             kwargs["choices"] = spec.choices
         elif kind == "bool":
             kwargs["type"] = _cli_bool
@@ -286,6 +299,20 @@ _METAVARS = {"float": "X", "int": "N", "bool": "true|false"}
 
 def _shown(value: Any) -> str:
     return f"{value:g}" if isinstance(value, float) else str(value)
+
+
+def _cli_names(spec: FieldSpec) -> Callable[[str], tuple[str, ...]]:
+    """A converter from "a,b,c" to ("a", "b", "c"), each checked against the field's choices."""
+
+    def convert(text: str) -> tuple[str, ...]:
+        names = tuple(part.strip() for part in text.split(",") if part.strip())
+        reason = _range_problem(spec, names)
+        if reason:
+            raise argparse.ArgumentTypeError(f"{text!r}: {reason}")
+        return names
+
+    convert.__name__ = "names"
+    return convert
 
 
 def _cli_bool(text: str) -> bool:

@@ -128,6 +128,10 @@ class GeneratorState:
     """(steps, 2) CoM offsets (m, world) of every step."""
     support_offsets: np.ndarray
     """(steps, 2) support offsets (m, world) of every step."""
+    delay: int = 0
+    pause_left: int = 0
+    live: tuple = ()
+    """(offset, target, rate) of the in-step CoM offset."""
 
 
 class GaitGenerator:
@@ -154,10 +158,18 @@ class GaitGenerator:
         self.reset()
 
     def reset(self) -> None:
-        """Back to the standing pose at t = 0 (keeps the CoM offsets already set)."""
+        """Back to the standing pose at t = 0 (keeps the CoM offsets already set); no in-step offset,
+        the plan's clock running."""
         s = self.plan.sample(0.0)
         self.ik.reset_standing(s.left_foot, s.right_foot, s.com, self.params.trunk_pitch)
         self.tick = 0
+        self.delay = 0
+        """Ticks the plan's clock has been held in all (:meth:`pause_clock`)."""
+        self.pause_left = 0
+        self.live_offset = np.zeros(2)
+        """The in-step CoM offset (dx, dy) m, world, added to the plan's CoM at every tick."""
+        self.live_target = np.zeros(2)
+        self.live_rate = 0.0
         self.q_prev = self.ik.joints()
         self._standing = self.q_prev.copy()
 
@@ -172,6 +184,9 @@ class GaitGenerator:
             ik_qd=qd,
             com_offsets=np.array([s.com_offset for s in steps]),
             support_offsets=np.array([s.support_offset for s in steps]),
+            delay=self.delay,
+            pause_left=self.pause_left,
+            live=(self.live_offset.copy(), self.live_target.copy(), self.live_rate),
         )
 
     def restore(self, state: GeneratorState) -> None:
@@ -181,6 +196,10 @@ class GaitGenerator:
                 f"a state of {len(state.com_offsets)} steps does not fit a {len(self.plan.steps)}-step plan"
             )
         self.tick = state.tick
+        self.delay, self.pause_left = state.delay, state.pause_left
+        if state.live:
+            offset, target, self.live_rate = state.live
+            self.live_offset, self.live_target = offset.copy(), target.copy()
         self.q_prev = state.q_prev.copy()
         self.ik.set_configuration(state.ik_q, state.ik_qd)
         for step, com, support in zip(self.plan.steps, state.com_offsets, state.support_offsets, strict=True):
@@ -193,12 +212,34 @@ class GaitGenerator:
         return self.tick * self.dt
 
     @property
+    def plan_time(self) -> float:
+        """Time (s) of the plan at the next sample: :attr:`time` less the ticks the clock was held."""
+        return (self.tick - self.delay) * self.dt
+
+    @property
     def n_ticks(self) -> int:
-        return round(self.plan.duration / self.dt) + 1
+        """Samples of the whole walk, the ticks of held clock included."""
+        return round(self.plan.duration / self.dt) + 1 + self.delay + self.pause_left
 
     @property
     def done(self) -> bool:
         return self.tick >= self.n_ticks
+
+    def set_live_com_offset(self, target, rate: float) -> None:
+        """Move the in-step CoM offset towards ``target`` (dx, dy) m, world frame, at most ``rate`` m/s per
+        axis from the next tick on: the CoM reference moves smoothly, so the joint targets never jump.
+        It adds to the plan's CoM (and to the per-step offsets) until changed."""
+        self.live_target = np.asarray(target, dtype=float).reshape(2).copy()
+        self.live_rate = float(rate)
+
+    def pause_clock(self, ticks: int) -> None:
+        """Hold the plan's clock for the next ``ticks`` samples (the pose stays, the in-step offsets still
+        act); the rest of the plan then runs as planned, that much later. Only in double support, when
+        both soles are on the ground: GaitError otherwise."""
+        k = self.plan.step_at(self.plan_time)
+        if not 0 <= k < len(self.plan.steps) or self.plan_time >= self.plan.steps[k].t_lift - self.dt / 2:
+            raise GaitError(f"t={self.plan_time:.2f} s: the gait's clock is held in double support only")
+        self.pause_left += int(ticks)
 
     def standing_joints(self) -> np.ndarray:
         """Joint angles (rad) of the standing pose the plan starts from."""
@@ -219,14 +260,24 @@ class GaitGenerator:
         self.plan.set_support_offset(step, offset)
 
     def _produced_after(self, t: float) -> bool:
-        """A sample later than ``t`` (s) has been produced: a change from ``t`` on comes too late. (The
-        next sample's time is not the test: off the control grid it lies past ``t`` before any has.)"""
-        return self.tick > 0 and (self.tick - 1) * self.dt > t + 1e-9
+        """A sample later than plan time ``t`` (s) has been produced: a change from ``t`` on comes too
+        late. (The next sample's time is not the test: off the control grid it lies past ``t`` before any
+        has.)"""
+        return self.tick > 0 and (self.tick - 1 - self.delay) * self.dt > t + 1e-9
 
     def advance(self, t_end: float) -> JointTrajectory:
         """Solve the IK for every tick from :attr:`time` up to and including ``t_end`` (s)."""
         last = min(int(np.floor(t_end / self.dt + 1e-9)), self.n_ticks - 1)
-        n = max(last - self.tick + 1, 0)
+        return self.advance_ticks(last - self.tick + 1)
+
+    def advance_plan(self, t_plan_end: float) -> JointTrajectory:
+        """Solve the IK for every tick until the plan's clock reaches ``t_plan_end`` (s), that sample
+        included: the same as :meth:`advance` while the clock was never held."""
+        return self.advance(t_plan_end + (self.delay + self.pause_left) * self.dt)
+
+    def advance_ticks(self, n: int) -> JointTrajectory:
+        """Solve the IK for the next ``n`` ticks (fewer at the end of the walk)."""
+        n = max(min(n, self.n_ticks - self.tick), 0)
         nj = len(self.joint_names)
         out = {
             "t": np.empty(n),
@@ -240,12 +291,16 @@ class GaitGenerator:
             "step": np.empty(n, dtype=np.int16),
             "ik_error": np.empty(n),
         }
-        p = self.params
+        p, trunk = self.params, self.robot.trunk_frame
         for i in range(n):
+            if self.pause_left > 0:  # the plan's clock stays where it was
+                self.pause_left -= 1
+                self.delay += 1
             t = self.tick * self.dt
-            s = self.plan.sample(t)
-            q = self.ik.solve(s.left_foot, s.right_foot, s.com, p.trunk_pitch, self.ik_iterations)
-            e_left, e_right, e_com = self.ik.errors(s.left_foot, s.right_foot, s.com)
+            s = self.plan.sample((self.tick - self.delay) * self.dt if self.delay else t)
+            com = self._with_live_offset(s.com)
+            q = self.ik.solve(s.left_foot, s.right_foot, com, p.trunk_pitch, self.ik_iterations)
+            e_left, e_right, e_com = self.ik.errors(s.left_foot, s.right_foot, com)
             err = max(e_left, e_right, e_com)
             if max(e_left, e_right) > FOOT_TOLERANCE or e_com > COM_TOLERANCE:
                 raise GaitError(
@@ -255,10 +310,10 @@ class GaitGenerator:
             out["t"][i] = t
             out["q"][i] = q
             out["qd"][i] = (q - self.q_prev) / self.dt
-            out["com"][i] = s.com
+            out["com"][i] = com
             out["left_foot"][i] = s.left_foot
             out["right_foot"][i] = s.right_foot
-            out["trunk"][i] = self.ik.frame_position("trunk")
+            out["trunk"][i] = self.ik.frame_position(trunk)
             out["support"][i] = SUPPORT_CODES[s.support]
             out["step"][i] = s.step_index
             out["ik_error"][i] = err
@@ -266,12 +321,21 @@ class GaitGenerator:
             self.tick += 1
         return JointTrajectory(self.joint_names, footsteps=self.plan.footsteps(), **out)
 
+    def _with_live_offset(self, com: np.ndarray) -> np.ndarray:
+        """The plan's CoM plus the in-step offset, which first moves one tick towards its target."""
+        offset, target = self.live_offset, self.live_target
+        if not (offset.any() or target.any()):
+            return com  # no in-step offset: the plan's CoM as it is
+        step = self.live_rate * self.dt
+        offset += np.clip(target - offset, -step, step)
+        return np.array([com[0] + offset[0], com[1] + offset[1], com[2]])
+
     def hold(self, duration: float) -> JointTrajectory:
         """Targets that hold the last joint angles, at rest, for ``duration`` seconds past :attr:`time`
         (the task-space fields repeat the plan's last sample). Used once a walk is over; the ticks
         count on, so the times stay increasing."""
         n = max(round(duration / self.dt), 0)
-        last = self.plan.sample(max(self.tick - 1, 0) * self.dt)
+        last = self.plan.sample(max(self.tick - 1 - self.delay, 0) * self.dt)
         nj = len(self.joint_names)
         t = (self.tick + np.arange(n)) * self.dt
         self.tick += n
@@ -295,11 +359,11 @@ class GaitGenerator:
         """Targets from now to the start of step ``step + 1`` (the end of the walk for the last step)."""
         steps = self.plan.steps
         t_end = steps[step + 1].t_start - self.dt / 2 if step + 1 < len(steps) else self.plan.duration
-        return self.advance(t_end)
+        return self.advance_plan(t_end)
 
     def advance_double_support(self, step: int) -> JointTrajectory:
         """Targets from now to just before step ``step``'s single support starts."""
-        return self.advance(self.plan.steps[step].t_lift - self.dt / 2)
+        return self.advance_plan(self.plan.steps[step].t_lift - self.dt / 2)
 
 
 def plan_gait(

@@ -1,35 +1,29 @@
-"""Gymnasium environment: the paper's MDP (section 2.2) over a PyBullet walk on uneven ground.
+"""Gymnasium environment: the paper's MDP (section 2.2) over a PyBullet walk on uneven ground, and the
+same walk with decisions inside the step.
 
-By default one decision per walking step, taken at the start of the step's double support, before the
-CoM moves onto the foot that has just landed (``decisions_per_step=2`` adds a second one at lift-off).
+``EnvConfig.decision`` picks the mode:
 
-=========  =====================================================  ==========  ==============
-index      observation ("paper", the default)                     unit        range
-=========  =====================================================  ==========  ==============
-0          trunk roll (about x, + lifts the left side)             rad         [-pi/2, pi/2]
-1          trunk pitch (about y, + leans forward)                  rad         [-pi/2, pi/2]
-=========  =====================================================  ==========  ==============
+- ``"step"`` (the paper): one decision per walking step, at the start of its double support, before the
+  CoM moves onto the foot that has just landed (``decisions_per_step = 2`` adds one at lift-off). The
+  action is ``Discrete(64)``, the step's CoM shift (dx, dy) (:mod:`steadystep.sim.actions`); the state is
+  ``observation``'s.
+- ``"tick"``: a decision every ``decision_period`` seconds all through the step, on the sensors of
+  ``sensors``; the action sets the targets of the ``heads`` (:mod:`steadystep.sim.action_heads`): the
+  CoM target shift (the 64 of the paper by default), and optionally ankle offsets and holding the gait's
+  clock in double support.
 
-``observation="phase"`` appends the next support side (+1 left, -1 right): the smallest state from which
-a policy can shift the CoM towards the inside of the sole it is about to stand on.
-``observation="terrain"`` appends to the phase state what a robot with a depth camera would see: the
-tallest ground height (mm) under each cell of a 3 x 3 grid over the sole the CoM is about to move onto
-(where it is now; entries 3-11), then over the next swing's planned landing (12-20); heel to toe, right
-to left within a row (:func:`steadystep.sim.terrain.sole_height_map`).
-``observation="extended"`` appends instead: 2-3 roll and pitch rates (rad/s), 4 next support side (+1 left,
--1 right), 5 walk progress (steps done / steps), 6-7 contact centre (x, y) of the next support sole
-relative to its centre (m), 8 the share of the weight that sole carries (0-1).
+:mod:`steadystep.sim.observations` has the entries of every state, with units and ranges.
 
-Action: ``Discrete(64)``, a CoM shift (dx, dy) for the step, see :mod:`steadystep.sim.actions`. With
-``base_controller="feedback"`` the action is a residual: the step's shift is the feedback law's
-(:class:`steadystep.sim.controllers.FeedbackController`, from the roll at the decision) plus the action's,
-clipped to +-15 mm per axis; ``info["action_shift_m"]`` is the shift applied.
+With ``base_controller="feedback"`` the action is a residual: each step's CoM shift is the feedback
+law's (:class:`steadystep.sim.controllers.FeedbackController`, from the roll at the step's start) plus
+the action's, clipped to +-15 mm per axis. ``info["action_shift_m"]`` is the shift applied.
 
 Reward (paper, Eq. 4): -10 when the robot falls (|roll| or |pitch| >= 60 deg, or the trunk drops),
-+50 otherwise. ``reward="shaped"`` adds a forward-progress term (``progress_weight`` per metre) and a
-tilt penalty (``tilt_weight`` per radian of the step's peak |roll| + |pitch|) and an action cost
-(``shift_weight`` per metre of the action's |dx| + |dy|, default 0: with a base controller it keeps the
-residual at zero unless a shift pays). ``info`` holds every term (``reward_survive``, ``reward_fall``,
++50 otherwise. ``reward="shaped"`` adds a forward-progress term (``progress_weight`` per metre), a tilt
+penalty (``tilt_weight`` per radian of the decision's peak |roll| + |pitch|) and an action cost
+(``shift_weight`` per metre of the action's |dx| + |dy|). Inside the step the survival reward, the tilt
+penalty and the action cost are scaled by ``decision_period`` over the step's duration, so that a step
+earns what it earns in the paper's mode. ``info`` holds every term (``reward_survive``, ``reward_fall``,
 ``reward_progress``, ``reward_tilt``, ``reward_shift``), which sum to the reward.
 
 A fall is ``terminated``; reaching the end of the course, or running out of steps, is ``truncated``
@@ -50,19 +44,22 @@ from gymnasium import spaces
 
 from steadystep.core.errors import InvalidParameter
 from steadystep.gait.params import preset
+from steadystep.sim.action_heads import ActionHeads, TickAction
 from steadystep.sim.actions import MAX_SHIFT, N_ACTIONS, action_to_shift
 from steadystep.sim.env_config import EnvConfig
-from steadystep.sim.session import EpisodeConfig, WalkSession
+from steadystep.sim.observations import SensorReadings, StepObservation, TickObservation
+from steadystep.sim.session import EpisodeConfig, StepResult, WalkSession
 from steadystep.sim.stabilizer import STABILIZERS
-from steadystep.sim.terrain import TerrainConfig, sole_height_map
+from steadystep.sim.terrain import TerrainConfig
 from steadystep.sim.world import PhysicsConfig
 
-TERRAIN_GRID = 3
-"""Samples per sole side of the "terrain" observation (a 3 x 3 grid per sole)."""
+REWARD_TERMS = ("reward_survive", "reward_fall", "reward_progress", "reward_tilt", "reward_shift")
+SURVIVE, FALL = 50.0, -10.0
+"""The paper's rewards: per step survived, and for a fall."""
 
 
 class UnevenWalkEnv(gym.Env):
-    """The biped walks the offline gait; the agent shifts the CoM target once per step.
+    """The biped walks the offline gait; the agent shifts the CoM target, once per step or inside it.
 
     ``config`` (:class:`~steadystep.sim.env_config.EnvConfig`, default: its defaults) defines the
     environment; keyword arguments override its fields (``gymnasium.make(ENV_ID, terrain="flat")``),
@@ -83,7 +80,7 @@ class UnevenWalkEnv(gym.Env):
             from steadystep.sim.controllers import FeedbackController
 
             self.base_controller = FeedbackController(decision_period=gait.step_duration)
-        terrain_cfg = TerrainConfig(
+        self.terrain = TerrainConfig(
             kind=cfg.terrain,
             obstacle_height=cfg.obstacle_height,
             obstacle_density=cfg.obstacle_density,
@@ -92,89 +89,61 @@ class UnevenWalkEnv(gym.Env):
         self.session = WalkSession(
             EpisodeConfig(
                 gait=gait,
-                terrain=terrain_cfg,
+                terrain=self.terrain,
                 physics=PhysicsConfig(gui=bool(gui)),
                 stabilizer=STABILIZERS[cfg.stabilizer],
                 com_bias=cfg.com_bias,
                 extra_steps=cfg.extra_steps,
             )
         )
-        self.observation_mode = cfg.observation
-        self.reward_mode = cfg.reward
-        self.progress_weight = cfg.progress_weight
-        self.tilt_weight = cfg.tilt_weight
-        self.shift_weight = cfg.shift_weight
-        self.max_decisions = int(cfg.max_decisions or self.session.n_decisions * cfg.decisions_per_step)
-        self.action_space = spaces.Discrete(N_ACTIONS)
-        half_pi = math.pi / 2
-        observation = cfg.observation
-        if observation == "paper":
-            low = np.full(2, -half_pi, dtype=np.float32)
-        elif observation == "phase":
-            low = np.array([-half_pi, -half_pi, -1], dtype=np.float32)
-        elif observation == "terrain":
-            low = np.array([-half_pi, -half_pi, -1] + [0.0] * 2 * TERRAIN_GRID**2, dtype=np.float32)
+        self.tick_mode = cfg.decision == "tick"
+        self.step_share = cfg.decision_period / gait.step_duration if self.tick_mode else 1.0
+        """The share of a step one decision stands for (what the survival reward is scaled by)."""
+        if self.tick_mode:
+            self.heads = ActionHeads(cfg)
+            self.tick_observation = TickObservation(cfg, self.heads.size)
+            self.action_space = spaces.Discrete(self.heads.n)
+            self.observation_space = self.tick_observation.space
+            per_step = math.ceil(gait.step_duration / cfg.decision_period)
+            default_limit = (self.session.n_decisions + 1) * per_step + 50
         else:
-            low = np.array([-half_pi, -half_pi, -20, -20, -1, 0, -0.1, -0.1, 0], dtype=np.float32)
-        high = -low
-        if observation == "terrain":
-            high[3:] = 1000.0 * terrain_cfg.obstacle_height if terrain_cfg.kind == "uneven" else 0.0
-        if observation == "extended":
-            high[5], high[8] = 1.0, 1.0
-        self.observation_space = spaces.Box(low, high, dtype=np.float32)
+            self.step_observation = StepObservation(cfg)
+            self.action_space = spaces.Discrete(N_ACTIONS)
+            self.observation_space = self.step_observation.space
+            default_limit = self.session.n_decisions * cfg.decisions_per_step
+        self.max_decisions = int(cfg.max_decisions or default_limit)
         self.record = False
         self._landing_shift = np.zeros(2)
         self._decisions = 0
+        self._last_action = TickAction((0.0, 0.0))
 
     # --- Gymnasium API --------------------------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=seed)
         # the terrain comes from the env's generator, so reset(seed=s) reproduces it
         terrain_seed = int(self.np_random.integers(2**31 - 1))
-        self.session.reset(terrain_seed, record=bool((options or {}).get("record", self.record)))
+        record = bool((options or {}).get("record", self.record))
+        self.session.reset(terrain_seed, record=record, **self._randomised())
         self._decisions = 0
         self._prev_distance = self.session.distance()
+        self._last_action = TickAction((0.0, 0.0))
         if self.base_controller is not None:
             self.base_controller.reset()
         return self._observe(), self._info_base()
 
     def step(self, action):
-        dx, dy = action_to_shift(action)
-        action_size = abs(dx) + abs(dy)  # m, before any base controller adds to it
         s = self.session
-        if self.base_controller is not None and not s.in_single_support:
-            # the residual: the feedback law's shift from the attitude now, plus the action's
-            bx, by = self.base_controller.shift(s.observation())
-            dx, dy = (float(np.clip(v, -MAX_SHIFT, MAX_SHIFT)) for v in (bx + dx, by + dy))
-        start = len(s.tilt)  # the step's peak attitude goes into the tilt penalty
-        if self.decisions_per_step == 1:
-            result = s.step((dx, dy))
-        elif not s.in_single_support:
-            result = s.begin_step((dx, dy))
-            self._landing_shift = np.array([dx, dy])
+        start = len(s.tilt)  # the decision's peak attitude goes into the tilt penalty
+        if self.tick_mode:
+            result, applied, size = self._decide_in_step(action)
         else:
-            # the second decision moves the CoM again at lift-off; the total stays within the action range
-            total = np.clip(self._landing_shift + np.array([dx, dy]), -MAX_SHIFT, MAX_SHIFT)
-            result = s.finish_step(total - self._landing_shift)
-        step_peak = sum(s.tilt.peaks_since(start))
+            result, applied, size = self._decide_per_step(action)
         self._decisions += 1
-        terms = dict.fromkeys(
-            ("reward_survive", "reward_fall", "reward_progress", "reward_tilt", "reward_shift"), 0.0
-        )
-        if result.fell:
-            terms["reward_fall"] = -10.0
-        else:
-            terms["reward_survive"] = 50.0
-        if self.reward_mode == "shaped":
-            distance = s.distance()
-            terms["reward_progress"] = self.progress_weight * (distance - self._prev_distance)
-            terms["reward_tilt"] = -self.tilt_weight * step_peak
-            terms["reward_shift"] = -self.shift_weight * action_size
-            self._prev_distance = distance
+        terms = self._reward_terms(result, sum(s.tilt.peaks_since(start)), size)
         reward = float(sum(terms.values()))
         terminated = bool(result.fell)
         truncated = bool(not terminated and (result.finished or self._decisions >= self.max_decisions))
-        info = {**self._info_base(), **terms, "action_shift_m": (dx, dy)}
+        info = {**self._info_base(), **terms, "action_shift_m": applied}
         if terminated or truncated:
             info["success"] = bool(result.reached_goal)
         return self._observe(), reward, terminated, truncated, info
@@ -182,58 +151,98 @@ class UnevenWalkEnv(gym.Env):
     def close(self):
         self.session.close()
 
+    # --- the two decision modes ---------------------------------------------------------------------
+    def _decide_per_step(self, action) -> tuple[StepResult, tuple[float, float], float]:
+        """The paper's mode: the action is the step's CoM shift (or, with two decisions per step, the
+        second one's change at lift-off)."""
+        dx, dy = action_to_shift(action)
+        size = abs(dx) + abs(dy)  # m, before any base controller adds to it
+        s = self.session
+        if self.base_controller is not None and not s.in_single_support:
+            # the residual: the feedback law's shift from the attitude now, plus the action's
+            bx, by = self.base_controller.shift(s.observation())
+            dx, dy = (float(np.clip(v, -MAX_SHIFT, MAX_SHIFT)) for v in (bx + dx, by + dy))
+        if self.decisions_per_step == 1:
+            return s.step((dx, dy)), (dx, dy), size
+        if not s.in_single_support:
+            self._landing_shift = np.array([dx, dy])
+            return s.begin_step((dx, dy)), (dx, dy), size
+        # the second decision moves the CoM again at lift-off; the total stays within the action range
+        total = np.clip(self._landing_shift + np.array([dx, dy]), -MAX_SHIFT, MAX_SHIFT)
+        return s.finish_step(total - self._landing_shift), (dx, dy), size
+
+    def _decide_in_step(self, action) -> tuple[StepResult, tuple[float, float], float]:
+        """A decision inside the step: set the heads' targets, then run ``decision_period``."""
+        cfg, s = self.config, self.session
+        decoded = self.heads.decode(action)
+        s.generator.set_live_com_offset(decoded.com, cfg.com_rate)
+        if self.heads.n_ankle > 1:
+            s.set_ankle_offset(*decoded.ankle, cfg.ankle_rate)
+        if decoded.wait and not s.in_single_support and s.generator.pause_left == 0:
+            s.generator.pause_clock(cfg.wait_ticks)
+        self._last_action = decoded
+        ticks = cfg.ticks_per_decision - cfg.latency_ticks
+        result = s.run_ticks(ticks, on_step_start=self._start_step) if ticks > 0 else None
+        if cfg.latency_ticks and (result is None or not (result.fell or result.finished)):
+            self._readings = self._read()  # what the policy sees is a tick old
+            result = s.run_ticks(cfg.latency_ticks, on_step_start=self._start_step)
+        else:
+            self._readings = None
+        size = abs(decoded.com[0]) + abs(decoded.com[1])
+        return result, tuple(s.generator.live_offset.tolist()), size
+
+    def _start_step(self, k: int) -> None:
+        """Before step ``k``'s first tick: its per-step CoM offset (the bias, and the base law's shift)."""
+        s = self.session
+        shift = s.com_bias.copy()
+        if self.base_controller is not None:
+            shift = shift + np.clip(self.base_controller.shift(s.observation()), -MAX_SHIFT, MAX_SHIFT)
+        s.generator.set_com_offset(k, shift)
+        if s.recorder is not None:
+            s.recorder.actions.append(shift.copy())
+
     # --- helpers ----------------------------------------------------------------------------------------
+    def _reward_terms(self, result: StepResult, peak: float, size: float) -> dict[str, float]:
+        terms = dict.fromkeys(REWARD_TERMS, 0.0)
+        if result.fell:
+            terms["reward_fall"] = FALL
+        else:
+            terms["reward_survive"] = SURVIVE * self.step_share
+        if self.config.reward == "shaped":
+            distance = self.session.distance()
+            terms["reward_progress"] = self.config.progress_weight * (distance - self._prev_distance)
+            terms["reward_tilt"] = -self.config.tilt_weight * peak * self.step_share
+            terms["reward_shift"] = -self.config.shift_weight * size * self.step_share
+            self._prev_distance = distance
+        return terms
+
+    def _randomised(self) -> dict:
+        """This episode's draws of the training randomisation (nothing when it is off)."""
+        cfg, rng = self.config, self.np_random
+        out: dict = {}
+        if cfg.randomize_friction > 0:
+            out["friction"] = cfg.friction * (1 + rng.uniform(-1, 1) * cfg.randomize_friction)
+        if cfg.randomize_height > 0 and cfg.terrain == "uneven":
+            height = max(cfg.obstacle_height + rng.uniform(-1, 1) * cfg.randomize_height, 1e-4)
+            out["terrain"] = TerrainConfig(**{**self.terrain.__dict__, "obstacle_height": height})
+        if cfg.randomize_com_bias > 0:
+            out["com_bias"] = tuple(rng.uniform(-1, 1, 2) * cfg.randomize_com_bias)
+        return out
+
     def _info_base(self) -> dict:
         info = self.session.summary()
         info["decision"] = self._decisions
         return info
 
-    def _terrain_observation(self, roll: float, pitch: float, side: int, k: int) -> np.ndarray:
-        s = self.session
-        length, width = s.generator.plan.foot_size
-        name = ("left", "right")[side]
-        sole, heading = s.world.foot_pose(name)
-        landing = s.generator.plan.steps[k].swing_to
-        boxes = s.world.obstacles
-        maps = [
-            sole_height_map(boxes, sole[0], sole[1], heading, length, width, TERRAIN_GRID),
-            sole_height_map(boxes, landing.x, landing.y, 0.0, length, width, TERRAIN_GRID),
-        ]
-        heights_mm = 1000.0 * np.concatenate([m.ravel() for m in maps])
-        return self._bounded(np.concatenate([[roll, pitch, 1.0 if side == 0 else -1.0], heights_mm]))
-
-    def _bounded(self, obs) -> np.ndarray:
-        """``obs`` as float32 inside the observation space (diverged physics: NaN entries become 0)."""
-        obs = np.nan_to_num(np.asarray(obs, dtype=np.float32), nan=0.0)
-        return np.clip(obs, self.observation_space.low, self.observation_space.high)
+    def _read(self) -> SensorReadings:
+        return SensorReadings(self.session).with_noise(self.config, self.np_random)
 
     def _observe(self) -> np.ndarray:
-        s = self.session
-        roll, pitch = s.observation()
-        if self.observation_mode == "paper":
-            return np.array([roll, pitch], dtype=np.float32)
-        k = min(s.step_index, s.n_decisions - 1)
-        side = 0 if k % 2 == 0 else 1
-        if self.observation_mode == "phase":
-            return np.array([roll, pitch, 1.0 if side == 0 else -1.0], dtype=np.float32)
-        if self.observation_mode == "terrain":
-            return self._terrain_observation(roll, pitch, side, k)
-        _, _, _, ang = s.world.base_state()
-        centres, forces = s.world.foot_contact_centres()
-        total = forces.sum()
-        share = forces[side] / total if total > 1e-6 else 0.0
-        obs = [
-            roll,
-            pitch,
-            ang[0],
-            ang[1],
-            1.0 if side == 0 else -1.0,
-            s.step_index / s.n_decisions,
-            centres[side][0],
-            centres[side][1],
-            share,
-        ]
-        return self._bounded(obs)
+        if not self.tick_mode:
+            return self.step_observation.observe(self.session)
+        readings = self._readings if getattr(self, "_readings", None) is not None else self._read()
+        self._readings = None
+        return self.tick_observation.observe(self.session, readings, self.heads.normalised(self._last_action))
 
 
 def env_factory(config: EnvConfig) -> functools.partial:

@@ -12,15 +12,24 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from steadystep.core.errors import ConfigError
 from steadystep.core.settings import Settings, setting
-from steadystep.gait.params import PRESETS
+from steadystep.gait.params import PRESETS, GaitParams
 from steadystep.sim.stabilizer import STABILIZERS
 
 OBSERVATIONS = ("paper", "phase", "extended", "terrain")
-"""The policy's state (:mod:`steadystep.sim.observations` has each one's entries)."""
+"""The per-step policy's state (:mod:`steadystep.sim.observations` has each one's entries)."""
+DECISIONS = ("step", "tick")
+SENSORS = ("imu", "feet", "phase", "last_action")
+"""What a policy that decides inside the step observes (:mod:`steadystep.sim.observations`)."""
+HEADS = ("com", "ankle", "wait")
+"""What a policy that decides inside the step acts on (:mod:`steadystep.sim.action_heads`)."""
+COM_GRIDS = ("grid64", "lateral7")
 REWARDS = ("paper", "shaped")
 BASE_CONTROLLERS = ("none", "feedback")
 TERRAINS = ("flat", "uneven")
+CONTROL_RATE = GaitParams().control_rate
+"""Control ticks per second (Hz) of every gait preset."""
 MAX_COM_BIAS = 0.015
 """Limit of each component of :attr:`EnvConfig.com_bias` (m): the action grid's largest shift."""
 
@@ -106,8 +115,83 @@ class EnvConfig(Settings):
         minimum=1, maximum=2, cli="--decisions-per-step", group="policy",
     )  # fmt: skip
     max_decisions: int | None = setting(
-        None, "time limit in decisions (none: the step budget times decisions_per_step)", minimum=1
+        None, "time limit in decisions (none: the walk's own length)", minimum=1
     )
+
+    # --- decisions inside the step ------------------------------------------------------------------------
+    decision: str = setting(
+        "step", "step: one CoM shift per walking step (the paper); tick: a decision every decision_period",
+        choices=DECISIONS, cli="--decision", group="policy",
+    )  # fmt: skip
+    decision_period: float = setting(
+        0.05, "seconds between two decisions inside the step (a multiple of the 10 ms control tick)",
+        unit="s", above=0.0, maximum=1.0, cli="--decision-period", group="policy",
+    )  # fmt: skip
+    sensors: tuple[str, ...] = setting(
+        SENSORS, "what a tick policy observes", choices=SENSORS, cli="--sensors", group="policy"
+    )
+    heads: tuple[str, ...] = setting(
+        ("com",), "what a tick policy acts on: the CoM target shift, ankle offsets, holding the gait's clock",
+        choices=HEADS, cli="--heads", group="policy",
+    )  # fmt: skip
+    com_grid: str = setting(
+        "grid64", "the CoM shifts of a tick policy: grid64 (the paper's 8 x 8) or lateral7 (dy only)",
+        choices=COM_GRIDS, group="policy",
+    )  # fmt: skip
+    com_rate: float = setting(
+        0.1, "speed limit of the in-step CoM target shift, per axis", unit="m/s", above=0.0, maximum=1.0,
+        group="policy",
+    )  # fmt: skip
+    ankle_step: float = setting(
+        0.05, "the ankle head's roll and pitch offsets are 0 and plus or minus this", unit="rad",
+        above=0.0, maximum=0.3, group="policy",
+    )  # fmt: skip
+    ankle_rate: float = setting(
+        2.0, "speed limit of the ankle offsets", unit="rad/s", above=0.0, maximum=20.0, group="policy"
+    )
+    wait_ticks: int = setting(
+        5, "control ticks the wait head holds the gait's clock (double support only)", minimum=1,
+        maximum=50, group="policy",
+    )  # fmt: skip
+    imu_noise: float = setting(
+        0.0, "standard deviation of the IMU's roll and pitch (its rates: ten times this per second)",
+        unit="rad", minimum=0.0, maximum=0.1, group="policy",
+    )  # fmt: skip
+    force_noise: float = setting(
+        0.0, "standard deviation of each corner load cell", unit="N", minimum=0.0, maximum=10.0,
+        group="policy",
+    )  # fmt: skip
+    latency_ticks: int = setting(
+        0, "control ticks between a measurement and the policy seeing it", minimum=0, maximum=1,
+        group="policy",
+    )  # fmt: skip
+
+    # --- training randomisation -----------------------------------------------------------------------
+    randomize_friction: float = setting(
+        0.0, "each episode's friction is drawn within plus or minus this share of friction", minimum=0.0,
+        maximum=0.5, group="policy",
+    )  # fmt: skip
+    randomize_height: float = setting(
+        0.0, "each episode's obstacle height is drawn within plus or minus this", unit="m", minimum=0.0,
+        maximum=0.01, group="policy",
+    )  # fmt: skip
+    randomize_com_bias: float = setting(
+        0.0, "each episode's CoM bias (dx, dy) is drawn within plus or minus this", unit="m",
+        minimum=0.0, maximum=MAX_COM_BIAS, group="policy",
+    )  # fmt: skip
+
+    def check(self) -> None:
+        ticks = self.decision_period * CONTROL_RATE
+        if abs(ticks - round(ticks)) > 1e-6 or round(ticks) < 1:
+            raise ConfigError(
+                type(self).__name__, "decision_period", self.decision_period,
+                f"must be a positive multiple of the control tick ({1 / CONTROL_RATE:g} s)",
+            )  # fmt: skip
+
+    @property
+    def ticks_per_decision(self) -> int:
+        """Control ticks between two decisions of a tick policy."""
+        return round(self.decision_period * CONTROL_RATE)
 
     def for_evaluation(self) -> EnvConfig:
         """The same env with the walk's step budget (the default ``extra_steps``) whatever a training

@@ -115,6 +115,8 @@ _RUN_STATE = (
     "_last_tilt",
     "last_base",
     "last_trajectory",
+    "ankle_offset",
+    "ankle_target",
 )
 """The :class:`WalkSession` attributes that change as a walk runs (a snapshot copies them)."""
 
@@ -152,7 +154,10 @@ class WalkSession:
         self.substeps = max(1, round(self.config.physics.physics_rate / self.config.gait.control_rate))
         names = self.generator.joint_names
         self._ankle_rolls = [names.index(name) for name in self.robot.joints_of("ankle_roll")]
-        self._com_bias = np.asarray(self.config.com_bias, dtype=float)
+        self._ankle_pitches = [names.index(name) for name in self.robot.joints_of("ankle_pitch")]
+        self._ankle_rate = 0.0
+        self.com_bias = np.asarray(self.config.com_bias, dtype=float)
+        """The (dx, dy) m added to every step's CoM offset this episode (:attr:`EpisodeConfig.com_bias`)."""
         self._standing = self._standing_state()
         self.recorder: Recorder | None = None
         self.seed: int | None = None
@@ -186,13 +191,27 @@ class WalkSession:
         :attr:`EpisodeConfig.goal_hold` either)."""
         return not self.fell and self.crossed_goal
 
-    def reset(self, seed: int | None = None, record: bool = False) -> np.ndarray:
-        """New terrain from ``seed``, robot standing at the start; returns the (roll, pitch) observation."""
+    def reset(
+        self,
+        seed: int | None = None,
+        record: bool = False,
+        terrain: TerrainConfig | None = None,
+        friction: float | None = None,
+        com_bias: tuple[float, float] | None = None,
+    ) -> np.ndarray:
+        """New terrain from ``seed``, robot standing at the start; returns the (roll, pitch) observation.
+
+        ``terrain``, ``friction`` and ``com_bias`` replace the config's for this episode only (a
+        training run's randomisation)."""
         self.seed = seed
         self.episode += 1
         rng = np.random.default_rng(seed)
-        boxes = generate_obstacles(self.config.terrain, self.course_length + 0.05, rng)
+        ground = (terrain or self.config.terrain).validated()
+        boxes = generate_obstacles(ground, self.course_length + 0.05, rng)
+        bias = self.config.com_bias if com_bias is None else com_bias
+        self.com_bias = np.asarray(bias, dtype=float)
         self.world.rebuild()
+        self.world.set_friction(self.config.terrain.friction if friction is None else friction)
         self.world.set_obstacles(boxes)
         self.generator.reset()
         for k in range(len(self.generator.plan.steps)):
@@ -212,6 +231,9 @@ class WalkSession:
         self.last_base = self._standing[0].copy()  # until the first tick (a diverged one keeps it)
         self.recorder = Recorder() if record else None
         self.last_trajectory: JointTrajectory | None = None
+        self.ankle_offset = np.zeros(2)
+        """The in-step (roll, pitch) offsets (rad) added to both legs' ankle targets at every tick."""
+        self.ankle_target = np.zeros(2)
         # run the initial standing phase so the first decision sees the robot settled
         self._run(self.generator.advance(self.generator.plan.steps[0].t_start - 1e-9))
         return self.observation()
@@ -273,7 +295,7 @@ class WalkSession:
         if self.fell or self.crossed_goal or self.step_index >= self.n_decisions or self.in_single_support:
             raise RuntimeError("no step to begin: the episode is over or a step is under way")
         k = self.step_index
-        offset = np.asarray(com_offset, dtype=float) + self._com_bias
+        offset = np.asarray(com_offset, dtype=float) + self.com_bias
         self.generator.set_com_offset(k, offset)
         if self.recorder is not None:
             self.recorder.actions.append(offset.copy())
@@ -292,15 +314,74 @@ class WalkSession:
             if self.recorder is not None:
                 self.recorder.actions[-1] = self.recorder.actions[-1] + offset
         self._run(self.generator.advance_step(k))
+        self._end_step()
+        reached = self.reached_goal()
+        finished = not self.fell and (self.crossed_goal or self.step_index >= self.n_decisions)
+        return StepResult(self.observation(), self.fell, self.fall_reason, finished, reached, self.summary())
+
+    # --- decisions inside the step ----------------------------------------------------------------------
+    def step_bounds(self, k: int) -> tuple[float, float, float]:
+        """(start, lift-off, end) of step ``k`` in plan time (s); the last step ends with the walk."""
+        steps, dt = self.generator.plan.steps, self.generator.dt
+        end = steps[k + 1].t_start - dt / 2 if k + 1 < len(steps) else self.generator.plan.duration
+        return steps[k].t_start, steps[k].t_lift, end
+
+    def run_ticks(self, n: int, on_step_start=None) -> StepResult:
+        """Run the walk for ``n`` control ticks (its in-step offsets as they are set), ending early at a
+        fall or at the end of the walk; completed steps are counted, and the goal line checked, as
+        :meth:`finish_step` does. ``on_step_start(k)`` is called before each step's first tick (to set
+        that step's per-step CoM offset). With no in-step offset the walk is the one :meth:`step` makes
+        with zero shifts, tick for tick."""
+        if self.fell or self.crossed_goal or self.step_index >= self.n_decisions:
+            raise RuntimeError("no walk to run: the episode is over")
+        gen, left = self.generator, int(n)
+        while left > 0 and not self.fell:
+            k = self.step_index
+            start, lift, end = self.step_bounds(k)
+            if on_step_start is not None and gen.plan_time < start + gen.dt / 2 and not self._started(k):
+                on_step_start(k)
+            boundary = int(np.floor(end / gen.dt + 1e-9)) + gen.delay + gen.pause_left  # the step's last tick
+            traj = gen.advance_ticks(min(left, boundary - gen.tick + 1))
+            self._run(traj)
+            left -= len(traj)
+            self.in_single_support = gen.plan_time >= lift - gen.dt / 2
+            if not self.fell and gen.tick > boundary:
+                self._end_step()
+                if self.crossed_goal or self.step_index >= self.n_decisions:
+                    break
+        reached = self.reached_goal()
+        finished = not self.fell and (self.crossed_goal or self.step_index >= self.n_decisions)
+        return StepResult(self.observation(), self.fell, self.fall_reason, finished, reached, self.summary())
+
+    def _started(self, k: int) -> bool:
+        return self.generator._produced_after(self.generator.plan.steps[k].t_start)
+
+    def _end_step(self) -> None:
+        """Step done: count it; past the goal line the walk ends, after standing the goal hold."""
         self.in_single_support = False
         self.step_index += 1
         if not self.fell and self.distance() >= self.goal_distance:
             self.crossed_goal = True  # the walk ends here, whether or not it then stands
             if self.config.goal_hold > 0:
                 self._run(self.generator.hold(self.config.goal_hold))  # a topple over the line is a fall
-        reached = self.reached_goal()
-        finished = not self.fell and (self.crossed_goal or self.step_index >= self.n_decisions)
-        return StepResult(self.observation(), self.fell, self.fall_reason, finished, reached, self.summary())
+
+    def set_ankle_offset(self, roll: float, pitch: float, rate: float) -> None:
+        """Move the in-step ankle offsets towards (``roll``, ``pitch``) rad on both legs' ankle-roll and
+        ankle-pitch targets, at most ``rate`` rad/s, from the next tick on."""
+        self.ankle_target = np.array([roll, pitch], dtype=float)
+        self._ankle_rate = float(rate)
+
+    def _with_ankle_offset(self, q: list[float], tick: float) -> list[float]:
+        """``q`` with the in-step ankle offsets, first moved one tick towards their target."""
+        step = self._ankle_rate * tick
+        self.ankle_offset += np.clip(self.ankle_target - self.ankle_offset, -step, step)
+        roll, pitch = self.ankle_offset.tolist()
+        q = list(q)
+        for j in self._ankle_rolls:
+            q[j] += roll
+        for j in self._ankle_pitches:
+            q[j] += pitch
+        return q
 
     def _run(self, traj: JointTrajectory) -> None:
         w, tilt = self.world, self.tilt
@@ -314,6 +395,8 @@ class WalkSession:
                 q = q.copy()
                 for j in self._ankle_rolls:
                     q[j] += offset
+            if self.ankle_offset.any() or self.ankle_target.any():
+                q = self._with_ankle_offset(q, tick)
             w.command(q, qd_rows[i])
             w.step(self.substeps)
             pos, quat, lin, ang = w.base_state()

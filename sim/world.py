@@ -27,6 +27,7 @@ with capture_c_stderr([]):  # PyBullet prints its build time on import
 from steadystep.core.errors import SimulationError
 from steadystep.kinematics.robot_description import RobotDescription
 from steadystep.kinematics.robots import SIDES
+from steadystep.sim.sensors import corner_forces
 
 
 @dataclass(frozen=True)
@@ -268,6 +269,26 @@ class World:
             weights = f + 1e-3  # a sole just touching down still tells where it rests
             centres[i] = weights @ xy / weights.sum()
         return centres, forces
+
+    def foot_loads(self) -> np.ndarray:
+        """The four corner load-cell readings (N) of each sole, shape (2, 4): (left, right) x
+        :data:`steadystep.sim.sensors.CORNERS`, from the contact points in each sole's frame."""
+        c = self.client
+        robot = self.robot_description
+        out = np.zeros((2, 4))
+        for i, side in enumerate(SIDES):
+            points = pb.getContactPoints(
+                bodyA=self.robot, linkIndexA=self.foot_links[side], physicsClientId=c
+            )
+            if not points:
+                continue
+            state = pb.getLinkState(self.robot, self.sole_links[side], physicsClientId=c)
+            rotation = np.array(pb.getMatrixFromQuaternion(state[5])).reshape(3, 3)
+            world = np.array([pt[5] for pt in points]) - np.array(state[4])
+            local = world @ rotation - np.array([*robot.sole_centre, 0.0])
+            forces = np.array([pt[9] for pt in points])
+            out[i] = corner_forces(local[:, :2], forces, robot.sole_size)
+        return out
 
     def close(self) -> None:
         if self.client is not None and pb.isConnected(self.client):

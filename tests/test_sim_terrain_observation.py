@@ -5,7 +5,8 @@ import math
 import numpy as np
 import pytest
 
-from steadystep.sim.env import TERRAIN_GRID, UnevenWalkEnv
+from steadystep.sim.env import UnevenWalkEnv
+from steadystep.sim.observations import TERRAIN_GRID
 from steadystep.sim.terrain import heights_at, sole_height_map
 
 BOX = np.array([[0.10, 0.02, 0.0, 0.01, 0.01, 0.004]])  # 10 mm square, 4 mm high, at (100, 20) mm

@@ -135,3 +135,53 @@ def test_the_tick_state_has_the_sensor_blocks_and_the_action_the_heads():
         assert obs[-5:].tolist() == pytest.approx([0.0, 1.0, 1.0, 0.0, 1.0])  # the last action
     finally:
         env.close()
+
+
+def test_a_tick_policy_file_carries_its_mode_and_is_walked_with_it(tmp_path, capsys):
+    from steadystep.cli import main
+
+    run = tmp_path / "run"
+    argv = [
+        "train",
+        "--episodes",
+        "2",
+        "--steps",
+        "1",
+        "--terrain",
+        "flat",
+        "--workers",
+        "1",
+        "--out",
+        str(run),
+    ]
+    assert main([*argv, "--decision", "tick", "--sensors", "imu,phase", "--set", "learning_starts=5"]) == 0
+    capsys.readouterr()
+    assert main(["walk", "--policy", str(run / "policy.pt"), "--terrain", "flat", "--json"]) == 0
+    assert '"sim_time_s"' in capsys.readouterr().out
+    from steadystep.experiments.controllers import ControllerSpec, controller_env
+
+    _, env = controller_env(ControllerSpec("policy", path=str(run / "policy.pt")), _policy_config(run))
+    try:
+        assert env.tick_mode and env.observation_space.shape == (7,)
+    finally:
+        env.close()
+    assert main(["eval", "--policy", str(run / "policy.pt"), "--episodes", "1", "--workers", "1"]) == 0
+
+
+def _policy_config(run):
+    from steadystep.experiments.controllers import policy_env_config
+    from steadystep.rl.policy import load_policy
+
+    return policy_env_config(load_policy(run / "policy.pt")).for_evaluation()
+
+
+def test_a_policy_of_other_shapes_is_refused_with_a_clear_message(tmp_path, capsys):
+    from steadystep.cli import main
+    from steadystep.rl.policy import save_policy
+    from steadystep.rl.q_network import QNetwork
+
+    env = {"decision": "tick", "sensors": ["imu"], "terrain": "flat"}
+    path = save_policy(tmp_path / "p.pt", QNetwork(9, 64, (8,)), {"env": env})  # 9 inputs, the env has 4
+    assert main(["walk", "--policy", str(path)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "p.pt: the policy takes 9 observations and gives 64 actions; this env has 4 and 64" in err

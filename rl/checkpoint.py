@@ -26,7 +26,10 @@ def _rng_state(gen: np.random.Generator) -> dict[str, Any]:
     return gen.bit_generator.state  # nested dict of str/int: weights_only-safe
 
 
-def checkpoint_dict(config, learner, act_rng, metrics, wall_s: float) -> dict[str, Any]:
+def checkpoint_dict(config, learner, act_rng, metrics, wall_s: float, in_flight=None) -> dict[str, Any]:
+    """Everything to resume from; ``in_flight`` maps each episode being played by a pipeline of workers
+    to the weights (name -> tensor) and the ε it was started with, so that a resumed run plays it again
+    with those."""
     return {
         "format": CHECKPOINT_FORMAT,
         "version": CHECKPOINT_VERSION,
@@ -42,6 +45,7 @@ def checkpoint_dict(config, learner, act_rng, metrics, wall_s: float) -> dict[st
             "torch": torch.get_rng_state(),
         },
         "metrics": [dict(row) for row in metrics],
+        "in_flight": {str(k): {"weights": w, "epsilon": e} for k, (w, e) in (in_flight or {}).items()},
     }
 
 

@@ -8,6 +8,11 @@ round's transitions into replay memory in episode order, taking gradient steps a
 exactly the per-environment-step schedule of the one-process loop. So the only difference from
 ``workers = 1`` is that the acting policy is up to one round stale.
 
+With ``DQNConfig.in_flight = N >= K`` the workers never wait for a round: N episodes are always being
+played, and each time the learner has learned from episode k (in episode order) it starts episode
+k + N with the weights it has then. Episode k + N is thus played with the weights after episodes
+0 … k, whichever worker plays it and whenever it ends, so the run is deterministic too.
+
 Each episode is a pure function of ``(weights, config.seed, episode index, ε)``: its env seed and its
 random stream are derived from the seed and the index (:mod:`steadystep.rl.episode`), so results do not depend
 on which process played which episode, and a run is deterministic given its seed and K.
@@ -30,7 +35,7 @@ from __future__ import annotations
 import multiprocessing as mp
 import pickle
 from collections.abc import Callable, Mapping, Sequence
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import Future, ProcessPoolExecutor
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -184,6 +189,18 @@ class EpisodeCollector:
         arrays = {k: v.detach().numpy().copy() for k, v in weights.items()}
         tasks = [(arrays, k, seed, epsilon) for k in episodes]
         return list(self._pool.map(_worker_play, tasks))
+
+    def submit(
+        self, weights: Mapping[str, torch.Tensor], episode: int, *, seed: int, epsilon: float
+    ) -> Future:
+        """Start playing ``episode`` with ``weights`` in a worker; the future's result is its
+        :class:`EpisodeData`. (With ``workers == 1`` it is played now, in this process.)"""
+        if self._pool is None:
+            done: Future = Future()
+            done.set_result(self.collect(weights, [episode], seed=seed, epsilon=epsilon)[0])
+            return done
+        arrays = {k: v.detach().numpy().copy() for k, v in weights.items()}
+        return self._pool.submit(_worker_play, (arrays, episode, seed, epsilon))
 
     def close(self, *, terminate: bool = False) -> None:
         """Stop the workers (``terminate``: at once, abandoning running episodes) and close the env."""

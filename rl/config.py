@@ -97,6 +97,11 @@ class DQNConfig(Settings):
         1, "processes collecting episodes (1: the paper's step-by-step loop; see steadystep.rl.collect)",
         minimum=1,
     )  # fmt: skip
+    in_flight: int = setting(
+        0,
+        "episodes played at once with workers > 1 (0: rounds of workers episodes; N: a pipeline of N)",
+        minimum=0,
+    )
     worker_start_method: str = setting(
         "spawn", "multiprocessing start method of the workers (spawn: env_fn must be picklable)",
         choices=START_METHODS,

@@ -40,6 +40,7 @@ import contextlib
 import math
 import time
 from collections.abc import Callable, Mapping, Sequence
+from concurrent.futures import Future
 from dataclasses import dataclass, field
 from os import PathLike
 from pathlib import Path
@@ -263,6 +264,8 @@ class _Run:
         self.log: RunLog | None = None
         self.bar: Progress | None = None
         self.checkpoint_path: Path | None = None
+        self.in_flight: dict[int, tuple[dict, float]] = {}
+        """Episodes a pipeline of workers is playing: the weights and ε each was started with."""
 
     def clock(self) -> float:
         return self.wall_before + (time.perf_counter() - self.t0)
@@ -283,7 +286,9 @@ class _Run:
 
     def save_checkpoint(self) -> None:
         if self.checkpoint_path is not None and self.log is not None:
-            state = checkpoint_dict(self.config, self.learner, self.act_rng, self.metrics, self.clock())
+            state = checkpoint_dict(
+                self.config, self.learner, self.act_rng, self.metrics, self.clock(), self.in_flight
+            )
             atomic_torch_save(state, self.checkpoint_path)
             self.log.flush()
 
@@ -298,6 +303,42 @@ def _loop_in_process(run: _Run, env, budget_left: Callable[[], bool]) -> bool:
             run.save_checkpoint()
         if stopped:
             return True
+    return False
+
+
+def _loop_pipelined(
+    run: _Run, collector: EpisodeCollector, budget_left: Callable[[], bool], episodes: int | None
+) -> bool:
+    """Lines 4-17 with ``in_flight`` episodes always being played: after learning from episode k the
+    learner starts episode k + in_flight with its weights then. True if a callback stopped the run."""
+    config, learner = run.config, run.learner
+    pending: dict[int, Future] = {}
+
+    def start(k: int, weights=None, eps: float | None = None) -> None:
+        if episodes is None or k < episodes:
+            if weights is None:
+                eps = config.epsilon_at(learner.global_step)
+                weights = {name: w.detach().clone() for name, w in learner.agent.online.state_dict().items()}
+            run.in_flight[k] = (weights, eps)
+            pending[k] = collector.submit(weights, k, seed=config.seed, epsilon=eps)
+
+    first = len(run.metrics)
+    resumed, run.in_flight = dict(run.in_flight), {}  # from a checkpoint: played again as they were
+    for k in range(first, first + config.in_flight):
+        start(k, *resumed.get(k, (None, None)))
+    while budget_left() and len(run.metrics) in pending:  # 4
+        k = len(run.metrics)
+        data = pending.pop(k).result()  # 5-8, played in a worker
+        _, eps = run.in_flight.pop(k)
+        if not run.finish_episode(_learn_from_collected(data, learner, eps, run.clock)):  # 9-16
+            if run.checkpoint_due(k):
+                run.save_checkpoint()
+            return True
+        if run.checkpoint_due(k):  # 17
+            run.save_checkpoint()
+        start(k + config.in_flight)
+    for future in pending.values():
+        future.cancel()
     return False
 
 
@@ -351,6 +392,8 @@ def _new_run(env, config: DQNConfig, callbacks, ckpt: dict | None, ckpt_path: Pa
         restore(ckpt_path, ckpt, run.learner, run.act_rng)
         run.metrics = [dict(row) for row in ckpt["metrics"]]
         run.wall_before = float(ckpt["counters"]["wall_s"])
+        flying = ckpt.get("in_flight", {})
+        run.in_flight = {int(k): (v["weights"], float(v["epsilon"])) for k, v in flying.items()}
     return run
 
 
@@ -468,6 +511,8 @@ def train(
         try:
             if collector is None:
                 stopped = _loop_in_process(run, env, budget_left)
+            elif config.in_flight >= config.workers:
+                stopped = _loop_pipelined(run, collector, budget_left, episodes)
             else:
                 stopped = _loop_with_workers(run, collector, budget_left, episodes)
         except KeyboardInterrupt:

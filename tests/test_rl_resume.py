@@ -37,15 +37,23 @@ def die_after(row, agent):
     if row["episode"] == die_episode:
         os.kill(os.getpid(), signal.SIGKILL)
 
-config = DQNConfig(learning_starts=20, hidden_sizes=(16,), checkpoint_every=3, seed=5)
-train(lambda: Mortal(gym.make("CartPole-v1")), config, episodes={episodes}, run_dir=sys.argv[1],
+config = DQNConfig(learning_starts=20, hidden_sizes=(16,), checkpoint_every=3, seed=5, **{extra})
+train(functools.partial(Mortal, gym.make("CartPole-v1")), config, episodes={episodes}, run_dir=sys.argv[1],
       resume=True, progress=False, default_config=config, callbacks=[die_after])
 """
+PIPELINE = {"workers": 2, "in_flight": 3, "worker_start_method": "fork"}
 
 
-def _train(run: Path, die_at_step: int = -1, die_after_episode: int = -1, kill_after: float | None = None):
+def _train(
+    run: Path,
+    die_at_step: int = -1,
+    die_after_episode: int = -1,
+    kill_after: float | None = None,
+    extra: dict | None = None,
+):
     """Train into ``run`` in a child process that dies as told; returns its exit code."""
-    argv = [sys.executable, "-c", SCRIPT.format(episodes=EPISODES), str(run), str(die_at_step)]
+    script = SCRIPT.format(episodes=EPISODES, extra=repr(extra or {}))
+    argv = [sys.executable, "-c", script, str(run), str(die_at_step)]
     proc = subprocess.Popen([*argv, str(die_after_episode)])
     if kill_after is not None:  # a kill from outside, at a moment of the clock
         time.sleep(kill_after)
@@ -87,6 +95,20 @@ def test_a_killed_run_resumes_to_the_unbroken_result(unbroken, tmp_path, moment)
     a = torch.load(run / "policy.pt", weights_only=True)["state_dict"]
     b = torch.load(unbroken / "policy.pt", weights_only=True)["state_dict"]
     assert a.keys() == b.keys() and all(torch.equal(a[k], b[k]) for k in a)
+
+
+def test_a_killed_pipelined_run_resumes_to_its_unbroken_result(tmp_path):
+    """With a pipeline of workers the episodes in flight at the checkpoint are played again with the
+    weights they were started with: the resumed run still equals the unbroken one."""
+    whole, broken = tmp_path / "whole", tmp_path / "broken"
+    assert _train(whole, extra=PIPELINE) == 0
+    assert _train(broken, die_after_episode=7, extra=PIPELINE) == -signal.SIGKILL
+    assert (broken / "checkpoint.pt").exists() and len(_rows(broken)) == 8
+    assert _train(broken, extra=PIPELINE) == 0
+    assert _rows(broken) == _rows(whole)
+    a = torch.load(broken / "policy.pt", weights_only=True)["state_dict"]
+    b = torch.load(whole / "policy.pt", weights_only=True)["state_dict"]
+    assert all(torch.equal(a[k], b[k]) for k in a)
 
 
 def test_cli_resume_of_a_run_killed_before_its_first_checkpoint(tmp_path, capsys):

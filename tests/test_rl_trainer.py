@@ -334,3 +334,19 @@ def test_ctrl_c_in_the_learner_checkpoints_and_returns(tmp_path, workers):
     )
     assert res.interrupted and res.episodes == 3
     assert torch.load(tmp_path / "checkpoint.pt", weights_only=True)["counters"]["episode"] == 3
+
+
+def test_a_pipeline_of_workers_is_deterministic_and_learns_every_episode_in_order():
+    import functools
+
+    import gymnasium as gym
+
+    cartpole = functools.partial(gym.make, "CartPole-v1")
+    config = TINY.replace(workers=2, in_flight=3, worker_start_method="fork")
+    runs = [train(cartpole, config, episodes=7, progress=False) for _ in range(2)]
+    rows = [[{k: v for k, v in r.items() if k != "wall_s"} for r in run.metrics] for run in runs]
+    assert [r["episode"] for r in rows[0]] == list(range(7))
+    assert repr(rows[0]) == repr(rows[1])
+    rounds = train(cartpole, TINY.replace(workers=2, worker_start_method="fork"), episodes=7, progress=False)
+    # the first two episodes start with the same weights either way
+    assert [r["return"] for r in rounds.metrics][:2] == [r["return"] for r in runs[0].metrics][:2]

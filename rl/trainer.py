@@ -37,7 +37,6 @@ multiple of K episodes (rounds are aligned to multiples of K).
 from __future__ import annotations
 
 import contextlib
-import math
 import time
 from collections.abc import Callable, Mapping, Sequence
 from concurrent.futures import Future
@@ -58,10 +57,10 @@ from steadystep.rl.checkpoint import (
     resolve_config,
     restore,
 )
-from steadystep.rl.collect import EpisodeCollector, EpisodeData
+from steadystep.rl.collect import EpisodeCollector
 from steadystep.rl.config import DQNConfig, load_config, save_config
-from steadystep.rl.dqn import DQNAgent, env_action, space_dims
-from steadystep.rl.episode import InfoTracker, episode_seed
+from steadystep.rl.dqn import DQNAgent, space_dims
+from steadystep.rl.learner import Learner, learn_from_collected, play_and_learn
 from steadystep.rl.policy import save_policy
 from steadystep.rl.replay_buffer import ReplayBuffer
 from steadystep.rl.run_log import METRICS_COLUMNS, METRICS_FILE, Progress, RunLog
@@ -100,160 +99,11 @@ class TrainResult:
     """The resolved config of the run."""
 
 
-class _Learner:
-    """Replay memory D, the agent and the step counter: lines 9-14 of the algorithm, once per env step."""
-
-    def __init__(self, config: DQNConfig, agent: DQNAgent, buffer: ReplayBuffer):
-        self.config = config
-        self.agent = agent
-        self.buffer = buffer
-        self.sample_rng = np.random.default_rng([config.seed, 0x5A])  # minibatch sampling stream
-        self.global_step = 0
-        self.loss_sum = 0.0  # over the current episode
-        self.loss_count = 0
-
-    def observe(self, obs, action: int, reward: float, next_obs, terminated: bool, truncated: bool) -> None:
-        cfg = self.config
-        self.buffer.add(obs, action, reward, next_obs, terminated, truncated)  # 9
-        self.global_step = t = self.global_step + 1
-        if t > cfg.learning_starts and t % cfg.train_frequency == 0 and len(self.buffer) > 0:  # 10
-            for _ in range(cfg.gradient_steps):
-                batch = self.buffer.sample(cfg.batch_size, self.sample_rng)  # 11
-                self.loss_sum += self.agent.update(batch)  # 12-13: y and the gradient step
-                self.loss_count += 1
-        if t % cfg.target_update_interval == 0:  # 14
-            self.agent.sync_target()
-
-    def take_episode_loss(self) -> float:
-        mean = self.loss_sum / self.loss_count if self.loss_count else math.nan
-        self.loss_sum, self.loss_count = 0.0, 0
-        return mean
-
-
-def _row(
-    episode: int,
-    ret: float,
-    fell: bool,
-    steps: int,
-    learner: _Learner,
-    info: dict,
-    epsilon: float,
-    wall_s: float,
-):
-    return {
-        "episode": episode,
-        "return": float(ret),
-        "fell": bool(fell),
-        "steps": int(steps),
-        "global_step": learner.global_step,
-        **info,
-        "loss_mean": learner.take_episode_loss(),
-        "epsilon": float(epsilon),
-        "wall_s": wall_s,
-    }
-
-
-def _play_and_learn(
-    env, learner: _Learner, act_rng: np.random.Generator, episode: int, clock
-) -> dict[str, Any]:
-    """Lines 5-16 for one episode in this process; returns its metrics row."""
-    cfg, agent = learner.config, learner.agent
-    obs, info = env.reset(seed=episode_seed(cfg.seed, episode))  # 5
-    tracker = InfoTracker()
-    tracker.update(info)
-    ret, steps, eps = 0.0, 0, 1.0
-    terminated = truncated = False
-    while not (terminated or truncated):  # 6
-        eps = cfg.epsilon_at(learner.global_step)  # 7
-        action = agent.act(obs, act_rng, eps)
-        next_obs, reward, terminated, truncated, info = env.step(env_action(env.action_space, action))  # 8
-        learner.observe(obs, action, float(reward), next_obs, terminated, truncated)  # 9-14
-        tracker.update(info)
-        ret += float(reward)
-        steps += 1
-        obs = next_obs  # 15
-    return _row(episode, ret, terminated, steps, learner, tracker.as_dict(), eps, clock())  # 16
-
-
-def _learn_from_collected(data: EpisodeData, learner: _Learner, epsilon: float, clock) -> dict[str, Any]:
-    """Lines 9-16 over an episode that a worker played (lines 5-8)."""
-    obs, last = data.observations, data.steps - 1
-    for t in range(data.steps):
-        end = t == last
-        learner.observe(
-            obs[t], int(data.actions[t]), float(data.rewards[t]), obs[t + 1],
-            data.terminated and end, data.truncated and end,
-        )  # fmt: skip
-    ret = float(data.rewards.sum())
-    return _row(data.episode, ret, data.terminated, data.steps, learner, data.info, epsilon, clock())
-
-
-# -- run directory: metrics.csv, TensorBoard, config.toml --------------------------------------------
-
-
-def _row(
-    episode: int,
-    ret: float,
-    fell: bool,
-    steps: int,
-    learner: _Learner,
-    info: dict,
-    epsilon: float,
-    wall_s: float,
-):
-    return {
-        "episode": episode,
-        "return": float(ret),
-        "fell": bool(fell),
-        "steps": int(steps),
-        "global_step": learner.global_step,
-        **info,
-        "loss_mean": learner.take_episode_loss(),
-        "epsilon": float(epsilon),
-        "wall_s": wall_s,
-    }
-
-
-def _play_and_learn(
-    env, learner: _Learner, act_rng: np.random.Generator, episode: int, clock
-) -> dict[str, Any]:
-    """Lines 5-16 for one episode in this process; returns its metrics row."""
-    cfg, agent = learner.config, learner.agent
-    obs, info = env.reset(seed=episode_seed(cfg.seed, episode))  # 5
-    tracker = InfoTracker()
-    tracker.update(info)
-    ret, steps, eps = 0.0, 0, 1.0
-    terminated = truncated = False
-    while not (terminated or truncated):  # 6
-        eps = cfg.epsilon_at(learner.global_step)  # 7
-        action = agent.act(obs, act_rng, eps)
-        next_obs, reward, terminated, truncated, info = env.step(env_action(env.action_space, action))  # 8
-        learner.observe(obs, action, float(reward), next_obs, terminated, truncated)  # 9-14
-        tracker.update(info)
-        ret += float(reward)
-        steps += 1
-        obs = next_obs  # 15
-    return _row(episode, ret, terminated, steps, learner, tracker.as_dict(), eps, clock())  # 16
-
-
-def _learn_from_collected(data: EpisodeData, learner: _Learner, epsilon: float, clock) -> dict[str, Any]:
-    """Lines 9-16 over an episode that a worker played (lines 5-8)."""
-    obs, last = data.observations, data.steps - 1
-    for t in range(data.steps):
-        end = t == last
-        learner.observe(
-            obs[t], int(data.actions[t]), float(data.rewards[t]), obs[t + 1],
-            data.terminated and end, data.truncated and end,
-        )  # fmt: skip
-    ret = float(data.rewards.sum())
-    return _row(data.episode, ret, data.terminated, data.steps, learner, data.info, epsilon, clock())
-
-
 class _Run:
     """What one run keeps between episodes: the learner, the ε-greedy stream, the metrics, the clock, the
     log, the bar and the checkpoint (lines 16-17 of the algorithm)."""
 
-    def __init__(self, config: DQNConfig, learner: _Learner, callbacks: Sequence[Callback]):
+    def __init__(self, config: DQNConfig, learner: Learner, callbacks: Sequence[Callback]):
         self.config = config
         self.learner = learner
         self.act_rng = np.random.default_rng([config.seed, 0xAC])  # ε-greedy stream (one-process loop)
@@ -280,6 +130,17 @@ class _Run:
         agent = self.learner.agent
         return all([cb(row, agent) is not False for cb in self.callbacks])  # every callback sees every row
 
+    def budget(self, episodes: int | None, total_steps: int | None) -> Callable[[], bool]:
+        """Line 4's test: whether the run has episodes and steps left."""
+
+        def left() -> bool:
+            done_eps, done_steps = len(self.metrics), self.learner.global_step
+            return (episodes is None or done_eps < episodes) and (
+                total_steps is None or done_steps < total_steps
+            )
+
+        return left
+
     def checkpoint_due(self, before: int) -> bool:
         every = self.config.checkpoint_every
         return every > 0 and len(self.metrics) // every > before // every
@@ -297,7 +158,7 @@ def _loop_in_process(run: _Run, env, budget_left: Callable[[], bool]) -> bool:
     """Lines 4-17 in this process, one episode at a time; True if a callback stopped the run."""
     while budget_left():  # 4
         before = len(run.metrics)
-        row = _play_and_learn(env, run.learner, run.act_rng, len(run.metrics), run.clock)  # 5-16
+        row = play_and_learn(env, run.learner, run.act_rng, len(run.metrics), run.clock)  # 5-16
         stopped = not run.finish_episode(row)
         if run.checkpoint_due(before):  # 17
             run.save_checkpoint()
@@ -330,7 +191,7 @@ def _loop_pipelined(
         k = len(run.metrics)
         data = pending.pop(k).result()  # 5-8, played in a worker
         _, eps = run.in_flight.pop(k)
-        if not run.finish_episode(_learn_from_collected(data, learner, eps, run.clock)):  # 9-16
+        if not run.finish_episode(learn_from_collected(data, learner, eps, run.clock)):  # 9-16
             if run.checkpoint_due(k):
                 run.save_checkpoint()
             return True
@@ -357,7 +218,7 @@ def _loop_with_workers(
             learner.agent.online.state_dict(), range(first, end), seed=config.seed, epsilon=eps
         )  # 5-8, in the workers
         for data in played:  # 9-16
-            if not run.finish_episode(_learn_from_collected(data, learner, eps, run.clock)):
+            if not run.finish_episode(learn_from_collected(data, learner, eps, run.clock)):
                 if run.checkpoint_due(first):  # the round's later episodes are dropped
                     run.save_checkpoint()
                 return True
@@ -377,16 +238,12 @@ def _prepare_run_dir(run_dir: Path, resume: bool) -> None:
     # a run that fails on bad input leaves nothing on disk
 
 
-def _budget_left(done_eps: int, done_steps: int, episodes: int | None, total_steps: int | None) -> bool:
-    return (episodes is None or done_eps < episodes) and (total_steps is None or done_steps < total_steps)
-
-
 def _new_run(env, config: DQNConfig, callbacks, ckpt: dict | None, ckpt_path: Path | None) -> _Run:
     """Lines 1-3: replay memory, Q and its target, for ``env``'s spaces; restored from ``ckpt``."""
     obs_dim, n_actions = space_dims(env.observation_space, env.action_space)
     buffer = ReplayBuffer(config.buffer_size, obs_dim, n_step=config.n_step, gamma=config.gamma)  # 1
     agent = DQNAgent(obs_dim, n_actions, config)  # 2-3
-    run = _Run(config, _Learner(config, agent, buffer), callbacks)
+    run = _Run(config, Learner(config, agent, buffer), callbacks)
     if ckpt is not None:
         assert ckpt_path is not None
         restore(ckpt_path, ckpt, run.learner, run.act_rng)
@@ -501,12 +358,7 @@ def train(
         cleanup.callback(run.bar.close)
         run.t0 = time.perf_counter()
 
-        def budget_left() -> bool:
-            done_eps, done_steps = len(run.metrics), run.learner.global_step
-            return (episodes is None or done_eps < episodes) and (
-                total_steps is None or done_steps < total_steps
-            )
-
+        budget_left = run.budget(episodes, total_steps)
         interrupted = stopped = False
         try:
             if collector is None:

@@ -47,9 +47,10 @@ from steadystep.gait.params import preset
 from steadystep.sim.action_heads import ActionHeads, TickAction
 from steadystep.sim.actions import MAX_SHIFT, N_ACTIONS, action_to_shift
 from steadystep.sim.env_config import EnvConfig
+from steadystep.sim.foot_damping import FootDamping
 from steadystep.sim.observations import SensorReadings, StepObservation, TickObservation
 from steadystep.sim.session import EpisodeConfig, StepResult, WalkSession
-from steadystep.sim.stabilizer import STABILIZERS
+from steadystep.sim.stabilizer import FOOT_DAMPING, STABILIZERS
 from steadystep.sim.terrain import TerrainConfig
 from steadystep.sim.world import PhysicsConfig
 
@@ -92,6 +93,7 @@ class UnevenWalkEnv(gym.Env):
                 terrain=self.terrain,
                 physics=PhysicsConfig(gui=bool(gui)),
                 stabilizer=STABILIZERS[cfg.stabilizer],
+                foot_damping=FootDamping() if cfg.stabilizer in FOOT_DAMPING else None,
                 com_bias=cfg.com_bias,
                 extra_steps=cfg.extra_steps,
             )

@@ -77,7 +77,8 @@ class EnvConfig(Settings):
 
     # --- under the policy ---------------------------------------------------------------------------------
     stabilizer: str = setting(
-        "none", "in-step trunk-roll feedback on the ankle-roll targets", choices=tuple(STABILIZERS),
+        "none", "in-step feedback on the ankles: ankle (the trunk's roll), cop (that and each sole's CoP)",
+        choices=tuple(STABILIZERS),
         cli="--stabilizer", group="control",
     )  # fmt: skip
     base_controller: str = setting(

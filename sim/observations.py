@@ -188,4 +188,3 @@ class TickObservation:
         t = s.generator.plan_time
         phase = min(max((t - start) / max(end - start, 1e-9), 0.0), 1.0)
         return [phase, 1.0 if t >= lift else 0.0, 1.0 if k % 2 == 0 else -1.0]
-

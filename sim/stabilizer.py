@@ -47,5 +47,8 @@ class AnkleStabilizer:
         return max(-self.max_offset, min(self.max_offset, value))
 
 
-STABILIZERS = {"none": None, "ankle": AnkleStabilizer()}
-"""The stabilizers the env and the ``[env]`` table name (``stabilizer = "ankle"``)."""
+STABILIZERS = {"none": None, "ankle": AnkleStabilizer(), "cop": AnkleStabilizer()}
+"""The trunk-roll stabilizer of each name the env and the ``[env]`` table take (``stabilizer = "ankle"``);
+"cop" adds the foot damping of :mod:`steadystep.sim.foot_damping` (:data:`FOOT_DAMPING`)."""
+FOOT_DAMPING = {"cop"}
+"""The stabilizer names that also run the CoP-based foot damping."""

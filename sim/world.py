@@ -272,7 +272,9 @@ class World:
 
     def foot_loads(self) -> np.ndarray:
         """The four corner load-cell readings (N) of each sole, shape (2, 4): (left, right) x
-        :data:`steadystep.sim.sensors.CORNERS`, from the contact points in each sole's frame."""
+        :data:`steadystep.sim.sensors.CORNERS`. Each contact's force on the foot (normal and friction) is
+        taken along the sole's z axis, what a load cell between sole plate and foot reads, and split on
+        the corners by where it acts in the sole frame."""
         c = self.client
         robot = self.robot_description
         out = np.zeros((2, 4))
@@ -283,11 +285,19 @@ class World:
             if not points:
                 continue
             state = pb.getLinkState(self.robot, self.sole_links[side], physicsClientId=c)
-            rotation = np.array(pb.getMatrixFromQuaternion(state[5])).reshape(3, 3)
-            world = np.array([pt[5] for pt in points]) - np.array(state[4])
-            local = world @ rotation - np.array([*robot.sole_centre, 0.0])
-            forces = np.array([pt[9] for pt in points])
-            out[i] = corner_forces(local[:, :2], forces, robot.sole_size)
+            rotation = np.array(pb.getMatrixFromQuaternion(state[5])).reshape(3, 3)  # sole -> world
+            p = np.array([pt[5] for pt in points])
+            forces = np.array(
+                [
+                    [
+                        pt[9] * n + pt[10] * f1 + pt[12] * f2
+                        for n, f1, f2 in zip(pt[7], pt[11], pt[13], strict=True)
+                    ]
+                    for pt in points
+                ]
+            )  # on the foot, world frame
+            local = (p - np.array(state[4])) @ rotation - np.array([*robot.sole_centre, 0.0])
+            out[i] = corner_forces(local[:, :2], forces @ rotation[:, 2], robot.sole_size)
         return out
 
     def close(self) -> None:

@@ -111,7 +111,7 @@ def test_train_stopped_before_its_first_episode_says_so(tmp_path, monkeypatch, c
 
     from steadystep.rl import trainer
 
-    monkeypatch.setattr(trainer, "_play_and_learn", ctrl_c)
+    monkeypatch.setattr(trainer, "play_and_learn", ctrl_c)
     code = main(["train", "--episodes", "3", "--workers", "1", "--out", str(tmp_path / "run")])
     out = capsys.readouterr().out
     assert code == EXIT_INTERRUPTED and "trained 0 episodes" in out and "no episode completed" in out, out

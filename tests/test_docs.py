@@ -4,6 +4,7 @@ table in docs/architecture.md is the one the code declares, and a built wheel ho
 from __future__ import annotations
 
 import re
+import shutil
 import subprocess
 import sys
 import zipfile
@@ -29,11 +30,30 @@ def test_the_readme_library_examples_run_as_printed(tmp_path):
         assert run.returncode == 0, f"README python block {i + 1} failed:\n{code}\n{run.stderr}"
 
 
+TABLE_START = "| field | default | unit | option | meaning |"
+
+
 def test_the_architecture_doc_lists_the_env_settings_the_code_declares():
-    assert markdown_table(EnvConfig) in (ROOT / "docs" / "architecture.md").read_text(encoding="utf-8")
+    text = (ROOT / "docs" / "architecture.md").read_text(encoding="utf-8")
+    assert markdown_table(EnvConfig) in text, "run `python tests/test_docs.py` to write the table anew"
+
+
+def write_env_table() -> None:
+    """Replace the env's settings table at the end of docs/architecture.md by the code's."""
+    path = ROOT / "docs" / "architecture.md"
+    text = path.read_text(encoding="utf-8")
+    path.write_text(text[: text.index(TABLE_START)] + markdown_table(EnvConfig) + "\n", encoding="utf-8")
+
+
+if __name__ == "__main__":
+    write_env_table()
 
 
 def test_the_wheel_installs_one_top_level_package(tmp_path):
+    source = tmp_path / "src"  # a copy: setuptools writes build/ and egg-info beside the sources
+    shutil.copytree(
+        ROOT, source, ignore=shutil.ignore_patterns(".venv", ".git", "build", "*.egg-info", "runs")
+    )
     subprocess.run(
         [
             sys.executable,
@@ -45,7 +65,7 @@ def test_the_wheel_installs_one_top_level_package(tmp_path):
             "-q",
             "-w",
             str(tmp_path),
-            str(ROOT),
+            str(source),
         ],
         check=True,
         capture_output=True,

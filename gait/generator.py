@@ -169,7 +169,9 @@ class GaitGenerator:
         self.live_offset = np.zeros(2)
         """The in-step CoM offset (dx, dy) m, world, added to the plan's CoM at every tick."""
         self.live_target = np.zeros(2)
+        self.live_velocity = np.zeros(2)
         self.live_rate = 0.0
+        self.live_response = 0.0
         self.q_prev = self.ik.joints()
         self._standing = self.q_prev.copy()
 
@@ -186,7 +188,13 @@ class GaitGenerator:
             support_offsets=np.array([s.support_offset for s in steps]),
             delay=self.delay,
             pause_left=self.pause_left,
-            live=(self.live_offset.copy(), self.live_target.copy(), self.live_rate),
+            live=(
+                self.live_offset.copy(),
+                self.live_target.copy(),
+                self.live_velocity.copy(),
+                self.live_rate,
+                self.live_response,
+            ),
         )
 
     def restore(self, state: GeneratorState) -> None:
@@ -198,8 +206,9 @@ class GaitGenerator:
         self.tick = state.tick
         self.delay, self.pause_left = state.delay, state.pause_left
         if state.live:
-            offset, target, self.live_rate = state.live
+            offset, target, velocity, self.live_rate, self.live_response = state.live
             self.live_offset, self.live_target = offset.copy(), target.copy()
+            self.live_velocity = velocity.copy()
         self.q_prev = state.q_prev.copy()
         self.ik.set_configuration(state.ik_q, state.ik_qd)
         for step, com, support in zip(self.plan.steps, state.com_offsets, state.support_offsets, strict=True):
@@ -225,12 +234,16 @@ class GaitGenerator:
     def done(self) -> bool:
         return self.tick >= self.n_ticks
 
-    def set_live_com_offset(self, target, rate: float) -> None:
-        """Move the in-step CoM offset towards ``target`` (dx, dy) m, world frame, at most ``rate`` m/s per
-        axis from the next tick on: the CoM reference moves smoothly, so the joint targets never jump.
-        It adds to the plan's CoM (and to the per-step offsets) until changed."""
+    def set_live_com_offset(self, target, rate: float, response: float = 0.0) -> None:
+        """Move the in-step CoM offset towards ``target`` (dx, dy) m, world frame, from the next tick on,
+        at most ``rate`` m/s per axis. With ``response`` > 0 (s) it follows a critically damped
+        second-order filter of that time constant, so that its acceleration, and with it the swing of the
+        ZMP, stays bounded too; with 0 it moves at ``rate`` straight away. It adds to the plan's CoM (and
+        to the per-step offsets) until changed: the CoM reference moves smoothly, the joint targets never
+        jump."""
         self.live_target = np.asarray(target, dtype=float).reshape(2).copy()
         self.live_rate = float(rate)
+        self.live_response = float(response)
 
     def pause_clock(self, ticks: int) -> None:
         """Hold the plan's clock for the next ``ticks`` samples (the pose stays, the in-step offsets still
@@ -323,11 +336,17 @@ class GaitGenerator:
 
     def _with_live_offset(self, com: np.ndarray) -> np.ndarray:
         """The plan's CoM plus the in-step offset, which first moves one tick towards its target."""
-        offset, target = self.live_offset, self.live_target
-        if not (offset.any() or target.any()):
+        offset, target, velocity = self.live_offset, self.live_target, self.live_velocity
+        if not (offset.any() or target.any() or velocity.any()):
             return com  # no in-step offset: the plan's CoM as it is
-        step = self.live_rate * self.dt
-        offset += np.clip(target - offset, -step, step)
+        dt, limit = self.dt, self.live_rate
+        if self.live_response > 0:
+            omega = 1.0 / self.live_response
+            velocity += dt * (omega * omega * (target - offset) - 2.0 * omega * velocity)
+            np.clip(velocity, -limit, limit, out=velocity)
+            offset += dt * velocity
+        else:
+            offset += np.clip(target - offset, -limit * dt, limit * dt)
         return np.array([com[0] + offset[0], com[1] + offset[1], com[2]])
 
     def hold(self, duration: float) -> JointTrajectory:

@@ -177,7 +177,7 @@ class UnevenWalkEnv(gym.Env):
         """A decision inside the step: set the heads' targets, then run ``decision_period``."""
         cfg, s = self.config, self.session
         decoded = self.heads.decode(action)
-        s.generator.set_live_com_offset(decoded.com, cfg.com_rate)
+        s.generator.set_live_com_offset(decoded.com, cfg.com_rate, cfg.com_response)
         if self.heads.n_ankle > 1:
             s.set_ankle_offset(*decoded.ankle, cfg.ankle_rate)
         if decoded.wait and not s.in_single_support and s.generator.pause_left == 0:

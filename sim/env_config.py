@@ -143,6 +143,10 @@ class EnvConfig(Settings):
         0.1, "speed limit of the in-step CoM target shift, per axis", unit="m/s", above=0.0, maximum=1.0,
         group="policy",
     )  # fmt: skip
+    com_response: float = setting(
+        0.1, "time constant of the critically damped filter the in-step CoM target shift goes through",
+        unit="s", minimum=0.0, maximum=2.0, group="policy",
+    )  # fmt: skip
     ankle_step: float = setting(
         0.05, "the ankle head's roll and pitch offsets are 0 and plus or minus this", unit="rad",
         above=0.0, maximum=0.3, group="policy",

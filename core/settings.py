@@ -280,6 +280,8 @@ def add_options(parser: argparse.ArgumentParser, cls: type, groups: tuple[str, .
             kwargs["type"] = _cli_bool
         elif kind in ("int", "float"):
             kwargs["type"] = _cli_number(kind, spec)
+        elif kind == "str":
+            kwargs["metavar"] = "NAME"
         else:
             raise TypeError(f"{cls.__name__}.{name}: no command-line form for {kind}")
         parser.add_argument(spec.cli, **kwargs)

@@ -163,3 +163,17 @@ def preset(name: str) -> GaitParams:
         return PRESETS[name]
     except KeyError:
         raise InvalidParameter("preset", name, f"unknown preset; choose from {', '.join(PRESETS)}") from None
+
+
+def robot_gait(robot_gait_table: dict | None, name: str = "default") -> GaitParams:
+    """The preset ``name`` for a robot whose description's ``[gait]`` table is ``robot_gait_table``
+    (None or empty: the project biped's presets). A robot's "default" is its table; its "paper" is that
+    gait with the paper's proportions: a double support two thirds of the single support, and the
+    single-support CoM over the sole centre."""
+    base = preset(name)
+    if not robot_gait_table:
+        return base
+    params = GaitParams().replace(**robot_gait_table)
+    if name == "paper":
+        return params.replace(double_support=params.single_support * 2 / 3, com_lateral_ratio=1.0)
+    return params

@@ -19,6 +19,7 @@ import numpy as np
 
 from steadystep.core.c_stderr import capture_c_stderr
 from steadystep.core.errors import GaitError
+from steadystep.kinematics.prepared_urdf import frozen_urdf
 from steadystep.kinematics.robot_description import RobotDescription
 
 with warnings.catch_warnings():
@@ -44,8 +45,10 @@ class WholeBodyIK:
         self.urdf_path = Path(robot.urdf_path)
         self.dt = float(dt)
         self.placo_messages: list[str] = []  # what placo prints while it loads the URDF
+        legs = robot.joint_names
+        urdf = frozen_urdf(self.urdf_path, legs, robot.hold)  # the upper body held: one rigid body
         with capture_c_stderr(self.placo_messages):
-            self.robot = placo.RobotWrapper(str(self.urdf_path), placo.Flags.ignore_collisions)
+            self.robot = placo.RobotWrapper(str(urdf), placo.Flags.ignore_collisions)
         self.joint_names = robot.joint_names
         self._frames = {"left": robot.sole_frames["left"], "right": robot.sole_frames["right"]}
         self._trunk = robot.trunk_frame
@@ -65,6 +68,14 @@ class WholeBodyIK:
         self.trunk_task.configure("trunk", "soft", 1.0)
         self.posture_task = self.solver.add_joints_task()
         self.posture_task.configure("posture", "soft", 1e-4)
+        self.held = {
+            name: robot.hold.get(name, 0.0)
+            for name in self.robot.joint_names()
+            if name not in self.joint_names
+        }
+        """The joints the gait does not drive, held at their posture (rad): the solver does not move them."""
+        for name in self.held:
+            self.solver.mask_dof(name)
         self._T = np.eye(4)
         self._q_index = np.array([self.robot.get_joint_offset(n) for n in self.joint_names])
         """Where each of ``joint_names`` sits in placo's configuration vector ``robot.state.q``."""
@@ -117,6 +128,10 @@ class WholeBodyIK:
         self.solver.enable_velocity_limits(False)
         try:
             for _ in range(60):
+                self.solve(left, right, com, trunk_pitch, iterations=1)
+            for _ in range(240):  # a big robot's long legs take longer to converge
+                if max(self.errors(left, right, com)) <= 1e-6:
+                    break
                 self.solve(left, right, com, trunk_pitch, iterations=1)
         finally:
             self.solver.enable_velocity_limits(True)

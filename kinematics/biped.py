@@ -21,12 +21,19 @@ import numpy as np
 import pinocchio as pin
 
 from steadystep.core.c_stderr import capture_c_stderr
-from steadystep.core.errors import FrameNotFound, InvalidParameter, MalformedURDF, NotABiped, UnreachablePose
+from steadystep.core.errors import (
+    FrameNotFound,
+    InvalidParameter,
+    MalformedURDF,
+    NotABiped,
+)
 from steadystep.kinematics.attitude import roll_pitch_from_quaternion_xyzw, roll_pitch_from_rotation
-from steadystep.kinematics.leg_ik import LegGeometry, leg_inverse
+from steadystep.kinematics.leg_ik import LegGeometry
+from steadystep.kinematics.prepared_urdf import prepared_urdf
 from steadystep.kinematics.robot_description import RobotDescription
-from steadystep.kinematics.robots import KNOWN_ROBOTS, SIDES, RobotSpec, resolve_robot
+from steadystep.kinematics.robots import SIDES, RobotSpec, known_robots, resolve_robot
 from steadystep.kinematics.sole import sole_patch
+from steadystep.kinematics.standing import StandingPoses
 from steadystep.kinematics.urdf_checks import (
     build_model,
     check_link_inertias,
@@ -35,10 +42,6 @@ from steadystep.kinematics.urdf_checks import (
     parse_xml,
 )
 
-DEFAULT_CROUCH_RATIO = 0.9
-"""Height of the sole-to-hip-centre distance used by :meth:`Biped.standing_q` when a robot's spec does
-not give one, as a fraction of the straight-leg length (hip centre to sole)."""
-
 
 def _side(side: str) -> str:
     if side not in SIDES:
@@ -46,7 +49,7 @@ def _side(side: str) -> str:
     return side
 
 
-class Biped:
+class Biped(StandingPoses):
     """A loaded, checked biped: the Pinocchio model plus the names and dimensions of its legs.
 
     Built by :func:`load_biped`. Methods reuse one ``pin.Data`` (``self.data``), so a Biped is not
@@ -145,6 +148,7 @@ class Biped:
 
     def description(self) -> RobotDescription:
         """The frames, leg joints and dimensions the gait and the physics take (no Pinocchio object)."""
+        legs = {n for side in SIDES for n in self.spec.leg_joints[side]}
         return RobotDescription(
             name=self.name,
             urdf_path=self.urdf_path,
@@ -158,6 +162,15 @@ class Biped:
             sole_centre=self.foot_center,
             mass=self.mass,
             leg_length=self.leg_length,
+            sole_offsets={side: self._sole_offset(side) for side in SIDES},
+            hip_spacing=2 * abs(self.hip_offset_y),
+            hold={
+                name: float(self.held_q()[7 + i])
+                for i, name in enumerate(self.joint_names)
+                if name not in legs
+            },
+            physics=dict(self.spec.physics),
+            gait=dict(self.spec.gait),
         )
 
     # -- names ------------------------------------------------------------------------------------------
@@ -200,6 +213,15 @@ class Biped:
         """Hip centre of ``side`` in the trunk frame (m)."""
         return self._leg_points(_side(side))[0]
 
+    def _sole_offset(self, side: str) -> tuple[tuple[float, ...], tuple[float, ...]]:
+        """The sole frame's pose in the frame of the link carrying it (position m, quaternion x, y, z, w)."""
+        model = self.model
+        sole = model.frames[self.frame_id(self.foot_frame(side))]
+        link = model.frames[self.frame_id(self.foot_links[side])]
+        offset = link.placement.inverse() * sole.placement
+        quat = pin.Quaternion(offset.rotation).coeffs()  # x, y, z, w
+        return tuple(float(v) for v in offset.translation), tuple(float(v) for v in quat)
+
     def joint_roles(self, side: str) -> dict[str, str]:
         """The leg joints of ``side`` by role ("hip_yaw", "hip_roll", "hip_pitch", "knee", "ankle_pitch",
         "ankle_roll"), from their axes in the trunk frame at the neutral pose: a leg is three hip joints,
@@ -236,7 +258,9 @@ class Biped:
         pin.updateFramePlacements(self.model, self.data)
         to_trunk = self.data.oMf[self.frame_id(self.spec.trunk)].inverse()
         ids = [self.model.getJointId(n) for n in self.spec.leg_joints[side]]
-        points = [to_trunk.act(self.data.oMi[ids[k]].translation) for k in (2, 3, 4)]
+        # the hip roll joint (the second: every leg here has its three hip joints first, the roll
+        # between the others), the knee and the ankle pitch (the fifth); where axes meet it is all one
+        points = [to_trunk.act(self.data.oMi[ids[k]].translation) for k in (1, 3, 4)]
         points.append(to_trunk.act(self.data.oMf[self.frame_id(self.spec.feet[side])].translation))
         return points[0], points[1], points[2], points[3]
 
@@ -307,30 +331,6 @@ class Biped:
             q[7:] = angles
         return q
 
-    def standing_q(self, com_height: float | None = None) -> np.ndarray:
-        """A symmetric bent-knee standing pose: trunk upright at x = y = 0, both soles flat on z = 0
-        directly under the hip centres, other joints at zero.
-
-        With ``com_height=None`` the hip centres are at ``spec.standing_hip_height`` (0.185 m for the
-        project biped) or else ``DEFAULT_CROUCH_RATIO`` times :attr:`leg_length`; otherwise the hip
-        height is chosen so that the CoM is ``com_height`` metres above the ground (InvalidParameter
-        if no reachable stance gives it).
-        """
-        if com_height is None:
-            hip_height = self.spec.standing_hip_height or DEFAULT_CROUCH_RATIO * self.leg_length
-            return self._stance(hip_height)
-        return self._stance(self._hip_height_for_com(float(com_height)))
-
-    def _stance(self, hip_height: float) -> np.ndarray:
-        q = pin.neutral(self.model)
-        q[2] = hip_height - self.hip_offset_z
-        for side in SIDES:
-            geom = self.leg_geometry(side)
-            target = np.eye(4)
-            target[:3, 3] = (geom.hip_offset[0], geom.hip_offset[1], -q[2])
-            q[self._leg_idx_q[side]] = leg_inverse(geom, target)
-        return q
-
     def leg_geometry(self, side: str) -> LegGeometry:
         """The closed-form IK geometry of one leg (built once; UnsupportedLegGeometry if the leg does
         not have the layout :mod:`steadystep.kinematics.leg_ik` solves)."""
@@ -338,43 +338,6 @@ class Biped:
         if geom is None:
             geom = self._leg_geoms[side] = LegGeometry.from_biped(self, side)
         return geom
-
-    def _hip_height_for_com(self, com_height: float) -> float:
-        if not math.isfinite(com_height):
-            raise InvalidParameter("com_height", com_height, "must be a finite height in metres")
-
-        def com_z(h: float) -> float | None:
-            try:
-                return float(self.com(self._stance(h))[2])
-            except UnreachablePose:
-                return None
-
-        hi = self.leg_length * (1 - 1e-9)
-        lo_feasible, lo_bad = hi, self.ankle_height
-        for _ in range(40):  # lowest feasible hip height, by bisection on feasibility
-            mid = 0.5 * (lo_feasible + lo_bad)
-            if com_z(mid) is None:
-                lo_bad = mid
-            else:
-                lo_feasible = mid
-        lo = lo_feasible
-        z_lo, z_hi = com_z(lo), com_z(hi)
-        if z_lo is None or z_hi is None:
-            raise InvalidParameter(
-                "com_height", com_height, "no standing pose of this robot is within its limits"
-            )
-        if not min(z_lo, z_hi) <= com_height <= max(z_lo, z_hi):
-            raise InvalidParameter(
-                "com_height", com_height, f"a standing pose gives a CoM height in [{z_lo:.4f}, {z_hi:.4f}] m"
-            )
-        for _ in range(60):
-            mid = 0.5 * (lo + hi)
-            z = com_z(mid)
-            if (z - com_height) * (z_hi - z_lo) > 0:
-                hi = mid
-            else:
-                lo = mid
-        return 0.5 * (lo + hi)
 
     # -- kinematics -------------------------------------------------------------------------------------
 
@@ -408,7 +371,8 @@ def load_biped(source: str | os.PathLike | None = None) -> Biped:
         source: None for the project biped (``steadystep.urdf.BIPED_URDF``); a path to a URDF whose names
         follow
             the project's (``trunk``, ``<side>_foot``, ``<side>_<hip_yaw|...|ankle_roll>``); or the
-            name of a known robot (``KNOWN_ROBOTS``: "steadystep_biped", "talos").
+            name of a known robot (:func:`~steadystep.kinematics.robots.known_robots`: the project's
+            biped, TALOS, Unitree G1), or a robot description file (``.toml``, docs/robots.md).
 
     Raises:
         RobotFileNotFound: no such file, or unknown robot name (the message lists the known ones).
@@ -417,15 +381,18 @@ def load_biped(source: str | os.PathLike | None = None) -> Biped:
             leg joints are not such a chain.
         FrameNotFound: the trunk, foot or leg-joint names are missing (lists what exists).
     """
-    path, spec, package_dirs = resolve_robot(source)
-    root = parse_xml(path)
-    robot_name = root.get("name", path.stem)
+    source_path, spec, package_dirs = resolve_robot(source)
+    root = parse_xml(source_path)
+    robot_name = root.get("name", source_path.stem)
     if spec is None:
         spec = next(
-            (s for s in KNOWN_ROBOTS.values() if s.urdf_robot_name == robot_name),
+            (s for s in known_robots().values() if s.urdf_robot_name == robot_name),
             RobotSpec(name=robot_name, standing_hip_height=None),
         )
-    link_masses = check_link_inertias(root, path, strict=spec.strict_inertia)
+    link_masses = check_link_inertias(root, source_path, strict=spec.strict_inertia)  # as the file has them
+    path = prepared_urdf(source_path, spec, package_dirs)
+    if path != source_path:
+        root = parse_xml(path)
     model = build_model(path)
 
     chains = leg_chains(model)
@@ -454,6 +421,8 @@ def load_biped(source: str | os.PathLike | None = None) -> Biped:
             )
     links_xml = {link.get("name", ""): link for link in root.findall("link")}
     length, width, cx, cy = sole_patch(model, links_xml, spec.feet["left"], path, package_dirs)
+    if spec.sole_size is not None:
+        length, width = spec.sole_size
     children = {j.get("name"): j.find("child") for j in root.findall("joint")}
     foot_links = {s: children[spec.leg_joints[s][-1]].get("link", "") for s in SIDES}
     return Biped(

@@ -12,8 +12,9 @@ from __future__ import annotations
 import functools
 import os
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 from steadystep.kinematics.robots import SIDES
 
@@ -45,6 +46,16 @@ class RobotDescription:
     mass: float
     leg_length: float
     """Hip centre to sole with the leg straight."""
+    sole_offsets: Mapping[str, tuple[tuple[float, ...], tuple[float, ...]]] = field(default_factory=dict)
+    """Per side, the sole frame's pose in its foot link's frame: position (m) and quaternion (x, y, z, w)."""
+    hip_spacing: float = 0.0
+    """Lateral distance between the two hip centres."""
+    hold: Mapping[str, float] = field(default_factory=dict)
+    """The joints that are not leg joints, and the posture (rad) they are held at."""
+    physics: Mapping[str, Any] = field(default_factory=dict)
+    """The robot's PyBullet settings (its description's ``[physics]``)."""
+    gait: Mapping[str, Any] = field(default_factory=dict)
+    """The robot's default gait (its description's ``[gait]``: fields of GaitParams)."""
 
     @property
     def joint_names(self) -> list[str]:

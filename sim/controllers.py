@@ -64,6 +64,7 @@ class FeedbackController:
         kd_pitch: float = 0.0,
         decision_period: float | None = None,
         observation: str = "paper",
+        max_shift: float = MAX_SHIFT,
     ):
         if decision_period is None:
             decision_period = GaitParams().step_duration
@@ -79,13 +80,15 @@ class FeedbackController:
         self.kp_roll, self.kd_roll = float(kp_roll), float(kd_roll)
         self.kp_pitch, self.kd_pitch = float(kp_pitch), float(kd_pitch)
         self.decision_period = float(decision_period)
+        self.max_shift = float(max_shift)
+        """The shifts' limit per axis (m)."""
         self._previous: np.ndarray | None = None
 
     def reset(self) -> None:
         self._previous = None
 
     def shift(self, observation) -> tuple[float, float]:
-        """The unquantised CoM shift (dx, dy) in metres for ``observation``, clipped to +-15 mm."""
+        """The unquantised CoM shift (dx, dy) in metres for ``observation``, clipped to ``max_shift``."""
         obs = np.asarray(observation, dtype=float).reshape(-1)
         if obs.size < 2:
             raise InvalidParameter("observation", obs.tolist(), "needs at least trunk roll and pitch")
@@ -101,7 +104,8 @@ class FeedbackController:
         roll_rate, pitch_rate = rates
         dx = self.kp_pitch * pitch + self.kd_pitch * pitch_rate
         dy = self.kp_roll * roll + self.kd_roll * roll_rate
-        return float(np.clip(dx, -MAX_SHIFT, MAX_SHIFT)), float(np.clip(dy, -MAX_SHIFT, MAX_SHIFT))
+        limit = self.max_shift
+        return float(np.clip(dx, -limit, limit)), float(np.clip(dy, -limit, limit))
 
     def act(self, observation, info: dict | None = None) -> int:
         return shift_to_action(*self.shift(observation))

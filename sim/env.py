@@ -43,7 +43,8 @@ import numpy as np
 from gymnasium import spaces
 
 from steadystep.core.errors import InvalidParameter
-from steadystep.gait.params import preset
+from steadystep.gait.params import GaitParams, robot_gait
+from steadystep.kinematics.robot_description import RobotDescription, describe_robot
 from steadystep.sim.action_heads import ActionHeads, TickAction
 from steadystep.sim.actions import MAX_SHIFT, N_ACTIONS, action_to_shift
 from steadystep.sim.env_config import EnvConfig
@@ -54,6 +55,8 @@ from steadystep.sim.stabilizer import FOOT_DAMPING, STABILIZERS
 from steadystep.sim.terrain import TerrainConfig
 from steadystep.sim.world import PhysicsConfig
 
+REFERENCE_SOLE = 0.10
+"""The project biped's sole length (m): the terrain's and the actions' sizes are given for it."""
 REWARD_TERMS = ("reward_survive", "reward_fall", "reward_progress", "reward_tilt", "reward_shift")
 SURVIVE, FALL = 50.0, -10.0
 """The paper's rewards: per step survived, and for a fall."""
@@ -75,28 +78,30 @@ class UnevenWalkEnv(gym.Env):
             raise InvalidParameter("config", base, "must be an EnvConfig")
         self.config = cfg = base.replace("UnevenWalkEnv", **overrides) if overrides else base
         self.decisions_per_step = cfg.decisions_per_step
-        gait = preset(cfg.gait_preset).replace(n_steps=cfg.n_steps)
+        self.robot = robot = describe_robot(cfg.robot)
+        self.scale = robot.sole_size[0] / REFERENCE_SOLE
+        """The robot's size relative to the project biped's (sole lengths): terrain and shifts scale by it."""
+        gait = robot_gait(robot.gait, cfg.gait_preset).replace(n_steps=cfg.n_steps)
         self.base_controller = None
         if cfg.base_controller == "feedback":
             from steadystep.sim.controllers import FeedbackController
 
-            self.base_controller = FeedbackController(decision_period=gait.step_duration)
-        self.terrain = TerrainConfig(
-            kind=cfg.terrain,
-            obstacle_height=cfg.obstacle_height,
-            obstacle_density=cfg.obstacle_density,
-            friction=cfg.friction,
-        ).validated()
+            gain = FeedbackController().kp_roll * self.scale
+            self.base_controller = FeedbackController(
+                kp_roll=gain, decision_period=gait.step_duration, max_shift=MAX_SHIFT * self.scale
+            )
+        self.terrain = scaled_terrain(cfg, robot, gait, self.scale)
         self.session = WalkSession(
             EpisodeConfig(
                 gait=gait,
                 terrain=self.terrain,
-                physics=PhysicsConfig(gui=bool(gui)),
+                physics=PhysicsConfig(gui=bool(gui)).replace(**robot.physics),
                 stabilizer=STABILIZERS[cfg.stabilizer],
-                foot_damping=FootDamping() if cfg.stabilizer in FOOT_DAMPING else None,
+                foot_damping=FootDamping().scaled(self.scale) if cfg.stabilizer in FOOT_DAMPING else None,
                 com_bias=cfg.com_bias,
                 extra_steps=cfg.extra_steps,
-            )
+            ),
+            robot,
         )
         self.tick_mode = cfg.decision == "tick"
         self.step_share = cfg.decision_period / gait.step_duration if self.tick_mode else 1.0
@@ -158,26 +163,33 @@ class UnevenWalkEnv(gym.Env):
         """The paper's mode: the action is the step's CoM shift (or, with two decisions per step, the
         second one's change at lift-off)."""
         dx, dy = action_to_shift(action)
+        if self.scale != 1.0:  # a larger robot's shifts in proportion
+            dx, dy = dx * self.scale, dy * self.scale
         size = abs(dx) + abs(dy)  # m, before any base controller adds to it
         s = self.session
         if self.base_controller is not None and not s.in_single_support:
             # the residual: the feedback law's shift from the attitude now, plus the action's
             bx, by = self.base_controller.shift(s.observation())
-            dx, dy = (float(np.clip(v, -MAX_SHIFT, MAX_SHIFT)) for v in (bx + dx, by + dy))
+            limit = MAX_SHIFT * self.scale
+            dx, dy = (float(np.clip(v, -limit, limit)) for v in (bx + dx, by + dy))
         if self.decisions_per_step == 1:
             return s.step((dx, dy)), (dx, dy), size
         if not s.in_single_support:
             self._landing_shift = np.array([dx, dy])
             return s.begin_step((dx, dy)), (dx, dy), size
         # the second decision moves the CoM again at lift-off; the total stays within the action range
-        total = np.clip(self._landing_shift + np.array([dx, dy]), -MAX_SHIFT, MAX_SHIFT)
+        limit = MAX_SHIFT * self.scale
+        total = np.clip(self._landing_shift + np.array([dx, dy]), -limit, limit)
         return s.finish_step(total - self._landing_shift), (dx, dy), size
 
     def _decide_in_step(self, action) -> tuple[StepResult, tuple[float, float], float]:
         """A decision inside the step: set the heads' targets, then run ``decision_period``."""
         cfg, s = self.config, self.session
         decoded = self.heads.decode(action)
-        s.generator.set_live_com_offset(decoded.com, cfg.com_rate, cfg.com_response)
+        shift = (
+            (decoded.com[0] * self.scale, decoded.com[1] * self.scale) if self.scale != 1.0 else decoded.com
+        )
+        s.generator.set_live_com_offset(shift, cfg.com_rate * self.scale, cfg.com_response)
         if self.heads.n_ankle > 1:
             s.set_ankle_offset(*decoded.ankle, cfg.ankle_rate)
         if decoded.wait and not s.in_single_support and s.generator.pause_left == 0:
@@ -198,7 +210,8 @@ class UnevenWalkEnv(gym.Env):
         s = self.session
         shift = s.com_bias.copy()
         if self.base_controller is not None:
-            shift = shift + np.clip(self.base_controller.shift(s.observation()), -MAX_SHIFT, MAX_SHIFT)
+            limit = MAX_SHIFT * self.scale
+            shift = shift + np.clip(self.base_controller.shift(s.observation()), -limit, limit)
         s.generator.set_com_offset(k, shift)
         if s.recorder is not None:
             s.recorder.actions.append(shift.copy())
@@ -245,6 +258,29 @@ class UnevenWalkEnv(gym.Env):
         readings = self._readings if getattr(self, "_readings", None) is not None else self._read()
         self._readings = None
         return self.tick_observation.observe(self.session, readings, self.heads.normalised(self._last_action))
+
+
+def scaled_terrain(cfg: EnvConfig, robot: RobotDescription, gait: GaitParams, scale: float) -> TerrainConfig:
+    """The terrain of ``cfg`` for ``robot``: for the project biped as given; for a robot ``scale`` times
+    as large, boxes that many times higher and wider over its path (both soles' lanes), as many of them
+    per square metre of path as the biped meets, and the start clear of its standing soles."""
+    if scale == 1.0:
+        return TerrainConfig(
+            kind=cfg.terrain, obstacle_height=cfg.obstacle_height, obstacle_density=cfg.obstacle_density,
+            friction=cfg.friction,
+        ).validated()  # fmt: skip
+    reference = TerrainConfig()
+    half_width = gait.stance_width / 2 + robot.sole_size[1] / 2
+    density = cfg.obstacle_density * (half_width / reference.path_half_width) / scale**2
+    return TerrainConfig(
+        kind=cfg.terrain,
+        obstacle_height=cfg.obstacle_height * scale,
+        obstacle_density=density,
+        obstacle_size=reference.obstacle_size * scale,
+        path_half_width=half_width,
+        clear_start=robot.sole_size[0] / 2 + reference.clear_start - REFERENCE_SOLE / 2,
+        friction=cfg.friction,
+    ).validated()
 
 
 def env_factory(config: EnvConfig) -> functools.partial:

@@ -49,10 +49,17 @@ class EnvConfig(Settings):
 
     TABLE = "env"
 
+    # --- the robot --------------------------------------------------------------------------------------
+    robot: str = setting(
+        "biped", "the robot: a known name (biped, talos, g1) or a robot description file (docs/robots.md)",
+        cli="--robot", group="course",
+    )  # fmt: skip
+
     # --- the ground -------------------------------------------------------------------------------------
     terrain: str = setting("uneven", "ground", choices=TERRAINS, cli="--terrain", group="terrain")
     obstacle_height: float = setting(
-        0.004, "obstacle thickness", unit="m", minimum=0.0, maximum=0.05, group="terrain",
+        0.004, "obstacle thickness for a 100 mm sole (scaled with a robot's sole length)", unit="m",
+        minimum=0.0, maximum=0.05, group="terrain",
         cli="--obstacle-height-mm", cli_scale=1e-3, cli_unit="mm",
     )  # fmt: skip
     obstacle_density: float = setting(

@@ -15,19 +15,23 @@ before it (contact caches and solver warm starts survive a mere teleport).
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
 
-from steadystep.core.c_stderr import capture_c_stderr
+from steadystep.core.c_stderr import capture_c_output, capture_c_stderr
 
 with capture_c_stderr([]):  # PyBullet prints its build time on import
     import pybullet as pb
 
 from steadystep.core.errors import SimulationError
+from steadystep.kinematics.prepared_urdf import frozen_urdf
 from steadystep.kinematics.robot_description import RobotDescription
 from steadystep.kinematics.robots import SIDES
 from steadystep.sim.sensors import corner_forces
+
+SOLVERS = ("si", "dantzig")
 
 
 @dataclass(frozen=True)
@@ -46,6 +50,23 @@ class PhysicsConfig:
     solver_iterations: int = 20
     """Constraint-solver iterations per physics step."""
 
+    solver: str = "si"
+    """"si" (PyBullet's default sequential-impulse solver) or "dantzig" (its direct LCP solver, which
+    holds heavy humanoids on position servos: docs/robots.md)."""
+
+    global_cfm: float = 0.0
+    """Constraint force mixing of every contact (0: PyBullet's default); with the direct solver 1e-6
+    makes the load split in double support determinate."""
+
+    def replace(self, **changes) -> PhysicsConfig:
+        """A copy with some fields changed (a robot description's ``[physics]`` table)."""
+        unknown = set(changes) - set(self.__dataclass_fields__)
+        if unknown:
+            raise SimulationError(f"physics settings {sorted(unknown)}: no such field of PhysicsConfig")
+        if changes.get("solver", self.solver) not in SOLVERS:
+            raise SimulationError(f"physics solver {changes['solver']!r}: choose from {', '.join(SOLVERS)}")
+        return dataclasses.replace(self, **changes)
+
     gui: bool = False
     """Open PyBullet's GUI instead of DIRECT mode."""
 
@@ -61,6 +82,12 @@ class World:
             raise SimulationError("cannot connect to PyBullet (is a GUI display available?)")
         self.robot_description = robot
         self.urdf_path = str(robot.urdf_path)
+        feet = [robot.foot_links[side] for side in SIDES]
+        self.merged = bool(robot.hold)
+        """The held joints are fixed and merged into rigid bodies (a humanoid's upper body)."""
+        self.load_path = str(frozen_urdf(robot.urdf_path, robot.joint_names, robot.hold, feet))
+        self.messages: list[str] = []
+        """What PyBullet printed while loading the robot."""
         self.joint_names = list(joint_names)
         self.dt = 1.0 / self.config.physics_rate
         self.friction = 1.0
@@ -75,21 +102,27 @@ class World:
         c = self.client
         pb.resetSimulation(physicsClientId=c)
         pb.setGravity(0, 0, -9.81, physicsClientId=c)
-        pb.setPhysicsEngineParameter(
-            fixedTimeStep=self.dt,
-            numSolverIterations=self.config.solver_iterations,
-            deterministicOverlappingPairs=1,
-            physicsClientId=c,
-        )
-        plane = pb.createCollisionShape(pb.GEOM_PLANE, physicsClientId=c)
-        self.ground = pb.createMultiBody(0, plane, physicsClientId=c)
-        self.robot = pb.loadURDF(
-            self.urdf_path,
-            [0, 0, 0.3],
-            flags=pb.URDF_USE_INERTIA_FROM_FILE,
-            useFixedBase=False,
-            physicsClientId=c,
-        )
+        extra = {}
+        if self.config.solver == "dantzig":
+            extra = {
+                "constraintSolverType": pb.CONSTRAINT_SOLVER_LCP_DANTZIG,
+                "globalCFM": self.config.global_cfm,
+            }
+        flags = pb.URDF_USE_INERTIA_FROM_FILE | (pb.URDF_MERGE_FIXED_LINKS if self.merged else 0)
+        with capture_c_output(self.messages):  # the direct solver and link merging print on stdout
+            pb.setPhysicsEngineParameter(
+                fixedTimeStep=self.dt,
+                numSolverIterations=self.config.solver_iterations,
+                deterministicOverlappingPairs=1,
+                physicsClientId=c,
+                **extra,
+            )
+            plane = pb.createCollisionShape(pb.GEOM_PLANE, physicsClientId=c)
+            self.ground = pb.createMultiBody(0, plane, physicsClientId=c)
+            self.robot = pb.loadURDF(
+                self.load_path, [0, 0, 0.3], flags=flags, useFixedBase=False, physicsClientId=c
+            )
+        del self.messages[:-2]  # kept short: a world lives for thousands of episodes
         by_name = {}
         self.link_index = {}
         for j in range(pb.getNumJoints(self.robot, physicsClientId=c)):
@@ -104,12 +137,19 @@ class World:
         self.effort = [by_name[n][1][10] for n in names]
         self.velocity_limit = np.array([by_name[n][1][11] for n in names])
         robot = self.robot_description
-        links = [robot.foot_links[s] for s in SIDES] + [robot.sole_frames[s] for s in SIDES]
-        unknown = [name for name in links if name not in self.link_index]
+        unknown = [robot.foot_links[s] for s in SIDES if robot.foot_links[s] not in self.link_index]
         if unknown:
             raise SimulationError(f"{self.urdf_path}: links {unknown} not in the URDF (PyBullet's links)")
         self.foot_links = {side: self.link_index[robot.foot_links[side]] for side in SIDES}
-        self.sole_links = {side: self.link_index[robot.sole_frames[side]] for side in SIDES}
+        self.sole_links = {
+            s: self.link_index[robot.sole_frames[s]] for s in SIDES if robot.sole_frames[s] in self.link_index
+        }
+        """The sole frames PyBullet kept as links (a merged one is its foot link with an offset)."""
+        self._base_inertia = pb.getDynamicsInfo(self.robot, -1, physicsClientId=c)[3:5]
+        identity = np.allclose(self._base_inertia[0], 0) and np.allclose(self._base_inertia[1], (0, 0, 0, 1))
+        self._base_offset = None if identity else pb.invertTransform(*self._base_inertia)
+        """PyBullet poses the base by its centre of mass: the inverse of that frame's offset in the base
+        link, to pose the link (None: the same frame)."""
         n_links = pb.getNumJoints(self.robot, physicsClientId=c)
         self.all_links = list(range(n_links))
         self.masses = np.array(
@@ -167,6 +207,10 @@ class World:
     def reset_robot(self, base_position, base_quat_xyzw, joint_angles) -> None:
         """Teleport the robot: trunk pose (world) and joint angles (rad), all velocities zero."""
         c = self.client
+        if self._base_offset is not None:  # PyBullet takes the pose of the base's centre of mass
+            base_position, base_quat_xyzw = pb.multiplyTransforms(
+                base_position, base_quat_xyzw, *self._base_inertia
+            )
         pb.resetBasePositionAndOrientation(self.robot, base_position, base_quat_xyzw, physicsClientId=c)
         pb.resetBaseVelocity(self.robot, [0, 0, 0], [0, 0, 0], physicsClientId=c)
         for j, q in zip(self.joint_ids, joint_angles, strict=True):
@@ -207,11 +251,24 @@ class World:
 
     # --- sensors -------------------------------------------------------------------------------------
     def base_state(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """Trunk position (m), quaternion xyzw, linear velocity (m/s) and angular velocity (rad/s), world."""
+        """Trunk position (m) and quaternion xyzw (of its link frame), and the linear velocity (m/s, of its
+        centre of mass) and angular velocity (rad/s), world frame."""
         c = self.client
         pos, quat = pb.getBasePositionAndOrientation(self.robot, physicsClientId=c)
+        if self._base_offset is not None:
+            pos, quat = pb.multiplyTransforms(pos, quat, *self._base_offset)
         lin, ang = pb.getBaseVelocity(self.robot, physicsClientId=c)
         return np.array(pos), np.array(quat), np.array(lin), np.array(ang)
+
+    def sole_state(self, side: str) -> tuple[tuple[float, ...], tuple[float, ...]]:
+        """The ``side`` sole frame's position (m) and quaternion (x, y, z, w), world frame."""
+        c = self.client
+        link = self.sole_links.get(side)
+        if link is not None:
+            state = pb.getLinkState(self.robot, link, physicsClientId=c)
+            return state[4], state[5]
+        state = pb.getLinkState(self.robot, self.foot_links[side], physicsClientId=c)  # merged away
+        return pb.multiplyTransforms(state[4], state[5], *self.robot_description.sole_offsets[side])
 
     def joint_positions(self) -> np.ndarray:
         states = pb.getJointStates(self.robot, self.joint_ids, physicsClientId=self.client)
@@ -226,17 +283,15 @@ class World:
 
     def foot_positions(self) -> dict[str, np.ndarray]:
         """Sole-centre positions (m, world)."""
-        c = self.client
         out = {}
         for side in SIDES:
-            state = pb.getLinkState(self.robot, self.sole_links[side], physicsClientId=c)
-            out[side] = np.array(state[4])
+            out[side] = np.array(self.sole_state(side)[0])
         return out
 
     def foot_pose(self, side: str) -> tuple[np.ndarray, float]:
         """Sole-centre position (m, world) and heading (yaw about world z, rad) of the ``side`` sole."""
-        state = pb.getLinkState(self.robot, self.sole_links[side], physicsClientId=self.client)
-        return np.array(state[4]), pb.getEulerFromQuaternion(state[5])[2]
+        position, quat = self.sole_state(side)
+        return np.array(position), pb.getEulerFromQuaternion(quat)[2]
 
     def foot_forces(self) -> np.ndarray:
         """Total normal contact force (N) on the (left, right) sole."""
@@ -262,7 +317,7 @@ class World:
             )
             if not points:
                 continue
-            sole = pb.getLinkState(self.robot, self.sole_links[side], physicsClientId=c)[4]
+            sole = self.sole_state(side)[0]
             xy = np.array([pt[5][:2] for pt in points]) - np.array(sole[:2])
             f = np.array([pt[9] for pt in points])
             forces[i] = f.sum()
@@ -284,8 +339,8 @@ class World:
             )
             if not points:
                 continue
-            state = pb.getLinkState(self.robot, self.sole_links[side], physicsClientId=c)
-            rotation = np.array(pb.getMatrixFromQuaternion(state[5])).reshape(3, 3)  # sole -> world
+            position, quat = self.sole_state(side)
+            rotation = np.array(pb.getMatrixFromQuaternion(quat)).reshape(3, 3)  # sole -> world
             p = np.array([pt[5] for pt in points])
             forces = np.array(
                 [
@@ -296,7 +351,7 @@ class World:
                     for pt in points
                 ]
             )  # on the foot, world frame
-            local = (p - np.array(state[4])) @ rotation - np.array([*robot.sole_centre, 0.0])
+            local = (p - np.array(position)) @ rotation - np.array([*robot.sole_centre, 0.0])
             out[i] = corner_forces(local[:, :2], forces @ rotation[:, 2], robot.sole_size)
         return out
 

@@ -62,7 +62,7 @@ def test_text_summary_with_tables(tmp_path):
     ("args", "expected"),
     [
         (("--urdf", "/no/such/robot.urdf"), "/no/such/robot.urdf"),
-        (("--urdf", "atlas_v9"), "known: steadystep_biped, talos"),
+        (("--urdf", "atlas_v9"), "known: steadystep_biped (biped, steadystep), g1_29dof_rev_1_0 (g1), talos"),
         (("--json", "--links"), "--json"),
         (("--render", "/no/such/dir/robot.png"), "does not exist"),
     ],

@@ -121,11 +121,12 @@ def test_geometry_models_are_built_lazily(biped):
 def test_talos_frames_are_mapped(talos):
     assert talos.dof == 32
     assert talos.trunk_frame == "base_link"
-    assert talos.foot_frame("right") == "right_sole_link"
+    assert (
+        talos.foot_frame("right") == "right_sole"
+    )  # added at the box sole's bottom (urdf/robots/talos.toml)
     assert talos.leg_joint_names("left")[0] == "leg_left_1_joint"
     assert talos.thigh_length == pytest.approx(0.38) and talos.shin_length == pytest.approx(0.325)
-    length, width = talos.foot_size  # measured on the sole mesh
-    assert 0.15 < length < 0.30 and 0.08 < width < 0.16
+    assert talos.foot_size == pytest.approx((0.21, 0.13))  # measured on the collision box
 
 
 def test_talos_by_path_gets_the_talos_mapping(talos):

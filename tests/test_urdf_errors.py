@@ -6,6 +6,7 @@ import xml.etree.ElementTree as ET
 from collections.abc import Callable
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from steadystep.core.errors import (
@@ -175,5 +176,6 @@ def test_a_leg_the_closed_form_cannot_solve_is_named(tmp_path):
     with pytest.raises(UnsupportedLegGeometry, match=r"right leg: joint 'right_knee' is RX, expected RY"):
         LegGeometry.from_biped(biped, "right")
     LegGeometry.from_biped(biped, "left")
-    with pytest.raises(UnsupportedLegGeometry):
-        biped.standing_q()
+    q = biped.standing_q()  # the standing pose falls back on the numerical IK: the sole flat, under the hip
+    sole = biped.frame_pose(q, "right_foot")
+    assert abs(sole.translation[2]) < 1e-9 and np.allclose(sole.rotation, np.eye(3), atol=1e-9)

@@ -9,6 +9,7 @@ Lengths in metres, masses in kilograms; sole frames are at the centre of the sol
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import os
 from collections.abc import Mapping
@@ -56,6 +57,9 @@ class RobotDescription:
     """The robot's PyBullet settings (its description's ``[physics]``)."""
     gait: Mapping[str, Any] = field(default_factory=dict)
     """The robot's default gait (its description's ``[gait]``: fields of GaitParams)."""
+    key: str = ""
+    """What names the robot to :func:`describe_robot`: a known name, a file path, or "" for the project
+    biped."""
 
     @property
     def joint_names(self) -> list[str]:
@@ -72,7 +76,7 @@ class RobotDescription:
 def _describe(key: str | None) -> RobotDescription:
     from steadystep.kinematics.biped import load_biped
 
-    return load_biped(key).description()
+    return dataclasses.replace(load_biped(key).description(), key=key or "")
 
 
 def describe_robot(source: str | os.PathLike | None = None) -> RobotDescription:

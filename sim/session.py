@@ -394,7 +394,13 @@ class WalkSession:
         arrays["footsteps"] = self.generator.plan.footsteps()
         arrays["obstacles"] = self.world.obstacles
         arrays["urdf"] = np.array(str(self.urdf_path))
-        info = {"seed": self.seed, "terrain": self.config.terrain.kind, **self.summary(), **(meta or {})}
+        info = {
+            "seed": self.seed,
+            "terrain": self.config.terrain.kind,
+            "robot": self.robot.key,
+            **self.summary(),
+        }
+        info.update(meta or {})
         arrays["meta_json"] = np.array(json.dumps(info))
         return save_record(arrays, path)
 

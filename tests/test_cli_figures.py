@@ -41,5 +41,6 @@ def test_figures_unchanged(name, capsys):
     out = json.loads(capsys.readouterr().out)
     expected = json.loads((DATA / f"{name}.json").read_text())
     out.pop("wall_time_s", None)
+    out.pop("robot", None)  # a key added since (the robot's name)
     expected.pop("wall_time_s", None)
     assert out == expected

@@ -16,9 +16,13 @@ def load_robot(source):
 
 
 def record_robot_source(record: EpisodeRecord) -> str | None:
-    """The URDF to draw ``record`` with: its ``urdf`` if that file exists (absolute, relative to the
-    working directory or to the record), the bundled robot if empty or recorded elsewhere under the
-    bundled file's name; RecordError otherwise."""
+    """The robot to draw ``record`` with: the robot its metadata names (a known robot or a description
+    file), else its ``urdf`` if that file exists (absolute, relative to the working directory or to the
+    record), the bundled robot if empty or recorded elsewhere under the bundled file's name;
+    RecordError otherwise."""
+    robot = record.meta.get("robot")
+    if isinstance(robot, str) and robot:
+        return robot
     text = record.urdf.strip()
     if not text:
         return None
@@ -37,8 +41,11 @@ def record_robot_source(record: EpisodeRecord) -> str | None:
 
 
 def match_joints(record: EpisodeRecord, biped) -> None:
+    """RecordError unless the record's joints are the robot's (all of them, or its legs: the others are
+    then drawn at their held posture)."""
     have, want = set(record.joint_names), set(biped.joint_names)
-    if have != want:
+    legs = {n for side in ("left", "right") for n in biped.leg_joint_names(side)}
+    if have != want and have != legs:
         raise RecordError(
             f"{record.source}: array 'joint_names' does not match the robot's joints "
             f"(not in the robot: {', '.join(sorted(have - want)) or '-'}; "

@@ -353,15 +353,20 @@ class SceneViewer:
         return centre
 
     def _record_qs(self, record: EpisodeRecord, indices) -> list[np.ndarray]:
+        """The robot's configurations at the record's samples ``indices``: the recorded joints as
+        recorded, the others (a humanoid's arms) at their held posture."""
         biped = self.biped
-        order = [record.joint_names.index(n) for n in biped.joint_names]
-        return [
-            np.asarray(
-                biped.q_from_joints(record.base_pos[i], record.base_quat_xyzw[i], record.q_joints[i, order]),
-                dtype=float,
-            )
-            for i in indices
-        ]
+        model = biped.model
+        held = biped.held_q()
+        slots = [model.joints[model.getJointId(n)].idx_q for n in record.joint_names]
+        out = []
+        for i in indices:
+            q = held.copy()
+            q[:3] = record.base_pos[i]
+            q[3:7] = record.base_quat_xyzw[i]
+            q[slots] = record.q_joints[i]
+            out.append(q)
+        return out
 
     # public drawing API
     def show_configuration(self, q, focus=None) -> None:

@@ -8,7 +8,7 @@ from __future__ import annotations
 import argparse
 
 from steadystep.commands.common import number, output_path, positive_int, print_json
-from steadystep.gait.params import PRESETS, preset
+from steadystep.gait.params import PRESETS
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
@@ -18,7 +18,13 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
         description="Plan the quasi-static offline gait (paper, section 1) and report its checks.",
     )
     p.add_argument(
-        "--preset", default="default", choices=sorted(PRESETS), help="gait preset (default: default)"
+        "--robot",
+        metavar="NAME|PATH",
+        default=None,
+        help="the robot: biped (default), talos, g1, or a robot description file (docs/robots.md)",
+    )
+    p.add_argument(
+        "--preset", default="default", choices=sorted(PRESETS), help="gait preset (default: the robot's)"
     )
     p.add_argument("--steps", type=positive_int, default=None, help="number of walking steps")
     p.add_argument("--step-length-mm", type=number, default=None, help="step length in mm (paper: 30)")
@@ -41,8 +47,11 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
     return p
 
 
-def params_from_args(args: argparse.Namespace):
-    params = preset(args.preset)
+def params_from_args(args: argparse.Namespace, robot_gait_table: dict | None = None):
+    """The gait of the command line: the robot's preset, with the options given."""
+    from steadystep.gait.params import robot_gait
+
+    params = robot_gait(robot_gait_table, args.preset)
     changes = {}
     if args.steps is not None:
         changes["n_steps"] = args.steps
@@ -62,12 +71,13 @@ def run(args: argparse.Namespace) -> int:
     from steadystep.gait.plan import GaitPlan
     from steadystep.kinematics import describe_robot
 
-    params = params_from_args(args)
-    robot = describe_robot()
+    robot = describe_robot(args.robot)
+    params = params_from_args(args, dict(robot.gait))
     plan = GaitPlan(params, robot.sole_size)
     com_margin, zmp_margin = plan.com_margins()
     traj = plan_gait(params, robot=robot)
     summary = {
+        "robot": robot.name,
         "steps": params.n_steps,
         "duration_s": round(float(traj.t[-1]), 4),
         "step_length_m": params.step_length,

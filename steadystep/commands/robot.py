@@ -1,7 +1,7 @@
 """``steadystep robot``: describe a biped model (dimensions, masses, joints), optionally draw it.
 
 steadystep robot                       # the project biped, human-readable summary
-steadystep robot --urdf talos --json   # one JSON object
+steadystep robot --robot talos --json  # one JSON object (--urdf is the same option)
 steadystep robot --links --dh          # plus link masses and the legs' D-H tables (Markdown)
 steadystep robot --render robot.png    # matplotlib drawing at the standing pose
 """
@@ -29,10 +29,13 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
         description="Describe a biped model: dimensions, masses, joints, CoM height at the standing pose.",
     )
     parser.add_argument(
+        "--robot",
         "--urdf",
-        metavar="PATH|NAME",
+        dest="urdf",
+        metavar="NAME|PATH",
         default=None,
-        help="a URDF file or a known robot name (steadystep_biped, talos); default: the project biped",
+        help="a known robot (biped, talos, g1), a robot description (.toml) or a URDF file; default: "
+        "the project biped",
     )
     parser.add_argument("--json", action="store_true", help="print one JSON object instead of text")
     parser.add_argument("--links", action="store_true", help="also print every link's mass (Markdown)")

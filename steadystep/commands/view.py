@@ -44,6 +44,12 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
         "--seed", type=non_negative_int, default=None, help="terrain seed for --terrain (default 0)"
     )
     parser.add_argument("--policy", metavar="POLICY.pt", help="DQN policy for --terrain (default: no shift)")
+    parser.add_argument(
+        "--robot",
+        metavar="NAME|PATH",
+        default=None,
+        help="the robot of --gait and --terrain (default: biped)",
+    )
     parser.add_argument("--speed", type=float, default=1.0, help="replay speed factor (default 1: real time)")
     parser.add_argument("--fps", type=float, default=30.0, help="frames per second drawn (default 30)")
     parser.add_argument(
@@ -99,12 +105,12 @@ def gait_record(params=None, robot=None):
     import numpy as np
 
     from steadystep.gait.generator import plan_gait
-    from steadystep.gait.params import GaitParams
+    from steadystep.gait.params import robot_gait
     from steadystep.kinematics import describe_robot
     from steadystep.sim.record import make_record
 
-    params = params or GaitParams()
     robot = robot or describe_robot()
+    params = params or robot_gait(dict(robot.gait))
     traj = plan_gait(params, robot=robot)
     n = len(traj)
     pitch = float(params.trunk_pitch)
@@ -133,11 +139,16 @@ def gait_record(params=None, robot=None):
         footsteps=traj.footsteps,
         obstacles=np.zeros((0, 6)),
         urdf=np.array(str(robot.urdf_path)),
-        meta_json={"mode": "gait", "n_steps": params.n_steps, "step_length": params.step_length},
+        meta_json={
+            "mode": "gait",
+            "robot": robot.key,
+            "n_steps": params.n_steps,
+            "step_length": params.step_length,
+        },
     )
 
 
-def live_record(terrain: str, seed: int = 0, policy_path: str | None = None):
+def live_record(terrain: str, seed: int = 0, policy_path: str | None = None, robot: str | None = None):
     """Simulate one episode on ``terrain`` with ``seed``, open loop or with the policy (walked on its own
     env, as ``steadystep walk --policy`` does), and return its record."""
     from steadystep.experiments.controllers import (
@@ -156,7 +167,8 @@ def live_record(terrain: str, seed: int = 0, policy_path: str | None = None):
 
         policy = load_policy(policy_path)
         config, spec = policy_env_config(policy).for_evaluation(), ControllerSpec("policy", path=policy_path)
-    config = config.replace("--terrain", terrain=terrain)  # before the physics engine is imported
+    changes = {"terrain": terrain} | ({"robot": robot} if robot else {})
+    config = config.replace("--terrain", **changes)  # before the physics engine is imported
 
     from steadystep.sim.episodes import run_episode
     from steadystep.sim.record import load_record
@@ -180,8 +192,10 @@ def _source_record(args):
     if args.record is not None:
         return load_record(args.record)
     if args.gait:
-        return gait_record()
-    return live_record(args.terrain, 0 if args.seed is None else args.seed, args.policy)
+        from steadystep.kinematics import describe_robot
+
+        return gait_record(robot=describe_robot(args.robot))
+    return live_record(args.terrain, 0 if args.seed is None else args.seed, args.policy, args.robot)
 
 
 # --- the command --------------------------------------------------------------------------------------

@@ -12,11 +12,18 @@ traceback of its own. So workers ignore SIGINT from their first instruction:
   KeyboardInterrupt there;
 - each worker calls :func:`ignore_sigint` first (a pool's ``initializer``), which sets SIGINT to ignored
   and only then unblocks it, discarding a Ctrl-C that arrived while it started.
+
+A parent killed outright (SIGKILL, the OOM killer) cannot stop its pool: its workers would wait on their
+task queues for ever. :func:`start_worker` (ignore SIGINT, then :func:`exit_with_parent`) is the
+initializer the project's pools use.
 """
 
 from __future__ import annotations
 
+import os
 import signal
+import threading
+import time
 from collections.abc import Iterator
 from contextlib import contextmanager
 from multiprocessing import context, resource_tracker
@@ -44,6 +51,31 @@ def ignore_sigint() -> None:
     """In a worker started inside :func:`sigint_held`: ignore SIGINT, then unblock it."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
+
+
+def exit_with_parent(signum: int | None = None, poll_s: float = 1.0) -> None:
+    """End this process within ``poll_s`` seconds of its parent's death: at once (exit status 1), or
+    by sending itself ``signum`` (a handler of which can unwind it).
+
+    A daemon thread polls the parent's pid: when the parent dies the process is re-parented, and its
+    parent pid changes.
+    """
+    parent = os.getppid()
+
+    def watch() -> None:
+        while os.getppid() == parent:
+            time.sleep(poll_s)
+        if signum is None:
+            os._exit(1)
+        os.kill(os.getpid(), signum)
+
+    threading.Thread(target=watch, name="exit-with-parent", daemon=True).start()
+
+
+def start_worker() -> None:
+    """A pool worker's first call: ignore SIGINT (:func:`ignore_sigint`) and end with the parent."""
+    ignore_sigint()
+    exit_with_parent()
 
 
 class _SpawnProcessSigintHeld(context.SpawnProcess):

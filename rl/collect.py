@@ -43,7 +43,7 @@ import numpy as np
 import torch
 
 from steadystep.core.errors import InvalidParameter
-from steadystep.core.signals import ignore_sigint, spawn_context
+from steadystep.core.signals import spawn_context, start_worker
 from steadystep.rl.dqn import env_action, space_dims
 from steadystep.rl.episode import InfoTracker, episode_rng, episode_seed
 from steadystep.rl.q_network import QNetwork
@@ -115,7 +115,7 @@ _worker: dict[str, Any] = {}
 
 
 def _init_worker(env_fn: Callable[[], Any], arch: dict[str, Any], torch_threads: int) -> None:
-    ignore_sigint()
+    start_worker()
     torch.set_num_threads(torch_threads)
     _worker["env"] = env_fn()
     _worker["net"] = QNetwork.from_architecture(arch)

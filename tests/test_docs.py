@@ -3,6 +3,7 @@ table in docs/architecture.md is the one the code declares, and a built wheel ho
 
 from __future__ import annotations
 
+import os
 import re
 import shutil
 import subprocess
@@ -78,3 +79,27 @@ def test_the_wheel_installs_one_top_level_package(tmp_path):
     for room in ("core", "urdf", "kinematics", "gait", "sim", "viewer", "rl", "experiments", "commands"):
         assert f"steadystep/{room}/__init__.py" in names, room
     assert "steadystep/urdf/steadystep_biped.urdf" in names
+    site = tmp_path / "site"
+    subprocess.run(
+        [sys.executable, "-m", "pip", "install", "--no-deps", "-q", "--target", str(site), str(wheel)],
+        check=True,
+        capture_output=True,
+        timeout=300,
+    )
+    probe = (
+        "import steadystep; from steadystep.kinematics.robots import known_robots, project_biped; "
+        "print(steadystep.__file__); print(*known_robots()); "
+        "print(project_biped().urdf.is_file())"
+    )
+    shown = subprocess.run(
+        [sys.executable, "-c", probe],
+        env={**os.environ, "PYTHONPATH": str(site)},
+        cwd=tmp_path,
+        check=True,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    ).stdout.split("\n")
+    assert shown[0].startswith(str(site)), shown[0]  # the installed copy, not the source tree
+    assert {"steadystep_biped", "talos", "g1_29dof_rev_1_0"} <= set(shown[1].split()), shown[1]
+    assert shown[2] == "True"

@@ -61,6 +61,23 @@ def _train(
     return proc.wait(timeout=300)
 
 
+def _processes_of(run: Path, within_s: float) -> list[int]:
+    """The pids still running with ``run`` on their command line (a forked worker keeps its parent's)
+    once ``within_s`` seconds have passed, or as soon as there are none."""
+    deadline = time.monotonic() + within_s
+    while True:
+        pids = []
+        for cmdline in Path("/proc").glob("[0-9]*/cmdline"):
+            try:
+                if str(run).encode() in cmdline.read_bytes():
+                    pids.append(int(cmdline.parent.name))
+            except OSError:  # the process ended while we looked
+                continue
+        if not pids or time.monotonic() > deadline:
+            return pids
+        time.sleep(0.2)
+
+
 def _rows(run: Path) -> list[dict]:
     with (run / "metrics.csv").open() as fh:
         return [{k: v for k, v in row.items() if k != "wall_s"} for row in csv.DictReader(fh)]
@@ -103,6 +120,7 @@ def test_a_killed_pipelined_run_resumes_to_its_unbroken_result(tmp_path):
     whole, broken = tmp_path / "whole", tmp_path / "broken"
     assert _train(whole, extra=PIPELINE) == 0
     assert _train(broken, die_after_episode=7, extra=PIPELINE) == -signal.SIGKILL
+    assert _processes_of(broken, within_s=10) == [], "the killed trainer's workers outlived it"
     assert (broken / "checkpoint.pt").exists() and len(_rows(broken)) == 8
     assert _train(broken, extra=PIPELINE) == 0
     assert _rows(broken) == _rows(whole)

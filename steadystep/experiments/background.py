@@ -14,7 +14,7 @@ import sys
 from collections.abc import Callable
 from typing import Any
 
-from steadystep.core.signals import spawn_context
+from steadystep.core.signals import exit_with_parent, spawn_context
 
 LOWEST_PRIORITY = 19
 """The job's niceness (Linux: 19 is the lowest priority; its worker processes inherit it)."""
@@ -69,6 +69,7 @@ class LowPriorityJob:
 def _run_niced(conn, fn: Callable[..., Any], args: tuple) -> None:
     os.nice(LOWEST_PRIORITY)
     signal.signal(signal.SIGTERM, _exit)  # unwinds, so the job's `finally` blocks close its pool
+    exit_with_parent(signal.SIGTERM)
     try:
         signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})  # blocked since the start
         outcome = ("ok", fn(*args))

@@ -11,7 +11,7 @@ import multiprocessing.pool
 from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
 
-from steadystep.core.signals import ignore_sigint, spawn_context
+from steadystep.core.signals import spawn_context, start_worker
 from steadystep.experiments.controllers import ControllerSpec, controller_env
 from steadystep.sim.env_config import EnvConfig
 from steadystep.sim.episodes import run_seeds, summarise
@@ -57,7 +57,7 @@ def shared_pool(workers: int) -> Iterator[None]:
 
 def _spawn_pool(workers: int) -> multiprocessing.pool.Pool:
     """A pool of spawned workers that ignore Ctrl-C (the parent stops them)."""
-    return spawn_context().Pool(workers, initializer=ignore_sigint)
+    return spawn_context().Pool(workers, initializer=start_worker)
 
 
 def map_tasks(tasks: list, workers: int) -> list[list[dict]]:

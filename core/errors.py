@@ -27,6 +27,7 @@ RunDirError                a run directory cannot be used as asked
 
 from __future__ import annotations
 
+import difflib
 from collections.abc import Iterable
 from os import PathLike
 
@@ -77,11 +78,21 @@ class MalformedURDF(RobotModelError):
 class FrameNotFound(RobotModelError, KeyError):
     """Required frames are missing; the message lists the frames that exist."""
 
-    def __init__(self, source: str, missing: Iterable[str], available: Iterable[str], what: str = "frame"):
+    def __init__(
+        self,
+        source: str,
+        missing: Iterable[str],
+        available: Iterable[str],
+        what: str = "frame",
+        field: str | None = None,
+    ):
         self.missing = sorted(missing)
         self.available = sorted(available)
+        close = difflib.get_close_matches(self.missing[0], self.available, n=1) if self.missing else []
+        hint = f" (did you mean {close[0]!r}?)" if close else ""
+        where = f"{field}: " if field else ""
         super().__init__(
-            f"{source}: missing {what}(s) {', '.join(self.missing)}; {what}s in the model: "
+            f"{source}: {where}missing {what}(s) {', '.join(self.missing)}{hint}; {what}s in the model: "
             f"{', '.join(self.available)}"
         )
 

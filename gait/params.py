@@ -6,9 +6,10 @@ Units are SI: metres, seconds, radians, hertz. The CLI converts from the paper's
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Mapping
 from dataclasses import dataclass
 
-from steadystep.core.errors import InvalidParameter
+from steadystep.core.errors import ConfigError, InvalidParameter
 from steadystep.core.validate import is_finite_number
 
 
@@ -165,15 +166,21 @@ def preset(name: str) -> GaitParams:
         raise InvalidParameter("preset", name, f"unknown preset; choose from {', '.join(PRESETS)}") from None
 
 
-def robot_gait(robot_gait_table: dict | None, name: str = "default") -> GaitParams:
+def robot_gait(robot_gait_table: Mapping | None, name: str = "default", source: str = "") -> GaitParams:
     """The preset ``name`` for a robot whose description's ``[gait]`` table is ``robot_gait_table``
     (None or empty: the project biped's presets). A robot's "default" is its table; its "paper" is that
     gait with the paper's proportions: a double support two thirds of the single support, and the
-    single-support CoM over the sole centre."""
+    single-support CoM over the sole centre. ``source``: the description file, which a ConfigError for
+    a bad value of the table names."""
     base = preset(name)
     if not robot_gait_table:
         return base
-    params = GaitParams().replace(**robot_gait_table)
+    try:
+        params = GaitParams().replace(**robot_gait_table)
+    except InvalidParameter as exc:
+        if not source or isinstance(exc, ConfigError):
+            raise
+        raise ConfigError(source, f"gait.{exc.name}", exc.value, exc.reason) from None
     if name == "paper":
         return params.replace(double_support=params.single_support * 2 / 3, com_lateral_ratio=1.0)
     return params

@@ -171,6 +171,7 @@ class Biped(StandingPoses):
             },
             physics=dict(self.spec.physics),
             gait=dict(self.spec.gait),
+            source=str(self.spec.source or ""),
         )
 
     # -- names ------------------------------------------------------------------------------------------
@@ -364,6 +365,55 @@ class Biped(StandingPoses):
         return roll_pitch_from_rotation(self.frame_pose(q, self.spec.trunk).rotation)
 
 
+def _check_held_joints(root, spec: RobotSpec) -> None:
+    """FrameNotFound for a joint of the description's ``robot.hold`` table that the URDF lacks."""
+    joints = [j.get("name", "") for j in root.findall("joint") if j.get("type") != "fixed"]
+    for name in spec.hold:
+        if name not in joints:
+            raise FrameNotFound(str(spec.source), [name], joints, what="joint", field="robot.hold")
+
+
+def _check_names(model: pin.Model, spec: RobotSpec, path: Path) -> None:
+    """FrameNotFound for the trunk, sole and leg-joint names the model lacks. From a description file,
+    the message names the file and the field, and lists the candidates of that kind (joints or frames)."""
+    required = [spec.trunk, *spec.feet.values(), *(n for s in SIDES for n in spec.leg_joints[s])]
+    missing = [n for n in required if not model.existFrame(n)]
+    if not missing:
+        return
+    if spec.source is None:
+        raise FrameNotFound(str(path), missing, [f.name for f in model.frames])
+    frames = [f.name for f in model.frames]
+    joints = list(model.names)[1:]  # without the universe
+    fields = [("robot.trunk", [spec.trunk], frames, "frame")]
+    fields += [(f"robot.soles.{s}", [spec.feet[s]], frames, "frame") for s in SIDES]
+    fields += [(f"robot.legs.{s}", list(spec.leg_joints[s]), joints, "joint") for s in SIDES]
+    for field, names, candidates, what in fields:
+        absent = [n for n in names if n in missing]
+        if absent:
+            raise FrameNotFound(str(spec.source), absent, candidates, what=what, field=field)
+
+
+SOLE_BELOW_ANKLE = 0.005
+"""How far (m) a sole frame must be under its ankle joint, the legs straight (all joints at zero)."""
+
+
+def _check_soles_below_ankles(model: pin.Model, spec: RobotSpec, path: Path) -> None:
+    """NotABiped when a sole frame is not below its ankle joint in the model's neutral posture."""
+    data = model.createData()
+    pin.framesForwardKinematics(model, data, pin.neutral(model))
+    for side in SIDES:
+        ankle = spec.leg_joints[side][-1]
+        drop = (
+            data.oMi[model.getJointId(ankle)].translation[2]
+            - data.oMf[model.getFrameId(spec.feet[side])].translation[2]
+        )
+        if drop < SOLE_BELOW_ANKLE:
+            raise NotABiped(
+                f"{path}: the {side} sole frame {spec.feet[side]!r} is {drop * 1000:.1f} mm below the ankle "
+                f"joint {ankle!r} (legs straight); a sole is at least {SOLE_BELOW_ANKLE * 1000:g} mm below it"
+            )
+
+
 def load_biped(source: str | os.PathLike | None = None) -> Biped:
     """Load and check a biped.
 
@@ -390,6 +440,7 @@ def load_biped(source: str | os.PathLike | None = None) -> Biped:
             RobotSpec(name=robot_name, standing_hip_height=None),
         )
     link_masses = check_link_inertias(root, source_path, strict=spec.strict_inertia)  # as the file has them
+    _check_held_joints(root, spec)
     path = prepared_urdf(source_path, spec, package_dirs)
     if path != source_path:
         root = parse_xml(path)
@@ -402,10 +453,7 @@ def load_biped(source: str | os.PathLike | None = None) -> Biped:
             f"{path}: a biped needs two legs of 6 revolute joints hanging from the root link "
             f"{model.frames[2].name if len(model.frames) > 2 else '?'!r}; found {len(chains)} ({found})"
         )
-    required = [spec.trunk, *spec.feet.values(), *(n for s in SIDES for n in spec.leg_joints[s])]
-    missing = [n for n in required if not model.existFrame(n)]
-    if missing:
-        raise FrameNotFound(str(path), missing, [f.name for f in model.frames])
+    _check_names(model, spec, path)
     for side in SIDES:
         ids = [model.getJointId(n) if model.existJointName(n) else -1 for n in spec.leg_joints[side]]
         if ids not in chains:
@@ -419,6 +467,7 @@ def load_biped(source: str | os.PathLike | None = None) -> Biped:
                 f"{path}: frame {spec.feet[side]!r} is not attached to the {side} ankle joint "
                 f"{spec.leg_joints[side][-1]!r}"
             )
+    _check_soles_below_ankles(model, spec, path)
     links_xml = {link.get("name", ""): link for link in root.findall("link")}
     length, width, cx, cy = sole_patch(model, links_xml, spec.feet["left"], path, package_dirs)
     if spec.sole_size is not None:

@@ -57,6 +57,8 @@ class RobotDescription:
     """The robot's PyBullet settings (its description's ``[physics]``)."""
     gait: Mapping[str, Any] = field(default_factory=dict)
     """The robot's default gait (its description's ``[gait]``: fields of GaitParams)."""
+    source: str = ""
+    """The robot description file (TOML) it was read from, or "" (errors in its tables name it)."""
     key: str = ""
     """What names the robot to :func:`describe_robot`: a known name, a file path, or "" for the project
     biped."""

@@ -89,7 +89,17 @@ _ROBOT_KEYS = {
     "soles", "add_soles", "legs", "hold",
 }  # fmt: skip
 _TABLES = {"robot", "physics", "gait"}
-PHYSICS_KEYS = {"solver", "global_cfm", "physics_rate", "solver_iterations", "position_gain", "velocity_gain"}
+PHYSICS_SOLVERS = ("si", "dantzig")
+"""PyBullet's constraint solvers: sequential impulse (its default), or the direct Dantzig LCP solver."""
+PHYSICS_RANGES = {
+    "physics_rate": (100.0, 10000.0),
+    "solver_iterations": (1, 1000),
+    "position_gain": (1e-3, 1.0),
+    "velocity_gain": (0.0, 10.0),
+    "global_cfm": (0.0, 0.1),
+}
+"""A description's ``[physics]`` numbers and their ranges (Hz, iterations, PyBullet's servo gains, CFM)."""
+PHYSICS_KEYS = {"solver", *PHYSICS_RANGES}
 
 
 def load_description(path: str | os.PathLike) -> RobotSpec:
@@ -122,13 +132,7 @@ def load_description(path: str | os.PathLike) -> RobotSpec:
     hold = robot.get("hold", {})
     if not isinstance(hold, dict) or not all(_is_number(v) for v in hold.values()):
         raise ConfigError(path, "robot.hold", hold, "must be a table of joint = angle (rad)")
-    physics = data.get("physics", {})
-    unknown = set(physics) - PHYSICS_KEYS
-    if unknown:
-        key = sorted(unknown)[0]
-        raise ConfigError(
-            path, f"physics.{key}", physics[key], f"unknown key; valid: {', '.join(sorted(PHYSICS_KEYS))}"
-        )
+    physics = _physics(data, path)
     return RobotSpec(
         name=name,
         trunk=_text(robot, "trunk", path),
@@ -182,6 +186,26 @@ def _sides(table: dict, key: str, path: Path, check) -> dict:
     if not isinstance(sides, dict) or set(sides) != set(SIDES):
         raise ConfigError(path, f"robot.{key}", sides, "must be a table with left and right")
     return {s: check(path, f"robot.{key}.{s}", sides[s]) for s in SIDES}
+
+
+def _physics(data: dict, path: Path) -> dict[str, Any]:
+    """The ``[physics]`` table, checked: known keys, a known solver, numbers in range."""
+    physics = _table(data, "physics", path) if "physics" in data else {}
+    for key, value in physics.items():
+        field_name = f"physics.{key}"
+        if key not in PHYSICS_KEYS:
+            valid = ", ".join(sorted(PHYSICS_KEYS))
+            raise ConfigError(path, field_name, value, f"unknown key; valid: {valid}")
+        if key == "solver":
+            if value not in PHYSICS_SOLVERS:
+                raise ConfigError(path, field_name, value, f"must be one of {', '.join(PHYSICS_SOLVERS)}")
+            continue
+        low, high = PHYSICS_RANGES[key]
+        if isinstance(low, int) and not (isinstance(value, int) and not isinstance(value, bool)):
+            raise ConfigError(path, field_name, value, "must be an integer")
+        if not _is_number(value) or not low <= value <= high:
+            raise ConfigError(path, field_name, value, f"must be a number in [{low:g}, {high:g}]")
+    return physics
 
 
 def _sole_size(robot: dict, path: Path) -> tuple[float, float] | None:

@@ -81,7 +81,7 @@ class UnevenWalkEnv(gym.Env):
         self.robot = robot = describe_robot(cfg.robot)
         self.scale = robot.sole_size[0] / REFERENCE_SOLE
         """The robot's size relative to the project biped's (sole lengths): terrain and shifts scale by it."""
-        gait = robot_gait(robot.gait, cfg.gait_preset).replace(n_steps=cfg.n_steps)
+        gait = robot_gait(robot.gait, cfg.gait_preset, robot.source).replace(n_steps=cfg.n_steps)
         self.base_controller = None
         if cfg.base_controller == "feedback":
             from steadystep.sim.controllers import FeedbackController
@@ -141,7 +141,10 @@ class UnevenWalkEnv(gym.Env):
     def step(self, action):
         s = self.session
         start = len(s.tilt)  # the decision's peak attitude goes into the tilt penalty
-        if self.tick_mode:
+        if s.fell:  # it fell while standing up, before the first step: nothing to run
+            result = StepResult(s.observation(), True, s.fall_reason, False, False, s.summary())
+            applied, size = (0.0, 0.0), 0.0
+        elif self.tick_mode:
             result, applied, size = self._decide_in_step(action)
         else:
             result, applied, size = self._decide_per_step(action)

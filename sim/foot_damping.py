@@ -18,7 +18,7 @@ tuning is in docs/regime.md ("Foot damping").
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -48,6 +48,20 @@ class FootDamping:
         check_number("min_force", self.min_force, 0.0)
         check_number("max_offset", self.max_offset, 0.0, 0.5)
         return self
+
+    def scaled(self, scale: float) -> FootDamping:
+        """The same damping for a robot whose soles are ``scale`` times as long: the gains per metre of
+        CoP offset divided by ``scale`` (the same rate for the same share of the sole), the contact
+        threshold times ``scale**3`` (a weight that grows with the volume)."""
+        check_number("scale", scale, positive=True)
+        if scale == 1.0:
+            return self
+        return replace(
+            self,
+            roll_gain=self.roll_gain / scale,
+            pitch_gain=self.pitch_gain / scale,
+            min_force=self.min_force * scale**3,
+        )
 
     def update(
         self, offsets: np.ndarray, loads: np.ndarray, sole_size: tuple[float, float], dt: float

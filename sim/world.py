@@ -28,10 +28,10 @@ with capture_c_stderr([]):  # PyBullet prints its build time on import
 from steadystep.core.errors import SimulationError
 from steadystep.kinematics.prepared_urdf import frozen_urdf
 from steadystep.kinematics.robot_description import RobotDescription
-from steadystep.kinematics.robots import SIDES
+from steadystep.kinematics.robots import PHYSICS_SOLVERS, SIDES
 from steadystep.sim.sensors import corner_forces
 
-SOLVERS = ("si", "dantzig")
+SOLVERS = PHYSICS_SOLVERS
 
 
 @dataclass(frozen=True)

@@ -18,9 +18,11 @@ import torch
 
 from steadystep.cli import main
 from steadystep.core.errors import CheckpointError
+from steadystep.kinematics.robots import ROBOTS_DIR
 from steadystep.rl.config import DQNConfig
 from steadystep.rl.policy import load_policy, save_policy
 from steadystep.rl.q_network import QNetwork
+from steadystep.urdf import BIPED_URDF
 
 # --- fixtures: bad files ---------------------------------------------------------------------------------
 
@@ -56,6 +58,10 @@ def files(tmp_path_factory) -> dict[str, Path]:
     write("env_path.toml", '[env]\ngait_preset = "../../etc/passwd"\n')
     write("not_toml.toml", "[dqn\n")
     write("top_level.toml", "learning_rate = 0.01\n")
+    biped = (ROBOTS_DIR / "biped.toml").read_text().replace("../steadystep_biped.urdf", str(BIPED_URDF))
+    write("robot_bad_key.toml", biped.replace("[robot]\n", "[robot]\ncolour = 'red'\n"))
+    write("robot_bad_joint.toml", biped.replace('"left_knee"', '"left_kne"'))
+    write("robot_no_urdf.toml", biped.replace(str(BIPED_URDF), "missing.urdf"))
     good = d / "small.pt"
     save_policy(good, QNetwork(2, 64, (8,)), {"env": {"terrain": "flat", "n_steps": 1}})
     out["small.pt"] = good
@@ -83,6 +89,13 @@ CLI_CASES = [
     (["robot", "--urdf", "@unknown_key.toml"], "unknown_key.toml"),
     (["robot", "--render", "out.txt"], "expected a .png file"),
     (["robot", "--json", "--dh"], "--json"),
+    (["robot", "--robot", "atlas"], "unknown robot 'atlas'"),
+    (["robot", "--robot", "@robot_bad_key.toml"], "robot_bad_key.toml: robot.colour='red': unknown key"),
+    (
+        ["robot", "--robot", "@robot_bad_joint.toml"],
+        "robot_bad_joint.toml: robot.legs.left: missing joint(s) left_kne (did you mean 'left_knee'?)",
+    ),
+    (["robot", "--robot", "@robot_no_urdf.toml"], "robot.urdf: URDF file not found"),
     # gait
     (["gait", "--steps", "0"], "--steps: 0 must be >= 1"),
     (["gait", "--steps", "two"], "'two' is not an integer"),
@@ -95,8 +108,11 @@ CLI_CASES = [
     (["gait", "--out", "plan.txt"], "expected a .npz file"),
     (["gait", "--csv", "no/dir/q.csv"], "folder no/dir does not exist"),
     (["gait", "--bogus"], "unrecognized arguments: --bogus"),
+    (["gait", "--robot", "atlas", "--out", "plan.npz"], "unknown robot 'atlas'"),
+    (["gait", "--robot", "@robot_bad_joint.toml", "--out", "plan.npz"], "left_kne"),
     # walk
     (["walk", "--terrain", "lava"], "invalid choice: 'lava'"),
+    (["walk", "--robot", "atlas", "--record", "walk.npz"], "unknown robot 'atlas'"),
     (["walk", "--friction", "0"], "--friction: 0: must be in [0.05, 5]"),
     (["walk", "--obstacle-height-mm", "100"], "--obstacle-height-mm: 100: must be in [0, 50]"),
     (["walk", "--obstacle-height-mm", "nan"], "--obstacle-height-mm: 'nan' is not a finite number"),
@@ -120,6 +136,7 @@ CLI_CASES = [
     ),
     # eval
     (["eval"], "one of the arguments --policy --controller --constant-action is required"),
+    (["eval", "--controller", "open-loop", "--robot", "atlas"], "unknown robot 'atlas'"),
     (["eval", "--controller", "open-loop", "--constant-action", "3"], "not allowed with argument"),
     (["eval", "--constant-action", "64"], "--constant-action: 64 is not an action: choose 0-63"),
     (["eval", "--controller", "open-loop", "--extra-steps", "-1"], "--extra-steps: -1: must be >= 0"),
@@ -159,6 +176,8 @@ CLI_CASES = [
     (["train", "--seed", "-1"], "seed=-1: must be in [0, 2**63)"),
     (["train", "--episodes", "0"], "--episodes: 0 must be >= 1"),
     (["train", "--out", "@garbage.pt"], "garbage.pt: exists and is not a directory"),
+    (["train", "--robot", "atlas"], "unknown robot 'atlas'"),
+    (["train", "--robot", "@robot_bad_key.toml"], "robot.colour='red': unknown key"),
     # reproduce
     (["reproduce", "--workers", "0"], "--workers: 0 must be >= 1"),
     (["reproduce", "--seed", "-1"], "--seed: -1 must be >= 0"),
@@ -177,6 +196,9 @@ CLI_CASES = [
     (["view", "--gait", "--fps", "0"], "--fps=0.0: must be in (0, 240]"),
     (["view", "--gait", "--host", "0.0.0.0"], "loopback"),
     (["view", "--gait", "--html", "@dir"], "is a directory"),
+    (["view", "--gait", "--robot", "atlas", "--html", "gait.html"], "unknown robot 'atlas'"),
+    # bench
+    (["bench", "--robot", "g1", "--robot", "atlas"], "unknown robot 'atlas'"),
     # no subcommand / unknown subcommand
     ([], "the following arguments are required: command"),
     (["fly"], "invalid choice: 'fly'"),

@@ -41,6 +41,7 @@ def test_figures_unchanged(name, capsys):
     out = json.loads(capsys.readouterr().out)
     expected = json.loads((DATA / f"{name}.json").read_text())
     out.pop("wall_time_s", None)
-    out.pop("robot", None)  # a key added since (the robot's name)
+    for key in ("robot", "planned_distance_m"):  # keys added since (walk: its robot, its plan's travel)
+        out.pop(key, None)
     expected.pop("wall_time_s", None)
     assert out == expected

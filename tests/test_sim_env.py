@@ -126,6 +126,20 @@ def test_a_fall_is_terminated_with_the_papers_penalty():
     assert info["fell"] and info["fall_reason"] in ("tilt", "trunk_low") and not info["success"]
 
 
+@pytest.mark.parametrize("decision", ["step", "tick"])
+def test_a_fall_while_standing_up_ends_the_episode_at_its_first_decision(decision):
+    """A robot that falls in the standing phase of reset (a user's robot on weak servos, say): the first
+    step is terminated with the fall penalty, and nothing more is simulated."""
+    e = UnevenWalkEnv(n_steps=2, terrain="flat", reward="paper", decision=decision)
+    e.reset(seed=0)
+    e.session.fell, e.session.fall_reason = True, "tilt"  # as the standing phase would have left it
+    ticks = len(e.session.tilt)
+    _, reward, terminated, truncated, info = e.step(0)
+    e.close()
+    assert terminated and not truncated and reward == -10.0
+    assert info["fall_reason"] == "tilt" and not info["success"] and len(e.session.tilt) == ticks
+
+
 def test_terrain_reproducible_and_clear_of_the_start():
     cfg = TerrainConfig(obstacle_density=50)
     a = generate_obstacles(cfg, 0.3, np.random.default_rng(4))
@@ -185,7 +199,8 @@ def test_walk_cli_flat_json_and_bad_input(tmp_path):
     out = subprocess.run([*exe, "--terrain", "flat", "--steps", "3", "--json", "--record", str(rec)],
                          capture_output=True, text=True, check=True)  # fmt: skip
     summary = json.loads(out.stdout)
-    assert set(summary) == set(SUMMARY_KEYS)
+    assert set(summary) == {*SUMMARY_KEYS, "robot", "planned_distance_m"}
+    assert summary["robot"] == "steadystep_biped" and summary["planned_distance_m"] == pytest.approx(0.06)
     assert not summary["fell"] and summary["max_abs_roll_deg"] < 2.0 and summary["max_abs_pitch_deg"] < 0.5
     data = np.load(rec)
     assert {"t", "q_joints", "roll", "pitch", "com", "contacts", "actions", "obstacles"} <= set(data.files)

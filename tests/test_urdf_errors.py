@@ -158,6 +158,15 @@ def test_a_single_leg_robot_is_not_a_biped(tmp_path):
         load_biped(variant(tmp_path, drop_right_leg))
 
 
+def test_a_sole_frame_above_the_ankle_is_named(tmp_path):
+    def raise_left_sole(root):
+        joint = next(el for el in root.findall("joint") if el.get("name") == "left_sole")
+        joint.find("origin").set("xyz", "0 0 0.02")
+
+    with pytest.raises(NotABiped, match=r"left sole frame 'left_foot' is -20.0 mm below the ankle joint"):
+        load_biped(variant(tmp_path, raise_left_sole))
+
+
 def test_a_five_joint_leg_is_not_a_leg(tmp_path):
     def fix_right_ankle_roll(root):
         joint = next(el for el in root.findall("joint") if el.get("name") == "right_ankle_roll")

@@ -348,3 +348,39 @@ def test_cli_bad_options(argv, needle, tmp_path, capsys, monkeypatch):
     assert main(["view", *argv]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and needle in err[0]
+
+
+@pytest.mark.parametrize("robot", ["talos", "g1"])
+def test_a_humanoids_walk_replays_with_its_meshes(robot, tmp_path, capsys):
+    """``walk --record`` then ``view --record --html`` for a robot from example-robot-data: every visual
+    geometry is drawn, as example-robot-data's mesh files, and animated; the camera stands back for the
+    robot's size; the caption names the robot."""
+    from steadystep.kinematics import load_biped
+
+    walk, page = tmp_path / "walk.npz", tmp_path / "walk.html"
+    argv = ["walk", "--robot", robot, "--terrain", "flat", "--steps", "2", "--record", str(walk)]
+    assert main(argv) == 0
+    assert main(["view", "--record", str(walk), "--html", str(page)]) == 0
+    capsys.readouterr()
+    text = page.read_text(encoding="utf-8")
+    commands = html_commands(text)
+    drawn = {c["path"]: c["object"] for c in commands if c["type"] == "set_object" and "/robot/" in c["path"]}
+    humanoid = load_biped(robot)
+    geoms = humanoid.visual_model.geometryObjects
+    assert {f"/meshcat/steadystep/robot/{g.name}" for g in geoms} == set(drawn)
+    meshes = [o for o in drawn.values() if o["geometries"][0]["type"] == "_meshfile"]
+    assert len(meshes) >= 0.9 * len(geoms)  # the visual meshes, not stand-in boxes
+    (anim,) = [c for c in commands if c["type"] == "set_animation"]
+    assert set(drawn) <= {a["path"] for a in anim["animations"]}
+    camera = next(c for c in commands if c["type"] == "set_property" and c["path"].startswith("/Cameras"))
+    assert np.linalg.norm(camera["value"]) > 1.5  # metres: 0.6 for the 0.36 m biped
+    assert f"robot {robot}" in text
+
+
+def test_the_gait_of_talos_shows_in_html(tmp_path, capsys):
+    page = tmp_path / "gait.html"
+    assert main(["view", "--robot", "talos", "--gait", "--html", str(page)]) == 0
+    capsys.readouterr()
+    commands = html_commands(page.read_text(encoding="utf-8"))
+    objects = [c["path"] for c in commands if c["type"] == "set_object"]
+    assert sum("/robot/" in p for p in objects) > 30 and any("footsteps" in p for p in objects)

@@ -26,7 +26,11 @@ def record_to_animation(record, fps: float = DEFAULT_FPS, biped=None, follow: bo
 
 def _caption(record: EpisodeRecord) -> str:
     meta = record.meta
-    parts = [f"{k} {meta[k]}" for k in ("mode", "terrain", "seed", "policy") if k in meta]
+    parts = [
+        f"{k} {meta[k]}"
+        for k in ("robot", "mode", "terrain", "seed", "policy")
+        if meta.get(k) not in (None, "")
+    ]
     if "fell" in meta:
         reason = f" ({meta['fall_reason']})" if meta.get("fall_reason") else ""
         parts.append(f"fell{reason}" if meta["fell"] else "no fall")

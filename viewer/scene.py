@@ -45,7 +45,11 @@ ARROW_GAIN = 20.0
 
 DEFAULT_FPS = 30.0
 CAMERA_DISTANCE = 0.6
-"""Camera distance from the robot's mid-height (m): the 0.33 m robot fills about 40 % of the height."""
+"""Camera distance (m) from the mid-height of a robot :data:`CAMERA_ROBOT_HEIGHT` tall, in proportion for
+others: the robot fills about 40 % of the picture's height."""
+CAMERA_ROBOT_HEIGHT = 0.355
+"""The project biped's drawn height (m) standing, soles to the top of its trunk, which
+:data:`CAMERA_DISTANCE` is for."""
 CAMERA_DIRECTION = (0.72, 0.56, 0.42)
 """From the robot towards the camera (world frame, normalised): in front, to its left, a little above."""
 FOLLOW_WINDOW_S = 1.0
@@ -105,6 +109,7 @@ class SceneViewer:
         self._robot_drawn = False
         self._ground_drawn = False
         self._mid_offset: float | None = None
+        self._height: float | None = None
         self._pin_data = None
         self._geom_data = None
         self._nodes: list[tuple[str, int]] = []  # (node name, geometry id) per drawn visual
@@ -197,6 +202,7 @@ class SceneViewer:
         q = np.asarray(biped.standing_q(), dtype=float)
         top = self._robot_top(q)
         self._mid_offset = float(q[2] - top / 2)
+        self._height = float(top)
 
     def _robot_poses(self, q) -> list[tuple[str, tuple, tuple]]:
         import pinocchio as pin
@@ -238,8 +244,11 @@ class SceneViewer:
         return q
 
     # static scene parts
-    def set_camera(self, distance: float = CAMERA_DISTANCE, direction=CAMERA_DIRECTION) -> None:
-        """Put the camera ``distance`` m from the scene's focus (the robot), along ``direction``."""
+    def set_camera(self, distance: float | None = None, direction=CAMERA_DIRECTION) -> None:
+        """Put the camera ``distance`` m from the scene's focus (the robot), along ``direction``; by
+        default at :data:`CAMERA_DISTANCE` scaled by the drawn robot's standing height."""
+        if distance is None:
+            distance = CAMERA_DISTANCE * (self._height / CAMERA_ROBOT_HEIGHT if self._height else 1.0)
         d = np.asarray(direction, dtype=float)
         x, y, z = distance * d / np.linalg.norm(d)
         # the camera node lives in three.js's y-up frame under /Cameras/default/rotated

@@ -11,15 +11,36 @@ from steadystep.commands.common import positive_int, print_json
 def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     p = subparsers.add_parser("bench", help="measure the stack's speed", description=__doc__.splitlines()[0])
     p.add_argument("--repeats", type=positive_int, default=3, help="rounds per measurement (median)")
+    p.add_argument(
+        "--robot",
+        action="append",
+        metavar="NAME|PATH",
+        help="measure this robot's physics instead (repeat for several; the project biped is measured "
+        "beside them as the reference)",
+    )
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(run=run)
     return p
 
 
 def run(args: argparse.Namespace) -> int:
-    from steadystep.experiments.benchmarks import run_benchmarks
+    from steadystep.experiments.benchmarks import robot_physics, run_benchmarks
+    from steadystep.kinematics import describe_robot
 
-    figures = run_benchmarks(args.repeats, say=lambda m: sys.stderr.write(f"bench: {m}\n"))
+    say = lambda m: sys.stderr.write(f"bench: {m}\n")  # noqa: E731
+    if args.robot:
+        for name in args.robot:
+            describe_robot(name)  # a bad name or file: one line, before any measurement
+        robots = robot_physics(args.robot, args.repeats, say=say)
+        if args.json:
+            print_json({"robots": robots})
+        else:
+            for name, figures in robots.items():
+                print(name)
+                for key, value in figures.items():
+                    print(f"  {key:24s} {value}")
+        return 0
+    figures = run_benchmarks(args.repeats, say=say)
     if args.json:
         print_json(figures)
     else:

@@ -47,11 +47,12 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
     return p
 
 
-def params_from_args(args: argparse.Namespace, robot_gait_table: dict | None = None):
-    """The gait of the command line: the robot's preset, with the options given."""
+def params_from_args(args: argparse.Namespace, robot=None):
+    """The gait of the command line: the preset of ``robot`` (a RobotDescription; None: the project
+    biped), with the options given."""
     from steadystep.gait.params import robot_gait
 
-    params = robot_gait(robot_gait_table, args.preset)
+    params = robot_gait(robot.gait, args.preset, robot.source) if robot else robot_gait(None, args.preset)
     changes = {}
     if args.steps is not None:
         changes["n_steps"] = args.steps
@@ -72,7 +73,7 @@ def run(args: argparse.Namespace) -> int:
     from steadystep.kinematics import describe_robot
 
     robot = describe_robot(args.robot)
-    params = params_from_args(args, dict(robot.gait))
+    params = params_from_args(args, robot)
     plan = GaitPlan(params, robot.sole_size)
     com_margin, zmp_margin = plan.com_margins()
     traj = plan_gait(params, robot=robot)

@@ -110,7 +110,7 @@ def gait_record(params=None, robot=None):
     from steadystep.sim.record import make_record
 
     robot = robot or describe_robot()
-    params = params or robot_gait(dict(robot.gait))
+    params = params or robot_gait(robot.gait, source=robot.source)
     traj = plan_gait(params, robot=robot)
     n = len(traj)
     pitch = float(params.trunk_pitch)

@@ -82,9 +82,11 @@ def run(args: argparse.Namespace) -> int:
         if policy is not None:
             check_policy_fits(policy, env)
         summary = run_episode(env, controller, seed=args.seed, record=args.record)
+        planned = env.session.course_length
     finally:
         env.close()
     out = {k: summary[k] for k in SUMMARY_KEYS}
+    out.update(robot=env.robot.name, planned_distance_m=planned)
     if args.json:
         print_json(out)
     else:
@@ -92,8 +94,8 @@ def run(args: argparse.Namespace) -> int:
         if not out["fell"]:
             state += ", at the end of the course" if out["reached_goal"] else ", short of the course's end"
         print(
-            f"{config.terrain} seed {args.seed}: {state} after {out['steps_completed']} steps, "
-            f"{out['distance_m'] * 1000:.0f} mm walked"
+            f"{out['robot']} on {config.terrain} seed {args.seed}: {state} after {out['steps_completed']} "
+            f"steps, {out['distance_m'] * 1000:.0f} mm walked of {planned * 1000:.0f} mm planned"
         )
         print(
             f"  |roll| max {out['max_abs_roll_deg']:.2f} deg (rms {out['rms_roll_deg']:.2f}), "

@@ -13,14 +13,16 @@ from collections.abc import Callable
 
 import numpy as np
 
-from steadystep.gait.params import GaitParams
+from steadystep.gait.params import GaitParams, robot_gait
 from steadystep.kinematics import LegGeometry, leg_forward, leg_inverse, load_biped
+from steadystep.kinematics.robot_description import describe_robot
 from steadystep.rl.benchmark import collection_rate, update_cost
 from steadystep.rl.config import DQNConfig
 from steadystep.rl.q_network import QNetwork
 from steadystep.sim.env import UnevenWalkEnv
 from steadystep.sim.session import EpisodeConfig, WalkSession
 from steadystep.sim.terrain import TerrainConfig
+from steadystep.sim.world import PhysicsConfig
 
 BENCH_KEYS = (
     "physics_steps_per_s",
@@ -47,17 +49,22 @@ def _median_pair(a: Callable[[], float], b: Callable[[], float], repeats: int) -
     return statistics.median(xs), statistics.median(ys)
 
 
-def physics_and_loop(repeats: int = 3, n_steps: int = 4) -> tuple[float, float]:
-    """(bare PyBullet steps/s of the robot standing, physics steps/s of the full walking loop).
+def physics_and_loop(repeats: int = 3, n_steps: int = 4, robot: str = "biped") -> tuple[float, float]:
+    """(bare PyBullet steps/s of the robot standing, physics steps/s of the full walking loop), on flat
+    ground with the robot's default gait and physics settings.
 
     Same world, rate and solver settings; the loop includes gait sampling, IK at the control rate,
     joint commands, sensors, fall checks and a Q-network forward per decision.
     """
+    described = describe_robot(robot)
     # no extra steps: the walk runs exactly the plan's ticks, n_physics below
     config = EpisodeConfig(
-        gait=GaitParams(n_steps=n_steps), terrain=TerrainConfig(kind="flat"), extra_steps=0
+        gait=robot_gait(described.gait, source=described.source).replace(n_steps=n_steps),
+        terrain=TerrainConfig(kind="flat"),
+        physics=PhysicsConfig().replace(**described.physics),
+        extra_steps=0,
     )
-    session = WalkSession(config)
+    session = WalkSession(config, described)
     net = QNetwork(2, 64, (64, 64))
     n_physics = session.generator.n_ticks * session.substeps
 
@@ -150,6 +157,34 @@ def workers_speedup(episodes: int = 4, n_steps: int = 3) -> float:
     one = collection_rate(env_fn, net, 1, 0.01, episodes=episodes * 2)
     two = collection_rate(env_fn, net, 2, 0.01, episodes=episodes * 2)
     return two / one
+
+
+def robot_physics(robots: list[str], repeats: int = 3, say: Callable[[str], None] = lambda m: None) -> dict:
+    """Per robot: bare PyBullet and walking-loop physics steps/s (medians of ``repeats`` rounds, each
+    round measuring every robot in turn), the loop's real-time factor, and the loop's speed relative to
+    the project biped's, always measured beside them."""
+    described = {}
+    for name in ["biped", *robots]:
+        robot = describe_robot(name)
+        described.setdefault(robot.key, (name, robot))
+    rounds: dict = {key: [] for key in described}
+    for i in range(repeats):
+        for key, (name, _) in described.items():
+            say(f"physics of {name} (round {i + 1} of {repeats})")
+            rounds[key].append(physics_and_loop(1, robot=name))
+    out: dict = {}
+    for key, (_, robot) in described.items():
+        bare = statistics.median(r[0] for r in rounds[key])
+        loop = statistics.median(r[1] for r in rounds[key])
+        out[robot.name] = {
+            "physics_steps_per_s": round(bare, 1),
+            "loop_steps_per_s": round(loop, 1),
+            "loop_real_time_factor": round(loop / PhysicsConfig().replace(**robot.physics).physics_rate, 3),
+        }
+    reference = next(iter(out.values()))["loop_steps_per_s"]
+    for figures in out.values():
+        figures["loop_vs_biped"] = round(figures["loop_steps_per_s"] / reference, 3)
+    return out
 
 
 def run_benchmarks(repeats: int = 3, say: Callable[[str], None] = lambda m: None) -> dict:

@@ -1,0 +1,154 @@
+"""Any URDF biped: the built-in robots (biped, talos, g1) and a user's described URDF plan their gait and
+walk flat ground upright through the command line, and a description's mistakes name its file and field
+(docs/robots.md; the URDF's own mistakes are in test_urdf_errors.py, the CLI's in test_cli_errors.py)."""
+
+from __future__ import annotations
+
+import json
+import re
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+import pytest
+
+from steadystep.cli import main
+from steadystep.core.errors import ConfigError, FrameNotFound
+from steadystep.gait.params import robot_gait
+from steadystep.kinematics import describe_robot, load_biped
+from steadystep.kinematics.robots import ROBOTS_DIR, load_description
+from steadystep.urdf import BIPED_URDF
+
+ROOT = Path(__file__).resolve().parents[1]
+ROBOTS = ["biped", "talos", "g1"]
+GAIT_KEYS = {
+    "robot", "steps", "duration_s", "step_length_m", "step_height_m", "min_com_margin_m", "min_zmp_margin_m",
+    "max_joint_speed_rad_s", "max_ik_error_m",
+}  # fmt: skip
+MAX_TILT_DEG = 2.0  # the outcome docs/robots.md states for flat ground, open loop
+MIN_DISTANCE_SHARE = 0.8
+
+
+def _json(capsys) -> dict:
+    return json.loads(capsys.readouterr().out)
+
+
+@pytest.mark.parametrize("robot", ROBOTS)
+def test_the_gait_plans_for_each_robot(robot, capsys):
+    assert main(["gait", "--robot", robot, "--steps", "4", "--json"]) == 0
+    out = _json(capsys)
+    assert set(out) == GAIT_KEYS
+    assert out["robot"] == describe_robot(robot).name
+    assert out["min_com_margin_m"] > 0 and out["max_ik_error_m"] < 1e-6
+
+
+@pytest.mark.parametrize("robot", ROBOTS)
+def test_each_robot_walks_flat_ground_upright(robot, capsys):
+    assert main(["walk", "--robot", robot, "--terrain", "flat", "--steps", "4", "--json"]) == 0
+    out = _json(capsys)
+    assert not out["fell"] and out["reached_goal"] and out["steps_completed"] == 4
+    assert out["max_abs_roll_deg"] <= MAX_TILT_DEG and out["max_abs_pitch_deg"] <= MAX_TILT_DEG
+    assert out["distance_m"] >= MIN_DISTANCE_SHARE * out["planned_distance_m"]
+
+
+def test_the_humanoids_gaits_scale_with_their_legs():
+    biped = describe_robot("biped")
+    for name in ("talos", "g1"):
+        robot = describe_robot(name)
+        gait = robot_gait(robot.gait)
+        ratio = robot.leg_length / biped.leg_length
+        assert robot.hold, name  # arms, head and waist are held
+        assert gait.step_length / robot.leg_length == pytest.approx(0.03 / biped.leg_length, rel=0.05)
+        assert gait.single_support == pytest.approx(0.6 * ratio**0.5, rel=0.25), name
+
+
+# --- a user's robot: the worked example of docs/robots.md ------------------------------------------------
+
+
+def _worked_example() -> str:
+    text = (ROOT / "docs" / "robots.md").read_text(encoding="utf-8")
+    (block,) = re.findall(r"<!-- worked example -->\s*```toml\n(.*?)```", text, flags=re.S)
+    return block
+
+
+def _user_urdf(path: Path) -> None:
+    """The project biped renamed as docs/robots.md's user's robot: ``base``, ``L_*``/``R_*``, no sole
+    frames."""
+    root = ET.parse(BIPED_URDF).getroot()
+    root.set("name", "my_biped")
+    for el in root.iter():
+        for key in ("name", "link"):
+            value = el.get(key)
+            if value:
+                value = value.replace("left_", "L_").replace("right_", "R_")
+                el.set(key, "base" if value == "trunk" else value)
+    for el in list(root):
+        if el.get("name") in ("L_foot", "R_foot", "L_sole", "R_sole"):
+            root.remove(el)
+    ET.ElementTree(root).write(path)
+
+
+@pytest.fixture(scope="module")
+def user_robot(tmp_path_factory) -> Path:
+    folder = tmp_path_factory.mktemp("my_robot")
+    _user_urdf(folder / "my_biped.urdf")
+    (folder / "my_biped.toml").write_text(_worked_example(), encoding="utf-8")
+    return folder / "my_biped.toml"
+
+
+def test_the_worked_example_loads_plans_and_walks(user_robot, capsys):
+    biped = load_biped(user_robot)
+    assert biped.name == "my_biped" and biped.dof == 12
+    assert biped.foot_size == pytest.approx((0.10, 0.06))
+    assert biped.leg_length == pytest.approx(0.205)
+    assert main(["gait", "--robot", str(user_robot), "--steps", "3", "--json"]) == 0
+    assert _json(capsys)["robot"] == "my_biped"
+    assert main(["walk", "--robot", str(user_robot), "--terrain", "flat", "--steps", "3", "--json"]) == 0
+    out = _json(capsys)
+    assert not out["fell"] and out["distance_m"] >= MIN_DISTANCE_SHARE * out["planned_distance_m"]
+
+
+# --- a description's mistakes ------------------------------------------------------------------------------
+
+BAD_DESCRIPTIONS = {
+    "an unknown table": ("[robot]\n", "[colour]\nred = 1\n[robot]\n", "colour={'red': 1}: unknown table"),
+    "an unknown physics key": ("[robot]\n", "[physics]\nspeed = 2\n[robot]\n", "physics.speed=2: unknown"),
+    "a servo gain out of range": (
+        "[robot]\n", "[physics]\nposition_gain = 2.0\n[robot]\n", "physics.position_gain=2.0: must be a"
+    ),
+    "an unknown solver": ("[robot]\n", '[physics]\nsolver = "pgs"\n[robot]\n', "must be one of si, dantzig"),
+    "soles that are not a table": ('left = "left_foot"', "left = 3", "robot.soles.left=3"),
+    "a five-joint leg": ('"left_ankle_roll"]', "]", "robot.legs.left="),
+}  # fmt: skip
+
+
+def _description(tmp_path: Path, old: str, new: str) -> Path:
+    text = (ROBOTS_DIR / "biped.toml").read_text().replace("../steadystep_biped.urdf", str(BIPED_URDF))
+    assert old in text
+    path = tmp_path / "robot.toml"
+    path.write_text(text.replace(old, new, 1))
+    return path
+
+
+@pytest.mark.parametrize("case", list(BAD_DESCRIPTIONS))
+def test_a_bad_description_names_its_file_and_field(case, tmp_path):
+    old, new, needle = BAD_DESCRIPTIONS[case]
+    path = _description(tmp_path, old, new)
+    with pytest.raises(ConfigError) as info:
+        load_description(path)
+    assert str(info.value).startswith(f"{path}: ") and needle in str(info.value), str(info.value)
+
+
+def test_a_misspelt_joint_lists_the_candidates(tmp_path):
+    path = _description(tmp_path, '"right_knee"', '"right_knees"')
+    with pytest.raises(FrameNotFound, match=r"robot.legs.right: missing joint\(s\) right_knees \(did you"):
+        load_biped(path)
+    path = _description(tmp_path, "[robot.soles]", "[robot.hold]\nneck = 0.1\n\n[robot.soles]")
+    with pytest.raises(FrameNotFound, match=r"robot.hold: missing joint\(s\) neck; joints in the model: "):
+        load_biped(path)
+
+
+def test_a_bad_gait_value_names_the_description(tmp_path):
+    path = _description(tmp_path, "[robot]\n", "[gait]\nstep_length = -0.01\n[robot]\n")
+    robot = describe_robot(path)
+    with pytest.raises(ConfigError, match=re.escape(f"{path}: gait.step_length=-0.01")):
+        robot_gait(robot.gait, source=robot.source)

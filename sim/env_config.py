@@ -207,5 +207,12 @@ class EnvConfig(Settings):
 
     def for_evaluation(self) -> EnvConfig:
         """The same env with the walk's step budget (the default ``extra_steps``) whatever a training
-        run used, and the time limit that follows from it: what ``eval`` and ``reproduce`` walk."""
-        return self.replace(extra_steps=EnvConfig().extra_steps, max_decisions=None)
+        run used, the time limit that follows from it, and no training randomisation (the nominal
+        friction, obstacle height and CoM): what ``eval`` and ``reproduce`` walk."""
+        return self.replace(
+            extra_steps=EnvConfig().extra_steps,
+            max_decisions=None,
+            randomize_friction=0.0,
+            randomize_height=0.0,
+            randomize_com_bias=0.0,
+        )

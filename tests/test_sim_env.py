@@ -11,6 +11,7 @@ from gymnasium.utils.env_checker import check_env
 from steadystep.core.errors import InvalidParameter
 from steadystep.sim.actions import AXIS_VALUES_MM, N_ACTIONS, action_to_shift, shift_to_action
 from steadystep.sim.env import UnevenWalkEnv
+from steadystep.sim.env_config import EnvConfig
 from steadystep.sim.episodes import SUMMARY_KEYS
 from steadystep.sim.terrain import TerrainConfig, generate_obstacles
 
@@ -207,3 +208,34 @@ def test_walk_cli_flat_json_and_bad_input(tmp_path):
     for bad in (["--obstacle-height-mm", "-3"], ["--terrain", "lava"], ["--seed", "1.5"], ["--density", "x"]):
         r = subprocess.run([*exe, *bad], capture_output=True, text=True)
         assert r.returncode == 2 and "Traceback" not in r.stderr and len(r.stderr.strip().splitlines()) == 1
+
+
+def test_training_randomisation_is_drawn_per_episode_from_the_seed_and_off_in_evaluations():
+    """randomize_height / _friction / _com_bias: each reset draws within the ranges, the same seed gives
+    the same draws, and ``for_evaluation`` walks the nominal env."""
+    settings = EnvConfig(
+        terrain="uneven", n_steps=2, randomize_height=0.002, randomize_friction=0.3, randomize_com_bias=0.003
+    )
+    env, nominal = UnevenWalkEnv(settings), UnevenWalkEnv(settings.for_evaluation())
+    seen = []
+    try:
+        for seed in (0, 1, 0):
+            env.reset(seed=seed)
+            s = env.session
+            heights = s.world.obstacles[:, 5]  # (x, y, z, sx, sy, sz): the boxes' thickness
+            seen.append((float(heights.max()), tuple(s.com_bias), float(s.world.friction)))
+        nominal.reset(seed=0)
+        nominal_height = float(nominal.session.world.obstacles[:, 5].max())
+        assert (
+            tuple(nominal.session.com_bias) == (0.0, 0.0)
+            and nominal.session.world.friction == settings.friction
+        )
+    finally:
+        env.close()
+        nominal.close()
+    assert seen[0] == seen[2] and seen[0] != seen[1]
+    for height, bias, friction in seen:
+        assert abs(height - settings.obstacle_height) <= 0.002 + 1e-9
+        assert max(abs(b) for b in bias) <= 0.003 and 0 < max(abs(b) for b in bias)
+        assert abs(friction / settings.friction - 1) <= 0.3
+    assert nominal_height == pytest.approx(settings.obstacle_height)

@@ -249,10 +249,15 @@ class GaitGenerator:
         """Hold the plan's clock for the next ``ticks`` samples (the pose stays, the in-step offsets still
         act); the rest of the plan then runs as planned, that much later. Only in double support, when
         both soles are on the ground: GaitError otherwise."""
-        k = self.plan.step_at(self.plan_time)
-        if not 0 <= k < len(self.plan.steps) or self.plan_time >= self.plan.steps[k].t_lift - self.dt / 2:
+        if not self.in_double_support():
             raise GaitError(f"t={self.plan_time:.2f} s: the gait's clock is held in double support only")
         self.pause_left += int(ticks)
+
+    def in_double_support(self) -> bool:
+        """The next sample lies in a step's double support (not in single support, nor in the settling
+        before the first step or after the last)."""
+        k = self.plan.step_at(self.plan_time)
+        return 0 <= k < len(self.plan.steps) and self.plan_time < self.plan.steps[k].t_lift - self.dt / 2
 
     def standing_joints(self) -> np.ndarray:
         """Joint angles (rad) of the standing pose the plan starts from."""

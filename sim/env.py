@@ -195,7 +195,7 @@ class UnevenWalkEnv(gym.Env):
         s.generator.set_live_com_offset(shift, cfg.com_rate * self.scale, cfg.com_response)
         if self.heads.n_ankle > 1:
             s.set_ankle_offset(*decoded.ankle, cfg.ankle_rate)
-        if decoded.wait and not s.in_single_support and s.generator.pause_left == 0:
+        if decoded.wait and s.generator.pause_left == 0 and s.generator.in_double_support():
             s.generator.pause_clock(cfg.wait_ticks)
         self._last_action = decoded
         ticks = cfg.ticks_per_decision - cfg.latency_ticks

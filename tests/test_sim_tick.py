@@ -96,6 +96,26 @@ def test_holding_the_clock_re_times_the_rest_of_the_plan():
         gen.pause_clock(5)
 
 
+def test_a_policy_that_always_waits_holds_the_clock_in_double_support_only():
+    """The wait head asked for at every decision, through single support and the final settling too:
+    the clock is held only in double support, and the walk is truncated by its time limit."""
+    env = UnevenWalkEnv(decision="tick", heads=("com", "wait"), terrain="flat", n_steps=1, max_decisions=60)
+    wait = env.heads.encode(wait=1)
+    try:
+        env.reset(seed=0)
+        times, paused = [], []
+        terminated = truncated = False
+        while not (terminated or truncated):
+            _, _, terminated, truncated, info = env.step(wait)
+            times.append(env.session.generator.plan_time)
+            paused.append(env.session.generator.pause_left > 0 or len(times) > 1 and times[-1] == times[-2])
+    finally:
+        env.close()
+    assert truncated and not terminated and len(times) == 60
+    held = [t for t, p in zip(times, paused) if p]
+    assert held and all(env.session.generator.plan.step_at(t) == 0 for t in held)
+
+
 def test_doing_nothing_inside_the_step_is_the_papers_walk():
     step, tick = UnevenWalkEnv(**SHORT), UnevenWalkEnv(decision="tick", **SHORT)
     try:

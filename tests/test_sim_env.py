@@ -236,6 +236,6 @@ def test_training_randomisation_is_drawn_per_episode_from_the_seed_and_off_in_ev
     assert seen[0] == seen[2] and seen[0] != seen[1]
     for height, bias, friction in seen:
         assert abs(height - settings.obstacle_height) <= 0.002 + 1e-9
-        assert max(abs(b) for b in bias) <= 0.003 and 0 < max(abs(b) for b in bias)
+        assert 0 < max(abs(b) for b in bias) <= 0.003
         assert abs(friction / settings.friction - 1) <= 0.3
     assert nominal_height == pytest.approx(settings.obstacle_height)

@@ -106,13 +106,13 @@ def test_a_policy_that_always_waits_holds_the_clock_in_double_support_only():
         times, paused = [], []
         terminated = truncated = False
         while not (terminated or truncated):
-            _, _, terminated, truncated, info = env.step(wait)
+            _, _, terminated, truncated, _ = env.step(wait)
             times.append(env.session.generator.plan_time)
-            paused.append(env.session.generator.pause_left > 0 or len(times) > 1 and times[-1] == times[-2])
+            paused.append(env.session.generator.pause_left > 0 or (len(times) > 1 and times[-1] == times[-2]))
     finally:
         env.close()
     assert truncated and not terminated and len(times) == 60
-    held = [t for t, p in zip(times, paused) if p]
+    held = [t for t, p in zip(times, paused, strict=True) if p]
     assert held and all(env.session.generator.plan.step_at(t) == 0 for t in held)
 
 

@@ -144,7 +144,7 @@ class EnvConfig(Settings):
     )  # fmt: skip
     com_grid: str = setting(
         "grid64", "the CoM shifts of a tick policy: grid64 (the paper's 8 x 8) or lateral7 (dy only)",
-        choices=COM_GRIDS, group="policy",
+        choices=COM_GRIDS, cli="--com-grid", group="policy",
     )  # fmt: skip
     com_rate: float = setting(
         0.1, "speed limit of the in-step CoM target shift, per axis", unit="m/s", above=0.0, maximum=1.0,
@@ -152,7 +152,7 @@ class EnvConfig(Settings):
     )  # fmt: skip
     com_response: float = setting(
         0.1, "time constant of the critically damped filter the in-step CoM target shift goes through",
-        unit="s", minimum=0.0, maximum=2.0, group="policy",
+        unit="s", minimum=0.0, maximum=2.0, cli="--com-response", group="policy",
     )  # fmt: skip
     ankle_step: float = setting(
         0.05, "the ankle head's roll and pitch offsets are 0 and plus or minus this", unit="rad",

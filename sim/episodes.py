@@ -43,16 +43,18 @@ def run_episode(
     keep_series: bool = False,
     meta: dict | None = None,
 ) -> dict:
-    """Walk one episode; return the summary (keys :data:`SUMMARY_KEYS` plus ``success``, ``return`` and,
-    with ``keep_series``, the per-sample ``roll``/``pitch`` arrays in rad and the time ``t`` in s).
-    ``record``: also write the episode to that NPZ file, with ``meta`` in its metadata."""
+    """Walk one episode; return the summary (keys :data:`SUMMARY_KEYS` plus ``success``, ``return``, the
+    ``actions`` taken, one per decision, and, with ``keep_series``, the per-sample ``roll``/``pitch``
+    arrays in rad and the time ``t`` in s). ``record``: also write the episode to that NPZ file, with
+    ``meta`` in its metadata."""
     start = time.perf_counter()
     obs, info = env.reset(seed=seed, options={"record": bool(record)})
     if hasattr(controller, "reset"):
         controller.reset()
-    total = 0.0
+    total, actions = 0.0, []
     while True:
         action = 0 if controller is None else int(controller(obs, info))
+        actions.append(action)
         obs, reward, terminated, truncated, info = env.step(action)
         total += reward
         if terminated or truncated:
@@ -61,6 +63,7 @@ def run_episode(
     out["wall_time_s"] = time.perf_counter() - start
     out["success"] = bool(info.get("success", False))
     out["return"] = total
+    out["actions"] = actions
     if record:
         env.session.save_record(Path(record), meta={"seed": seed, **(meta or {})})
     if keep_series:
@@ -82,8 +85,11 @@ class Stats:
     mean_distance_m: float
     mean_steps: float
     """Walking steps per episode: the course's, plus the extra ones a walk took, less those a fall cut."""
+    actions: dict | None = None
+    """How the decisions varied (:func:`action_stats`)."""
 
     def as_dict(self) -> dict:
+        extra = {} if self.actions is None else {"actions": self.actions}
         return {
             "episodes": self.episodes,
             "fall_rate": self.fall_rate,
@@ -93,6 +99,7 @@ class Stats:
             "pitch_deg": self.pitch_deg,
             "mean_distance_m": self.mean_distance_m,
             "mean_steps": self.mean_steps,
+            **extra,
         }
 
 
@@ -115,6 +122,26 @@ def angle_stats(samples: np.ndarray) -> dict:
     return {"mean": float(a.mean()), "p95": float(np.percentile(a, 95)), "max": float(a.max())}
 
 
+def action_stats(episodes: list[dict]) -> dict | None:
+    """How a controller's decisions varied over ``episodes``: ``decisions`` in all, the ``distinct``
+    actions taken, the share of the most common one (``most_common``, ``most_common_share``) and the
+    share of decisions that differ from the one before in the same walk (``change_share``). None when
+    no episode has actions."""
+    seqs = [e["actions"] for e in episodes if e.get("actions")]
+    if not seqs:
+        return None
+    values, counts = np.unique(np.concatenate(seqs), return_counts=True)
+    changes = sum(int(np.count_nonzero(np.diff(seq))) for seq in seqs)
+    pairs = sum(len(seq) - 1 for seq in seqs)
+    return {
+        "decisions": int(counts.sum()),
+        "distinct": len(values),
+        "most_common": int(values[np.argmax(counts)]),
+        "most_common_share": float(counts.max() / counts.sum()),
+        "change_share": changes / pairs if pairs else 0.0,
+    }
+
+
 def summarise(episodes: list[dict]) -> Stats:
     """The statistics of episodes from :func:`run_episode` with ``keep_series=True``."""
     n = len(episodes)
@@ -130,6 +157,7 @@ def summarise(episodes: list[dict]) -> Stats:
         pitch_deg=angle_stats(pitches),
         mean_distance_m=float(np.mean([e["distance_m"] for e in episodes])) if n else float("nan"),
         mean_steps=float(np.mean([e["steps_completed"] for e in episodes])) if n else float("nan"),
+        actions=action_stats(episodes),
     )
 
 

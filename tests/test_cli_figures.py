@@ -41,7 +41,8 @@ def test_figures_unchanged(name, capsys):
     out = json.loads(capsys.readouterr().out)
     expected = json.loads((DATA / f"{name}.json").read_text())
     out.pop("wall_time_s", None)
-    for key in ("robot", "planned_distance_m"):  # keys added since (walk: its robot, its plan's travel)
+    # keys added since (walk: its robot, its plan's travel; eval: how the decisions varied)
+    for key in ("robot", "planned_distance_m", "actions"):
         out.pop(key, None)
     expected.pop("wall_time_s", None)
     assert out == expected

@@ -32,9 +32,13 @@ def test_reproduce_quick_writes_the_report(quick_in_one_process):
         summary
     )
     results = summary["evaluation"]["results"]
-    assert {"open_loop", "feedback", "best_constant", "dqn", "dqn_3mm", "open_loop_3mm", "lookahead"} <= set(
-        results
-    )
+    assert {
+        *("open_loop", "feedback", "best_constant", "dqn", "dqn_3mm", "open_loop_3mm", "lookahead"),
+        *("cop", "cop_feedback", "tick_dqn", "tick_dqn_3mm"),
+    } <= set(results)
+    assert summary["training_tick"]["episodes"] == 2 and summary["training_tick"]["env"]["decision"] == "tick"
+    # the in-step DQN decides every 0.1 s: far more decisions per walk than the per-step one
+    assert results["tick_dqn"]["actions"]["decisions"] > 5 * results["dqn"]["actions"]["decisions"]
     for r in results.values():
         assert {"episodes", "fall_rate", "fall_rate_ci95", "success_rate", "roll_deg", "pitch_deg"} <= set(r)
     assert set(summary["scenarios"]) >= {"flat_open_loop", "uneven_open_loop", "uneven_dqn"}
@@ -42,6 +46,9 @@ def test_reproduce_quick_writes_the_report(quick_in_one_process):
     report = (out / "report.md").read_text()
     assert f"standing {summary['evaluation']['goal_hold_s']:g} s without falling" in report
     assert "| lookahead reference" in report and "(3 mm), DQN, over 2 seeds" in report
+    assert "(3 mm), in-step DQN, over 2 seeds" in report and "The in-step DQN's greedy actions" in report
+    for row in ("| CoP ankle stabilizer", "| CoP stabilizer + feedback law", "| in-step DQN (every 0.1 s"):
+        assert row in report
     for name in summary["figures"].values():
         image = mpimg.imread(out / name)
         assert image.shape[0] > 200 and np.std(image) > 0.01  # drawn, not blank
@@ -62,7 +69,7 @@ def test_baselines_walked_in_the_background_give_the_same_figures(quick_in_one_p
     assert not {"dqn_3mm", "open_loop_3mm"} & set(beside["evaluation"]["results"])  # 0: not run
     assert beside["training"]["beside_background_baselines"] is True
     assert beside["timing"]["baselines_done_s"] <= beside["total_wall_s"]
-    for name in ("open_loop", "feedback", "best_constant"):
+    for name in ("open_loop", "feedback", "best_constant", "cop", "cop_feedback"):
         assert beside["evaluation"]["results"][name] == alone["evaluation"]["results"][name], name
     assert beside["best_constant_action"] == alone["best_constant_action"]
     for name in ("flat_open_loop", "uneven_open_loop"):

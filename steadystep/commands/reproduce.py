@@ -7,7 +7,7 @@ import argparse
 from pathlib import Path
 
 from steadystep.commands.common import non_negative_int, positive_int
-from steadystep.experiments.seeds import PAPER_TERRAIN_SEEDS
+from steadystep.experiments.seeds import EPISODES_TICK, PAPER_TERRAIN_SEEDS
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
@@ -17,6 +17,13 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
     p.add_argument("--out", type=Path, default=Path("report"), help="output folder (default report/)")
     p.add_argument("--policy", type=Path, default=None, help="use this policy instead of training")
     p.add_argument("--episodes-train", type=positive_int, default=360, help="training episodes (paper: 360)")
+    p.add_argument(
+        "--episodes-tick",
+        type=non_negative_int,
+        default=EPISODES_TICK,
+        help="training episodes of the in-step DQN, which decides every 0.1 s "
+        f"(default {EPISODES_TICK}; 0: none)",
+    )
     p.add_argument("--episodes-eval", type=positive_int, default=100, help="unseen seeds per controller")
     p.add_argument(
         "--paper-terrain-seeds",
@@ -27,7 +34,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
     )
     p.add_argument("--seed", type=non_negative_int, default=0, help="run seed")
     p.add_argument("--workers", type=positive_int, default=2, help="processes (default 2)")
-    p.add_argument("--no-sb3", action="store_true", help="skip Stable-Baselines3's DQN")
+    p.add_argument("--no-sb3", action="store_true", help="skip Stable-Baselines3's DQN and PPO")
     p.add_argument(
         "--lookahead", action="store_true", help="also evaluate the privileged lookahead reference (slow)"
     )
@@ -52,8 +59,9 @@ def options_from_args(args: argparse.Namespace):
 
     options = ReproduceOptions(
         out=args.out, policy=args.policy, episodes_train=args.episodes_train,
-        episodes_eval=args.episodes_eval, paper_terrain_seeds=args.paper_terrain_seeds, seed=args.seed,
-        workers=args.workers, sb3=not args.no_sb3,
+        episodes_tick=args.episodes_tick, episodes_eval=args.episodes_eval,
+        paper_terrain_seeds=args.paper_terrain_seeds, seed=args.seed, workers=args.workers,
+        sb3=not args.no_sb3,
         lookahead=args.lookahead,
     )  # fmt: skip
     from steadystep.rl.presets import dqn_preset
@@ -64,6 +72,7 @@ def options_from_args(args: argparse.Namespace):
         from steadystep.rl.config import DQNConfig
 
         options.episodes_train = min(options.episodes_train, 4)
+        options.episodes_tick = min(options.episodes_tick, 2)
         options.episodes_eval = min(options.episodes_eval, 2)
         options.paper_terrain_seeds = min(options.paper_terrain_seeds, 2)
         options.constant_search_rounds = (1,)

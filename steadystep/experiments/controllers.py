@@ -30,6 +30,8 @@ class ControllerSpec:
     path: str = ""
     observation: str = "paper"
     """The observation an "sb3" model was trained on (policy files carry their own)."""
+    algorithm: str = "dqn"
+    """The algorithm of an "sb3" model: "dqn" or "ppo"."""
 
     @property
     def label(self) -> str:
@@ -62,7 +64,7 @@ class ControllerSpec:
         if self.kind == "sb3":
             from steadystep.experiments.sb3 import load_sb3_policy
 
-            act = load_sb3_policy(self.path)
+            act = load_sb3_policy(self.path, self.algorithm)
             return (lambda obs, info: act(obs)), self.observation
         raise ValueError(f"unknown controller kind {self.kind!r}")
 

@@ -109,14 +109,48 @@ def _over_seeds(ev: dict, name: str) -> str:
     return f"; {_pct(ev[name]['fall_rate'])} of {ev[name]['episodes']} seeds" if name in ev else ""
 
 
-def _dqn_over_seeds_row(ev: dict, mm: str) -> list[str]:
-    """The table row of the DQN's statistics at the paper's obstacles, when the run has them."""
-    if "dqn_3mm" not in ev:
+def _dqn_over_seeds_row(ev: dict, mm: str, key: str = "dqn_3mm", name: str = "DQN") -> list[str]:
+    """The table row of a DQN's statistics at the paper's obstacles, when the run has them."""
+    if key not in ev:
         return []
-    r = ev["dqn_3mm"]
+    r = ev[key]
     return [
-        f"| uneven ({mm} mm), DQN, over {r['episodes']} seeds | - | {_pct(r['fall_rate'])} falls, "
-        f"p95 abs roll {r['roll_deg']['p95']:.2f} deg, max {r['roll_deg']['max']:.1f} deg |"
+        f"| uneven ({mm} mm), {name}, over {r['episodes']} seeds | within 2 deg, peaks about 3 deg | "
+        f"{_pct(r['fall_rate'])} falls, p95 abs roll {r['roll_deg']['p95']:.2f} deg, max "
+        f"{r['roll_deg']['max']:.1f} deg; p95 abs pitch {r['pitch_deg']['p95']:.2f}, max "
+        f"{r['pitch_deg']['max']:.1f} deg |"
+    ]
+
+
+IN_STEP_ROWS = (
+    ("cop", "CoP ankle stabilizer (hand-made, in the step)"),
+    ("cop_feedback", "CoP stabilizer + feedback law (hand-made)"),
+    ("tick_dqn", "in-step DQN (every 0.1 s, over the CoP stabilizer)"),
+    ("sb3_ppo", "Stable-Baselines3 PPO (in the step)"),
+)
+
+
+def _in_step_rows(ev: dict, training_tick: dict) -> list[str]:
+    """The table rows of the in-step controllers the run has."""
+    walls = {"tick_dqn": training_tick.get("wall_s"), "sb3_ppo": ev.get("sb3_ppo", {}).get("training_wall_s")}
+    return [
+        _row(label, ev[key], "-" if walls.get(key) is None else str(walls[key]))
+        for key, label in IN_STEP_ROWS
+        if key in ev
+    ]
+
+
+def _actions_line(ev: dict) -> list[str]:
+    """How the in-step DQN's greedy actions varied, when the run has it."""
+    actions = ev.get("tick_dqn", {}).get("actions")
+    if not actions:
+        return []
+    return [
+        f"The in-step DQN's greedy actions over those walks: {actions['distinct']} distinct of "
+        f"{actions['decisions']} decisions; the most common (action {actions['most_common']}) in "
+        f"{_pct(actions['most_common_share'])} of them; {_pct(actions['change_share'])} of decisions "
+        "differ from the one before.",
+        "",
     ]
 
 
@@ -164,6 +198,7 @@ def write_report(out: Path, summary: dict) -> Path:
         f"{dqn['max_abs_roll_deg']:.2f} deg; p95 abs pitch {dqn['p95_abs_pitch_deg']:.2f}, max "
         f"{dqn['max_abs_pitch_deg']:.2f} deg |",
         *_dqn_over_seeds_row(ev, mm),
+        *_dqn_over_seeds_row(ev, mm, "tick_dqn_3mm", "in-step DQN"),
         f"| training episodes | 360 | {tr.get('episodes', 'policy given')} |",
         "",
         "## Figures",
@@ -191,6 +226,7 @@ def write_report(out: Path, summary: dict) -> Path:
         _row("feedback (dy = -0.3 m/rad x roll)", ev["feedback"]),
         _row("best constant action", ev["best_constant"]),
         _row("our DQN", ev["dqn"], str(tr.get("wall_s", "-"))),
+        *_in_step_rows(ev, summary.get("training_tick") or {}),
     ]
     if "sb3_dqn" in ev:
         lines.append(
@@ -204,6 +240,7 @@ def write_report(out: Path, summary: dict) -> Path:
         "Episodes until the 20-episode training fall rate drops under 5%: "
         f"{until if until else 'not reached'}.",
         "",
+        *_actions_line(ev),
         "`replay.html` replays scenario 3 in meshcat (open it in a browser, no server needed).",
         "",
         _timing_line(summary),

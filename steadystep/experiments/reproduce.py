@@ -25,7 +25,8 @@ from steadystep.core.files import atomic_write_text
 from steadystep.experiments.constant_search import CONSTANT_SEARCH_ROUNDS, best_constant_action
 from steadystep.experiments.controllers import ControllerSpec, policy_env_config
 from steadystep.experiments.evaluation import evaluate_spec, run_many, shared_pool
-from steadystep.experiments.seeds import EVAL_SEED, PAPER_TERRAIN_SEEDS, SCENARIO_SEED_OFFSET
+from steadystep.experiments.in_step import HAND_MADE, hand_made_stats, in_step_env, in_step_stats
+from steadystep.experiments.seeds import EPISODES_TICK, EVAL_SEED, PAPER_TERRAIN_SEEDS, SCENARIO_SEED_OFFSET
 from steadystep.rl.config import DQNConfig
 from steadystep.rl.episode import episode_seed
 from steadystep.rl.presets import dqn_preset
@@ -45,6 +46,8 @@ class ReproduceOptions:
     """Use this policy instead of training one."""
     episodes_train: int = 360
     """Training episodes (paper: 360)."""
+    episodes_tick: int = EPISODES_TICK
+    """Training episodes of the in-step DQN (:mod:`steadystep.experiments.in_step`; 0: none)."""
     episodes_eval: int = 100
     """Unseen seeds per controller for the statistics."""
     paper_terrain_seeds: int = PAPER_TERRAIN_SEEDS
@@ -62,7 +65,7 @@ class ReproduceOptions:
     dqn: DQNConfig = field(default_factory=lambda: dqn_preset("tuned"))
     """The "tuned" preset (rl/presets.py); ``--dqn-preset paper`` gives the paper's Table 2."""
     sb3: bool = True
-    """Also train Stable-Baselines3's DQN when it is installed."""
+    """Also train Stable-Baselines3's DQN (per step) and PPO (in the step) when it is installed."""
     lookahead: bool = False
     """Also evaluate the privileged lookahead reference (:mod:`steadystep.sim.lookahead`), the ceiling of a
     per-step CoM shift; about 15 times the cost of another controller's evaluation."""
@@ -108,6 +111,7 @@ def reproduce(options: ReproduceOptions, progress: Callable[[str], None] | None 
     process cannot call it: its lines go to stderr unless ``progress`` is a disabled :class:`Progress`.
     """
     from steadystep.experiments.background import LowPriorityJob
+    from steadystep.experiments.in_step import train_in_step_dqn
     from steadystep.experiments.report import write_report
     from steadystep.rl.trainer import train
     from steadystep.sim.env import env_factory
@@ -131,6 +135,7 @@ def reproduce(options: ReproduceOptions, progress: Callable[[str], None] | None 
 
         # --- 1. the DQN ----------------------------------------------------------------------------
         metrics: list[dict] = []
+        tick_path = None
         if options.policy is None:
             say(f"training the DQN for {options.episodes_train} episodes ({options.workers} workers)")
             run_dir = out / "run"
@@ -153,12 +158,19 @@ def reproduce(options: ReproduceOptions, progress: Callable[[str], None] | None 
                 "beside_background_baselines": baselines is not None,
             }
             timing["training_done_s"] = round(time.perf_counter() - t_start, 1)
+            if options.episodes_tick:
+                say(f"training the in-step DQN for {options.episodes_tick} episodes")
+                tick_path, summary["training_tick"] = train_in_step_dqn(
+                    options.env, options.dqn, options.episodes_tick, options.seed, options.workers,
+                    out / "run_tick",
+                )  # fmt: skip
+                timing["tick_training_done_s"] = round(time.perf_counter() - t_start, 1)
         else:
             policy_path = Path(options.policy)
             summary["training"] = None
 
         with shared_pool(options.workers):
-            _evaluate(options, summary, metrics, policy_path, say, baselines, timing, t_start)
+            _evaluate(options, summary, metrics, (policy_path, tick_path), say, baselines, timing, t_start)
     summary["total_wall_s"] = round(time.perf_counter() - t_start, 1)
     summary["timing"] = timing
     _write_json(out / "summary.json", summary)
@@ -170,7 +182,9 @@ def reproduce(options: ReproduceOptions, progress: Callable[[str], None] | None 
 def baseline_walks(options: ReproduceOptions, t0: float | None = None, verbose: bool = True) -> dict:
     """Everything that does not depend on the DQN: scenarios 1 and 2 (open loop, flat and 3 mm, on the
     scenario course), the best constant action's search on training seeds and the statistics of the
-    open loop, the feedback law and that constant on the unseen seeds (and the open loop's at 3 mm).
+    open loop, the feedback law, the hand-made in-step controllers
+    (:data:`~steadystep.experiments.in_step.HAND_MADE`) and that constant on the unseen seeds (and the
+    open loop's at 3 mm).
 
     Runs in its own pool of ``options.workers`` processes; ``t0`` and ``verbose`` are for its progress
     lines. Returns {"scenarios": {name: episode}, "best_constant_action": {...}, "stats": {...},
@@ -195,6 +209,7 @@ def baseline_walks(options: ReproduceOptions, t0: float | None = None, verbose: 
             if on:
                 say(f"evaluating {label} on {len(on)} unseen seeds")
                 stats[label] = evaluate_spec(spec, kwargs, on, options.workers)
+        stats.update(hand_made_stats(env, seeds, options.workers, say))
         say(f"searching the best constant action on training seeds (rounds {options.constant_search_rounds})")
         first = episode_seed(options.seed, 0)
         train_seeds = list(range(first, first + max(options.constant_search_rounds)))
@@ -235,15 +250,17 @@ def _scenario_course(options: ReproduceOptions, env: EnvConfig) -> tuple[int, En
 
 
 def _evaluate(
-    options: ReproduceOptions, summary: dict, metrics: list[dict], policy_path: Path, say, baselines,
-    timing: dict, t_start: float,
+    options: ReproduceOptions, summary: dict, metrics: list[dict], policies: tuple[Path, Path | None], say,
+    baselines, timing: dict, t_start: float,
 ) -> None:  # fmt: skip
-    """The DQN's scenario and statistics, the baselines' (from the background job ``baselines``, or
+    """The DQN's scenario and statistics (``policies``: the per-step DQN's policy.pt and the in-step one's
+    or None), the baselines' (from the background job ``baselines``, or
     walked here when it is None), the optional extras, figures and replay, into ``summary``."""
     from steadystep.experiments.report import write_figures
 
     out = Path(options.out)
     env = options.env.for_evaluation()  # the walk's step budget, not training's
+    policy_path, tick_path = policies
     dqn = ControllerSpec("policy", path=str(policy_path))
     summary["dqn_observation"] = options.env.observation
     course, uneven3, _ = _scenario_course(options, env)
@@ -268,12 +285,20 @@ def _evaluate(
     summary["scenarios"]["course_seed"] = course
     summary["scenarios"]["obstacle_height_m"] = PAPER_OBSTACLE_HEIGHT
     summary["best_constant_action"] = walked["best_constant_action"]
-    stats = {name: base[name] for name in ("open_loop", "feedback", "best_constant")}
+    stats = {name: base[name] for name in ("open_loop", "feedback", "best_constant", *HAND_MADE)}
     stats["dqn"] = dqn_stats["dqn"]
     if options.paper_terrain_seeds:
         stats["dqn_3mm"], stats["open_loop_3mm"] = dqn_stats["dqn_3mm"], base["open_loop_3mm"]
+    if tick_path is not None:
+        stats["tick_dqn"] = in_step_stats(tick_path, env, seeds, options.workers, say)
+        if options.paper_terrain_seeds:
+            stats["tick_dqn_3mm"] = in_step_stats(
+                tick_path, uneven3, paper_terrain_seeds(options), options.workers, say
+            )
     if options.sb3:
         stats["sb3_dqn"] = _sb3_baseline(options, env, seeds, say)
+        if options.episodes_tick:
+            stats["sb3_ppo"] = _sb3_ppo_baseline(options, env, seeds, say)
     if options.lookahead:
         say(
             f"evaluating the lookahead reference on {len(seeds)} unseen seeds (slow: it simulates each shift)"
@@ -360,6 +385,24 @@ def _sb3_baseline(options: ReproduceOptions, env: EnvConfig, seeds: list[int], s
         seeds,
         options.workers,
     )
+    result["training_wall_s"] = round(wall, 1)
+    return result
+
+
+def _sb3_ppo_baseline(options: ReproduceOptions, env: EnvConfig, seeds: list[int], say) -> dict:
+    """Stable-Baselines3's PPO, with its own default hyper-parameters, on the in-step DQN's env."""
+    try:
+        import stable_baselines3  # noqa: F401
+    except ImportError:
+        return {"skipped": "stable-baselines3 not installed; pip install '.[baselines]'"}
+    from steadystep.experiments.sb3 import train_sb3_ppo
+
+    tick = in_step_env(options.env)
+    say(f"training Stable-Baselines3's PPO in the step for {options.episodes_tick} episodes")
+    path, wall = train_sb3_ppo(tick, options.episodes_tick, options.seed, options.out / "sb3")
+    say(f"evaluating sb3_ppo on {len(seeds)} unseen seeds")
+    spec = ControllerSpec("sb3", path=str(path), observation=tick.observation, algorithm="ppo")
+    result = evaluate_spec(spec, in_step_env(env), seeds, options.workers)
     result["training_wall_s"] = round(wall, 1)
     return result
 

@@ -1,5 +1,6 @@
-"""Stable-Baselines3's DQN on the same env with the paper's hyper-parameters (optional extra
-``pip install '.[baselines]'``): an independent implementation to compare ours against."""
+"""Stable-Baselines3's learners on the same envs (optional extra ``pip install '.[baselines]'``): its DQN
+with the paper's hyper-parameters, an independent implementation to compare ours against, and its PPO
+with its own defaults, a policy-gradient learner for the in-step env."""
 
 from __future__ import annotations
 
@@ -57,11 +58,38 @@ def train_sb3_dqn(
     return path, wall
 
 
-def load_sb3_policy(path: str | Path):
-    """A greedy ``act(observation) -> action`` of a saved SB3 DQN."""
-    from stable_baselines3 import DQN
+def train_sb3_ppo(settings: EnvConfig, episodes: int, seed: int, out_dir: Path) -> tuple[Path, float]:
+    """Train SB3's PPO (its default hyper-parameters, rollouts of 512 decisions) until ``episodes``
+    episodes have ended (the last, partial rollout is not learned from); return the saved model's path
+    and the wall time (s)."""
+    import torch
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.callbacks import StopTrainingOnMaxEpisodes
 
-    model = DQN.load(str(path), device="cpu")
+    torch.set_num_threads(1)
+    from steadystep.sim.env import UnevenWalkEnv
+
+    env = UnevenWalkEnv(settings)
+    try:
+        model = PPO("MlpPolicy", env, n_steps=512, batch_size=64, seed=seed, verbose=0, device="cpu")
+        t0 = time.perf_counter()
+        # PPO checks the episode cap after each rollout; the step budget only bounds it
+        model.learn(total_timesteps=episodes * 1000, callback=StopTrainingOnMaxEpisodes(episodes))
+        wall = time.perf_counter() - t0
+    finally:
+        env.close()
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    path = out_dir / "sb3_ppo.zip"
+    atomic_write(path, model.save)
+    return path, wall
+
+
+def load_sb3_policy(path: str | Path, algorithm: str = "dqn"):
+    """A greedy ``act(observation) -> action`` of a saved SB3 model (``algorithm`` "dqn" or "ppo")."""
+    from stable_baselines3 import DQN, PPO
+
+    model = {"dqn": DQN, "ppo": PPO}[algorithm].load(str(path), device="cpu")
 
     def act(obs) -> int:
         action, _ = model.predict(obs, deterministic=True)

@@ -21,3 +21,6 @@ TUNING_SEED = 30_000
 PAPER_TERRAIN_SEEDS = 0
 """Unseen seeds of ``reproduce``'s statistics at the paper's 3 mm obstacles (``--paper-terrain-seeds``).
 None by default: 100 of them (open loop and DQN) add about 2 minutes to a run that must fit in 10."""
+EPISODES_TICK = 150
+"""Training episodes of ``reproduce``'s in-step DQN (``--episodes-tick``), which the 12-minute budget
+of ``make demo`` holds beside the per-step DQN's 360 (docs/reproduction.md has its timing)."""

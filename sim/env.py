@@ -55,8 +55,8 @@ from steadystep.sim.stabilizer import FOOT_DAMPING, STABILIZERS
 from steadystep.sim.terrain import TerrainConfig
 from steadystep.sim.world import PhysicsConfig
 
-REFERENCE_SOLE = 0.10
-"""The project biped's sole length (m): the terrain's and the actions' sizes are given for it."""
+REFERENCE_SOLE = np.array([0.10, 0.06])
+"""The project biped's sole (length, width) in m: the terrain's and the actions' sizes are given for it."""
 REWARD_TERMS = ("reward_survive", "reward_fall", "reward_progress", "reward_tilt", "reward_shift")
 SURVIVE, FALL = 50.0, -10.0
 """The paper's rewards: per step survived, and for a fall."""
@@ -79,16 +79,21 @@ class UnevenWalkEnv(gym.Env):
         self.config = cfg = base.replace("UnevenWalkEnv", **overrides) if overrides else base
         self.decisions_per_step = cfg.decisions_per_step
         self.robot = robot = describe_robot(cfg.robot)
-        self.scale = robot.sole_size[0] / REFERENCE_SOLE
-        """The robot's size relative to the project biped's (sole lengths): terrain and shifts scale by it."""
+        self.scale = robot.sole_size[0] / REFERENCE_SOLE[0]
+        """The robot's size relative to the project biped's (sole lengths): the terrain scales by it."""
+        self.shift_scale = np.asarray(robot.sole_size, dtype=float) / REFERENCE_SOLE
+        """(fore-aft, lateral) scales of the CoM shifts: the sole's length and width over the project
+        biped's, so that a shift moves the CoM by the same share of the sole on every robot."""
+        self.shift_limit = MAX_SHIFT * self.shift_scale
+        """(dx, dy) m: the largest CoM shift, per axis."""
         gait = robot_gait(robot.gait, cfg.gait_preset, robot.source).replace(n_steps=cfg.n_steps)
         self.base_controller = None
         if cfg.base_controller == "feedback":
             from steadystep.sim.controllers import FeedbackController
 
-            gain = FeedbackController().kp_roll * self.scale
+            gain = FeedbackController().kp_roll * self.shift_scale[1]
             self.base_controller = FeedbackController(
-                kp_roll=gain, decision_period=gait.step_duration, max_shift=MAX_SHIFT * self.scale
+                kp_roll=gain, decision_period=gait.step_duration, max_shift=float(self.shift_limit[1])
             )
         self.terrain = scaled_terrain(cfg, robot, gait, self.scale)
         self.session = WalkSession(
@@ -165,33 +170,27 @@ class UnevenWalkEnv(gym.Env):
     def _decide_per_step(self, action) -> tuple[StepResult, tuple[float, float], float]:
         """The paper's mode: the action is the step's CoM shift (or, with two decisions per step, the
         second one's change at lift-off)."""
-        dx, dy = action_to_shift(action)
-        if self.scale != 1.0:  # a larger robot's shifts in proportion
-            dx, dy = dx * self.scale, dy * self.scale
+        dx, dy = (float(v) for v in np.multiply(action_to_shift(action), self.shift_scale))
         size = abs(dx) + abs(dy)  # m, before any base controller adds to it
         s = self.session
         if self.base_controller is not None and not s.in_single_support:
             # the residual: the feedback law's shift from the attitude now, plus the action's
             bx, by = self.base_controller.shift(s.observation())
-            limit = MAX_SHIFT * self.scale
-            dx, dy = (float(np.clip(v, -limit, limit)) for v in (bx + dx, by + dy))
+            dx, dy = (float(v) for v in np.clip((bx + dx, by + dy), -self.shift_limit, self.shift_limit))
         if self.decisions_per_step == 1:
             return s.step((dx, dy)), (dx, dy), size
         if not s.in_single_support:
             self._landing_shift = np.array([dx, dy])
             return s.begin_step((dx, dy)), (dx, dy), size
         # the second decision moves the CoM again at lift-off; the total stays within the action range
-        limit = MAX_SHIFT * self.scale
-        total = np.clip(self._landing_shift + np.array([dx, dy]), -limit, limit)
+        total = np.clip(self._landing_shift + np.array([dx, dy]), -self.shift_limit, self.shift_limit)
         return s.finish_step(total - self._landing_shift), (dx, dy), size
 
     def _decide_in_step(self, action) -> tuple[StepResult, tuple[float, float], float]:
         """A decision inside the step: set the heads' targets, then run ``decision_period``."""
         cfg, s = self.config, self.session
         decoded = self.heads.decode(action)
-        shift = (
-            (decoded.com[0] * self.scale, decoded.com[1] * self.scale) if self.scale != 1.0 else decoded.com
-        )
+        shift = tuple(float(v) for v in np.multiply(decoded.com, self.shift_scale))
         s.generator.set_live_com_offset(shift, cfg.com_rate * self.scale, cfg.com_response)
         if self.heads.n_ankle > 1:
             s.set_ankle_offset(*decoded.ankle, cfg.ankle_rate)
@@ -213,8 +212,9 @@ class UnevenWalkEnv(gym.Env):
         s = self.session
         shift = s.com_bias.copy()
         if self.base_controller is not None:
-            limit = MAX_SHIFT * self.scale
-            shift = shift + np.clip(self.base_controller.shift(s.observation()), -limit, limit)
+            shift = shift + np.clip(
+                self.base_controller.shift(s.observation()), -self.shift_limit, self.shift_limit
+            )
         s.generator.set_com_offset(k, shift)
         if s.recorder is not None:
             s.recorder.actions.append(shift.copy())
@@ -281,7 +281,7 @@ def scaled_terrain(cfg: EnvConfig, robot: RobotDescription, gait: GaitParams, sc
         obstacle_density=density,
         obstacle_size=reference.obstacle_size * scale,
         path_half_width=half_width,
-        clear_start=robot.sole_size[0] / 2 + reference.clear_start - REFERENCE_SOLE / 2,
+        clear_start=robot.sole_size[0] / 2 + reference.clear_start - REFERENCE_SOLE[0] / 2,
         friction=cfg.friction,
     ).validated()
 

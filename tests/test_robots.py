@@ -50,6 +50,29 @@ def test_each_robot_walks_flat_ground_upright(robot, capsys):
     assert out["distance_m"] >= MIN_DISTANCE_SHARE * out["planned_distance_m"]
 
 
+@pytest.mark.parametrize("robot", ROBOTS)
+def test_every_action_keeps_the_com_over_the_sole_of_each_robot(robot):
+    """The 64 shifts scale with the sole's length and width (G1's sole is longer and narrower than
+    ours): every one of them leaves the CoM target on the support sole at every step of the plan."""
+    import numpy as np
+
+    from steadystep.sim.actions import N_ACTIONS, action_to_shift
+    from steadystep.sim.env import UnevenWalkEnv
+
+    env = UnevenWalkEnv(robot=robot, terrain="flat", n_steps=4)
+    try:
+        env.reset(seed=0)
+        plan = env.session.generator.plan
+        sole = np.asarray(env.robot.sole_size)
+        assert env.shift_limit == pytest.approx(0.015 * sole / [0.10, 0.06])
+        for k in range(len(plan.steps)):
+            for action in range(N_ACTIONS):
+                plan.set_com_offset(k, np.multiply(action_to_shift(action), env.shift_scale))
+            plan.set_com_offset(k, (0.0, 0.0))
+    finally:
+        env.close()
+
+
 def test_the_humanoids_gaits_scale_with_their_legs():
     biped = describe_robot("biped")
     for name in ("talos", "g1"):

@@ -55,6 +55,7 @@ def files(tmp_path_factory) -> dict[str, Path]:
     write("env_unknown.toml", "[env]\nspeed = 3\n")
     write("env_wrong_type.toml", '[env]\nn_steps = "2"\n')
     write("env_bad_value.toml", "[env]\nfriction = 50.0\n")
+    write("env_noise.toml", "[env]\ndecision = \"tick\"\nimu_noise = 1.0\n")
     write("env_path.toml", '[env]\ngait_preset = "../../etc/passwd"\n')
     write("not_toml.toml", "[dqn\n")
     write("top_level.toml", "learning_rate = 0.01\n")
@@ -170,6 +171,15 @@ CLI_CASES = [
         "gait_preset='../../etc/passwd': must be one of default, paper",
     ),
     (["train", "--observation", "camera"], "--observation: invalid choice: 'camera'"),
+    # decisions inside the step
+    (
+        ["train", "--decision", "tick", "--decision-period", "0.015"],
+        "decision_period=0.015: must be a positive multiple of the control tick (0.01 s)",
+    ),
+    (["train", "--sensors", "imu,lidar"], "--sensors: 'imu,lidar': each must be one of imu, feet, phase"),
+    (["train", "--heads", "com,jump"], "--heads: 'com,jump': each must be one of com, ankle, wait"),
+    (["train", "--com-grid", "hex"], "--com-grid: invalid choice: 'hex'"),
+    (["train", "--config", "@env_noise.toml"], "env_noise.toml [env]: imu_noise=1.0: must be in [0, 0.1]"),
     (["train", "--set", "gamma=2"], "DQNConfig.replace: gamma=2: must be in [0, 1]"),
     (["train", "--set", "nonsense"], "--set: nonsense=None: expected FIELD=VALUE"),
     (["train", "--set", "hidden_sizes=[0]"], "hidden_sizes=[0]: every width must be >= 1"),

@@ -55,7 +55,7 @@ def files(tmp_path_factory) -> dict[str, Path]:
     write("env_unknown.toml", "[env]\nspeed = 3\n")
     write("env_wrong_type.toml", '[env]\nn_steps = "2"\n')
     write("env_bad_value.toml", "[env]\nfriction = 50.0\n")
-    write("env_noise.toml", "[env]\ndecision = \"tick\"\nimu_noise = 1.0\n")
+    write("env_noise.toml", '[env]\ndecision = "tick"\nimu_noise = 1.0\n')
     write("env_path.toml", '[env]\ngait_preset = "../../etc/passwd"\n')
     write("not_toml.toml", "[dqn\n")
     write("top_level.toml", "learning_rate = 0.01\n")

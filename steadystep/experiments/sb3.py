@@ -35,53 +35,51 @@ def train_sb3_dqn(
     settings: EnvConfig, config: DQNConfig, episodes: int, seed: int, out_dir: Path
 ) -> tuple[Path, float]:
     """Train SB3's DQN for ``episodes`` episodes; return the saved model's path and the wall time (s)."""
-    import torch
     from stable_baselines3 import DQN
-    from stable_baselines3.common.callbacks import StopTrainingOnMaxEpisodes
 
-    torch.set_num_threads(config.torch_threads)
-    from steadystep.sim.env import UnevenWalkEnv
+    def model(env):
+        return DQN("MlpPolicy", env, seed=seed, verbose=0, device="cpu", **sb3_kwargs(config))
 
-    env = UnevenWalkEnv(settings)
-    try:
-        model = DQN("MlpPolicy", env, seed=seed, verbose=0, device="cpu", **sb3_kwargs(config))
-        t0 = time.perf_counter()
-        # the episode cap stops training; the step budget only bounds it
-        model.learn(total_timesteps=episodes * 100, callback=StopTrainingOnMaxEpisodes(episodes))
-        wall = time.perf_counter() - t0
-    finally:
-        env.close()
-    out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
-    path = out_dir / "sb3_dqn.zip"
-    atomic_write(path, model.save)  # SB3 writes its zip into the open temporary file
-    return path, wall
+    # SB3 decays epsilon over a share of the step budget: keep it at 100 decisions an episode
+    return _learn(model, settings, episodes, 100, config.torch_threads, Path(out_dir) / "sb3_dqn.zip")
 
 
 def train_sb3_ppo(settings: EnvConfig, episodes: int, seed: int, out_dir: Path) -> tuple[Path, float]:
     """Train SB3's PPO (its default hyper-parameters, rollouts of 512 decisions) until ``episodes``
     episodes have ended (the last, partial rollout is not learned from); return the saved model's path
     and the wall time (s)."""
-    import torch
     from stable_baselines3 import PPO
+
+    def model(env):
+        return PPO("MlpPolicy", env, n_steps=512, batch_size=64, seed=seed, verbose=0, device="cpu")
+
+    return _learn(model, settings, episodes, 1000, 1, Path(out_dir) / "sb3_ppo.zip")
+
+
+def _learn(
+    model_of, settings: EnvConfig, episodes: int, steps_per_episode: int, threads: int, path: Path
+) -> tuple[Path, float]:
+    """Build ``model_of(env)`` on an env of ``settings`` and learn until ``episodes`` episodes have ended
+    (within a budget of ``steps_per_episode`` decisions an episode); save it to ``path``; (path, wall
+    time in s of the learning)."""
+    import torch
     from stable_baselines3.common.callbacks import StopTrainingOnMaxEpisodes
 
-    torch.set_num_threads(1)
     from steadystep.sim.env import UnevenWalkEnv
 
+    torch.set_num_threads(threads)
     env = UnevenWalkEnv(settings)
     try:
-        model = PPO("MlpPolicy", env, n_steps=512, batch_size=64, seed=seed, verbose=0, device="cpu")
+        model = model_of(env)
         t0 = time.perf_counter()
-        # PPO checks the episode cap after each rollout; the step budget only bounds it
-        model.learn(total_timesteps=episodes * 1000, callback=StopTrainingOnMaxEpisodes(episodes))
+        # the episode cap stops training; the step budget only bounds it
+        budget = episodes * steps_per_episode
+        model.learn(total_timesteps=budget, callback=StopTrainingOnMaxEpisodes(episodes))
         wall = time.perf_counter() - t0
     finally:
         env.close()
-    out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
-    path = out_dir / "sb3_ppo.zip"
-    atomic_write(path, model.save)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    atomic_write(path, model.save)  # SB3 writes its zip into the open temporary file
     return path, wall
 
 

@@ -154,8 +154,10 @@ def workers_speedup(episodes: int = 4, n_steps: int = 3) -> float:
     """Episode collection on the walking env with 2 worker processes vs 1 (steps/s ratio)."""
     env_fn = functools.partial(UnevenWalkEnv, n_steps=n_steps)
     probe = env_fn()  # the network takes the env's own state (the default one is not the paper's 2)
-    net = QNetwork(probe.observation_space.shape[0], int(probe.action_space.n), (64, 64))
-    probe.close()
+    try:
+        net = QNetwork(probe.observation_space.shape[0], int(probe.action_space.n), (64, 64))
+    finally:
+        probe.close()
     one = collection_rate(env_fn, net, 1, 0.01, episodes=episodes * 2)
     two = collection_rate(env_fn, net, 2, 0.01, episodes=episodes * 2)
     return two / one

@@ -1,7 +1,6 @@
-"""The reproduction's in-step learner: a DQN that shifts the CoM target every 0.1 s from the IMU, the
-sole load cells, the gait phase and its last action, over the CoP ankle stabilizer; beside it the
-strongest hand-made controllers and, with the ``baselines`` extra, Stable-Baselines3's PPO on the same
-env (docs/regime.md, "Balance inside the step").
+"""The reproduction's in-step learner's env: a DQN that shifts the CoM target every 0.1 s from the IMU,
+the sole load cells, the gait phase and its last action, over the CoP ankle stabilizer; and the
+hand-made controllers with in-step feedback it is judged against (docs/regime.md, "What holds now").
 
 The same training from the command line::
 
@@ -11,13 +10,8 @@ The same training from the command line::
 
 from __future__ import annotations
 
-import sys
-import time
-from pathlib import Path
-
 from steadystep.experiments.controllers import ControllerSpec
 from steadystep.experiments.evaluation import evaluate_spec
-from steadystep.rl.config import DQNConfig
 from steadystep.sim.env_config import EnvConfig
 
 IN_STEP = {
@@ -50,34 +44,3 @@ def hand_made_stats(env: EnvConfig, seeds: list[int], workers: int, say) -> dict
         say(f"evaluating {name} on {len(seeds)} unseen seeds")
         stats[name] = evaluate_spec(ControllerSpec(kind), env.replace(**changes), seeds, workers)
     return stats
-
-
-def train_in_step_dqn(
-    env: EnvConfig, dqn: DQNConfig, episodes: int, seed: int, workers: int, run_dir: Path
-) -> tuple[Path, dict]:
-    """Train the in-step DQN on ``in_step_env(env)``; (policy.pt, training summary)."""
-    from steadystep.rl.trainer import train
-    from steadystep.sim.env import env_factory
-
-    tick = in_step_env(env)
-    t0 = time.perf_counter()
-    result = train(
-        env_factory(tick), dqn.replace(seed=seed, workers=workers), episodes=episodes, run_dir=run_dir,
-        resume=True, progress=sys.stderr.isatty(), policy_metadata={"env": tick.to_dict()},
-    )  # fmt: skip
-    if result.interrupted:
-        raise KeyboardInterrupt
-    return result.policy_path, {
-        "episodes": result.episodes,
-        "decisions": result.global_step,
-        "wall_s": round(result.wall_s, 1),
-        "measured_wall_s": round(time.perf_counter() - t0, 1),
-        "env": {k: tick.to_dict()[k] for k in IN_STEP},
-    }
-
-
-def in_step_stats(policy_path: Path, env: EnvConfig, seeds: list[int], workers: int, say) -> dict:
-    """The in-step DQN's statistics on ``seeds`` of ``in_step_env(env)``, with how much its greedy action
-    varies (a reaction, not a constant)."""
-    say(f"evaluating tick_dqn on {len(seeds)} unseen seeds")
-    return evaluate_spec(ControllerSpec("policy", path=str(policy_path)), in_step_env(env), seeds, workers)

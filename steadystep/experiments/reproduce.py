@@ -25,7 +25,7 @@ from steadystep.core.files import atomic_write_text
 from steadystep.experiments.constant_search import CONSTANT_SEARCH_ROUNDS, best_constant_action
 from steadystep.experiments.controllers import ControllerSpec, policy_env_config
 from steadystep.experiments.evaluation import evaluate_spec, run_many, shared_pool
-from steadystep.experiments.in_step import HAND_MADE, hand_made_stats, in_step_env, in_step_stats
+from steadystep.experiments.in_step import HAND_MADE, IN_STEP, hand_made_stats, in_step_env
 from steadystep.experiments.seeds import EPISODES_TICK, EVAL_SEED, PAPER_TERRAIN_SEEDS, SCENARIO_SEED_OFFSET
 from steadystep.rl.config import DQNConfig
 from steadystep.rl.episode import episode_seed
@@ -111,10 +111,7 @@ def reproduce(options: ReproduceOptions, progress: Callable[[str], None] | None 
     process cannot call it: its lines go to stderr unless ``progress`` is a disabled :class:`Progress`.
     """
     from steadystep.experiments.background import LowPriorityJob
-    from steadystep.experiments.in_step import train_in_step_dqn
     from steadystep.experiments.report import write_report
-    from steadystep.rl.trainer import train
-    from steadystep.sim.env import env_factory
 
     say = progress or Progress()
     out = Path(options.out)
@@ -138,32 +135,30 @@ def reproduce(options: ReproduceOptions, progress: Callable[[str], None] | None 
         tick_path = None
         if options.policy is None:
             say(f"training the DQN for {options.episodes_train} episodes ({options.workers} workers)")
-            run_dir = out / "run"
-            config = options.dqn.replace(seed=options.seed, workers=options.workers)
-            t0 = time.perf_counter()
-            result = train(
-                env_factory(options.env), config, episodes=options.episodes_train, run_dir=run_dir,
-                resume=True, progress=sys.stderr.isatty(), policy_metadata={"env": options.env.to_dict()},
-            )  # fmt: skip
-            if result.interrupted:  # Ctrl-C: the checkpoint is saved; the same command resumes it
-                raise KeyboardInterrupt
+            result, measured = _train_dqn(options, options.env, options.episodes_train, out / "run")
             policy_path = result.policy_path
             metrics = result.metrics
             summary["training"] = {
                 "episodes": result.episodes,
                 "env_steps": result.global_step,
                 "wall_s": round(result.wall_s, 1),
-                "measured_wall_s": round(time.perf_counter() - t0, 1),
+                "measured_wall_s": measured,
                 "episodes_until_fall_rate_under_5pct": episodes_until(metrics, 0.05),
                 "beside_background_baselines": baselines is not None,
             }
             timing["training_done_s"] = round(time.perf_counter() - t_start, 1)
             if options.episodes_tick:
                 say(f"training the in-step DQN for {options.episodes_tick} episodes")
-                tick_path, summary["training_tick"] = train_in_step_dqn(
-                    options.env, options.dqn, options.episodes_tick, options.seed, options.workers,
-                    out / "run_tick",
-                )  # fmt: skip
+                tick = in_step_env(options.env)
+                result, measured = _train_dqn(options, tick, options.episodes_tick, out / "run_tick")
+                tick_path = result.policy_path
+                summary["training_tick"] = {
+                    "episodes": result.episodes,
+                    "decisions": result.global_step,
+                    "wall_s": round(result.wall_s, 1),
+                    "measured_wall_s": measured,
+                    "env": {k: tick.to_dict()[k] for k in IN_STEP},
+                }
                 timing["tick_training_done_s"] = round(time.perf_counter() - t_start, 1)
         else:
             policy_path = Path(options.policy)
@@ -177,6 +172,24 @@ def reproduce(options: ReproduceOptions, progress: Callable[[str], None] | None 
     write_report(out, summary)
     say(f"done in {summary['total_wall_s']:.0f} s: {out / 'report.md'}")
     return summary
+
+
+def _train_dqn(options: ReproduceOptions, env: EnvConfig, episodes: int, run_dir: Path):
+    """Train ``options.dqn`` on ``env`` for ``episodes`` into ``run_dir`` (resumed when it holds a
+    checkpoint); (the trainer's result, measured wall time in s). Ctrl-C raises KeyboardInterrupt after
+    the checkpoint is saved: the same command resumes it."""
+    from steadystep.rl.trainer import train
+    from steadystep.sim.env import env_factory
+
+    config = options.dqn.replace(seed=options.seed, workers=options.workers)
+    t0 = time.perf_counter()
+    result = train(
+        env_factory(env), config, episodes=episodes, run_dir=run_dir, resume=True,
+        progress=sys.stderr.isatty(), policy_metadata={"env": env.to_dict()},
+    )  # fmt: skip
+    if result.interrupted:
+        raise KeyboardInterrupt
+    return result, round(time.perf_counter() - t0, 1)
 
 
 def baseline_walks(options: ReproduceOptions, t0: float | None = None, verbose: bool = True) -> dict:
@@ -268,11 +281,7 @@ def _evaluate(
 
     say("scenario 3 (the DQN) on the seeded course")
     uneven_dqn = run_many(dqn, uneven3, [course], 1)[0]
-    dqn_stats = {}
-    for label, kwargs, on in (("dqn", env, seeds), ("dqn_3mm", uneven3, paper_terrain_seeds(options))):
-        if on:
-            say(f"evaluating {label} on {len(on)} unseen seeds")
-            dqn_stats[label] = evaluate_spec(dqn, kwargs, on, options.workers)
+    dqn_stats = _policy_stats("dqn", dqn, (env, uneven3), options, say)
     if baselines is None:
         walked = baseline_walks(options, t_start, say.enabled if isinstance(say, Progress) else True)
     else:
@@ -290,15 +299,13 @@ def _evaluate(
     if options.paper_terrain_seeds:
         stats["dqn_3mm"], stats["open_loop_3mm"] = dqn_stats["dqn_3mm"], base["open_loop_3mm"]
     if tick_path is not None:
-        stats["tick_dqn"] = in_step_stats(tick_path, env, seeds, options.workers, say)
-        if options.paper_terrain_seeds:
-            stats["tick_dqn_3mm"] = in_step_stats(
-                tick_path, uneven3, paper_terrain_seeds(options), options.workers, say
-            )
+        tick_dqn = ControllerSpec("policy", path=str(tick_path))
+        tick_envs = (in_step_env(env), in_step_env(uneven3))
+        stats.update(_policy_stats("tick_dqn", tick_dqn, tick_envs, options, say))
     if options.sb3:
         stats["sb3_dqn"] = _sb3_baseline(options, env, seeds, say)
         if options.episodes_tick:
-            stats["sb3_ppo"] = _sb3_ppo_baseline(options, env, seeds, say)
+            stats["sb3_ppo"] = _sb3_baseline(options, env, seeds, say, algorithm="ppo")
     if options.lookahead:
         say(
             f"evaluating the lookahead reference on {len(seeds)} unseen seeds (slow: it simulates each shift)"
@@ -318,6 +325,20 @@ def _evaluate(
     say("figures and report")
     summary["figures"] = write_figures(out, scenarios, metrics)
     summary["replay"] = _replay(out, dqn, uneven3, course)
+
+
+def _policy_stats(label: str, spec: ControllerSpec, envs: tuple, options: ReproduceOptions, say) -> dict:
+    """``spec``'s statistics on the unseen seeds of ``envs[0]`` (key ``label``) and, when the run asks
+    for them, on the paper's 3 mm terrain ``envs[1]`` (key ``label``_3mm)."""
+    stats = {}
+    for key, config, on in (
+        (label, envs[0], evaluation_seeds(options)),
+        (f"{label}_3mm", envs[1], paper_terrain_seeds(options)),
+    ):
+        if on:
+            say(f"evaluating {key} on {len(on)} unseen seeds")
+            stats[key] = evaluate_spec(spec, config, on, options.workers)
+    return stats
 
 
 PAPER_RESULTS = {
@@ -366,43 +387,33 @@ def _replay(out: Path, spec: ControllerSpec, config: EnvConfig, seed: int) -> st
     return "replay.html"
 
 
-def _sb3_baseline(options: ReproduceOptions, env: EnvConfig, seeds: list[int], say) -> dict:
+def _sb3_baseline(
+    options: ReproduceOptions, env: EnvConfig, seeds: list[int], say, algorithm: str = "dqn"
+) -> dict:
+    """Stable-Baselines3's DQN with our hyper-parameters on the training env, or (``algorithm`` "ppo")
+    its PPO with its own defaults on the in-step DQN's env; trained, then evaluated on ``seeds``."""
+    name = algorithm.upper()
     try:
         import stable_baselines3  # noqa: F401
     except ImportError:
-        say("Stable-Baselines3 is not installed (pip install '.[baselines]'): its DQN is skipped")
+        say(f"Stable-Baselines3 is not installed (pip install '.[baselines]'): its {name} is skipped")
         return {"skipped": "stable-baselines3 not installed; pip install '.[baselines]'"}
-    from steadystep.experiments.sb3 import train_sb3_dqn
+    from steadystep.experiments.sb3 import train_sb3_dqn, train_sb3_ppo
 
-    say(f"training Stable-Baselines3's DQN for {options.episodes_train} episodes (paper hyper-parameters)")
-    path, wall = train_sb3_dqn(
-        options.env, options.dqn, options.episodes_train, options.seed, options.out / "sb3"
-    )
-    say(f"evaluating sb3_dqn on {len(seeds)} unseen seeds")
-    result = evaluate_spec(
-        ControllerSpec("sb3", path=str(path), observation=options.env.observation),
-        env,
-        seeds,
-        options.workers,
-    )
-    result["training_wall_s"] = round(wall, 1)
-    return result
-
-
-def _sb3_ppo_baseline(options: ReproduceOptions, env: EnvConfig, seeds: list[int], say) -> dict:
-    """Stable-Baselines3's PPO, with its own default hyper-parameters, on the in-step DQN's env."""
-    try:
-        import stable_baselines3  # noqa: F401
-    except ImportError:
-        return {"skipped": "stable-baselines3 not installed; pip install '.[baselines]'"}
-    from steadystep.experiments.sb3 import train_sb3_ppo
-
-    tick = in_step_env(options.env)
-    say(f"training Stable-Baselines3's PPO in the step for {options.episodes_tick} episodes")
-    path, wall = train_sb3_ppo(tick, options.episodes_tick, options.seed, options.out / "sb3")
-    say(f"evaluating sb3_ppo on {len(seeds)} unseen seeds")
-    spec = ControllerSpec("sb3", path=str(path), observation=tick.observation, algorithm="ppo")
-    result = evaluate_spec(spec, in_step_env(env), seeds, options.workers)
+    out = options.out / "sb3"
+    if algorithm == "ppo":
+        trained_on, evaluated_on = in_step_env(options.env), in_step_env(env)
+        say(f"training Stable-Baselines3's PPO in the step for {options.episodes_tick} episodes")
+        path, wall = train_sb3_ppo(trained_on, options.episodes_tick, options.seed, out)
+    else:
+        trained_on, evaluated_on = options.env, env
+        say(
+            f"training Stable-Baselines3's DQN for {options.episodes_train} episodes (paper hyper-parameters)"
+        )
+        path, wall = train_sb3_dqn(trained_on, options.dqn, options.episodes_train, options.seed, out)
+    say(f"evaluating sb3_{algorithm} on {len(seeds)} unseen seeds")
+    spec = ControllerSpec("sb3", path=str(path), observation=trained_on.observation, algorithm=algorithm)
+    result = evaluate_spec(spec, evaluated_on, seeds, options.workers)
     result["training_wall_s"] = round(wall, 1)
     return result
 

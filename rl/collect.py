@@ -23,11 +23,11 @@ a module-level function or ``functools.partial(gymnasium.make, "CartPole-v1")``,
 Workers ignore SIGINT from their start (rl/worker_signals.py); a Ctrl-C reaches the learner, which
 stops the pool.
 
-When it pays (``python -m steadystep.rl.benchmark``): each episode costs ~1-3 ms of inter-process traffic, and
-starting a worker costs an import of torch and the env's stack (spawn: seconds). On CartPole, whose
-steps take microseconds and whose training time is gradient steps, workers do not speed training
-up. On the biped env (~0.5 s of physics per decision) collection is nearly all the time and K
-workers approach K times the episodes per second, as far as free cores allow.
+When it pays (``python -m steadystep.rl.cartpole_speed``): each episode costs ~1-3 ms of inter-process
+traffic, and starting a worker costs an import of torch and the env's stack (spawn: seconds). On CartPole,
+whose steps take microseconds and whose training time is gradient steps, workers do not speed training up.
+On the biped env (~0.5 s of physics per decision) collection is nearly all the time and K workers approach K
+times the episodes per second, as far as free cores allow.
 """
 
 from __future__ import annotations

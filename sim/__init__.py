@@ -3,7 +3,7 @@
 Importing ``sim`` registers the Gymnasium id ``steadystep/UnevenWalk-v0``.
 """
 
-from steadystep.sim.registration import ENV_ID, register_envs
+from steadystep.sim.task.registration import ENV_ID, register_envs
 
 register_envs()
 

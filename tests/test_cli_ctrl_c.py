@@ -23,9 +23,9 @@ SHORT = "EnvConfig(terrain='flat', n_steps=2, extra_steps=0)"
 # Ctrl-C is then all the test sees.
 POOL_STARTING = f"""
 import os, signal, time
-from steadystep.experiments.controllers import ControllerSpec
-from steadystep.experiments.evaluation import run_many, shared_pool
-from steadystep.sim.env_config import EnvConfig
+from steadystep.controllers import ControllerSpec
+from steadystep.evaluation import run_many, shared_pool
+from steadystep.sim.task.env_config import EnvConfig
 with shared_pool(2):
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     time.sleep(0.5)  # the workers are importing torch, PyBullet and placo
@@ -36,9 +36,9 @@ print("walked", [e["seed"] for e in episodes])
 
 POOL_WALKING = f"""
 import os, signal, threading
-from steadystep.experiments.controllers import ControllerSpec
-from steadystep.experiments.evaluation import run_many, shared_pool
-from steadystep.sim.env_config import EnvConfig
+from steadystep.controllers import ControllerSpec
+from steadystep.evaluation import run_many, shared_pool
+from steadystep.sim.task.env_config import EnvConfig
 spec = ControllerSpec("open-loop")
 with shared_pool(2):
     run_many(spec, {SHORT}, [3, 4], 2)  # the workers are up
@@ -50,7 +50,7 @@ print("walked", [e["seed"] for e in episodes])
 
 BACKGROUND_STARTING = """
 import os, signal, time
-from steadystep.experiments.background import LowPriorityJob
+from steadystep.studies.background import LowPriorityJob
 with LowPriorityJob(time.sleep, 30) as job:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     time.sleep(0.3)  # the job is importing

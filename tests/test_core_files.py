@@ -21,8 +21,8 @@ def _listing(folder: Path) -> list[str]:
 def test_interrupted_writers_leave_neither_file_nor_temporary(tmp_path, monkeypatch):
     """Every output writer goes through a temporary file and os.replace; a failure mid-write (disk
     full, Ctrl-C) removes the temporary and leaves the destination as it was."""
-    from steadystep.experiments import report, reproduce
     from steadystep.gait import generator, plotting
+    from steadystep.studies import report, reproduce
 
     traj = plan_gait(GaitParams(n_steps=1))
 

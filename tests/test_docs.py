@@ -12,7 +12,7 @@ import zipfile
 from pathlib import Path
 
 from steadystep.core.settings import markdown_table
-from steadystep.sim.env_config import EnvConfig
+from steadystep.sim.task.env_config import EnvConfig
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -76,7 +76,9 @@ def test_the_wheel_installs_one_top_level_package(tmp_path):
     names = zipfile.ZipFile(wheel).namelist()
     top = {name.split("/")[0] for name in names if not name.split("/")[0].endswith(".dist-info")}
     assert top == {"steadystep"}, top
-    for room in ("core", "urdf", "kinematics", "gait", "sim", "viewer", "rl", "experiments", "commands"):
+    rooms = ("core", "urdf", "kinematics", "gait", "sim", "viewer", "rl", "studies", "commands")
+    parts = ("sim/physics", "sim/control", "sim/walk", "sim/task")
+    for room in rooms + parts:
         assert f"steadystep/{room}/__init__.py" in names, room
     assert "steadystep/urdf/steadystep_biped.urdf" in names
     site = tmp_path / "site"

@@ -17,7 +17,7 @@ from steadystep.core.errors import GaitError, InvalidParameter
 from steadystep.gait.generator import plan_gait
 from steadystep.gait.params import GaitParams
 from steadystep.gait.plan import GaitPlan
-from steadystep.sim.terrain import TerrainConfig, generate_obstacles
+from steadystep.sim.physics.terrain import TerrainConfig, generate_obstacles
 
 FOOT = (0.10, 0.06)  # the project biped's sole (m)
 GAIT_ERRORS = (InvalidParameter, GaitError)

@@ -26,6 +26,9 @@ ALLOWED = {
 }
 """Room -> the rooms it may import."""
 ROOMS = tuple(ALLOWED)
+SIM_PARTS = ("physics", "control", "walk", "task")
+"""The parts of ``sim``, each importing only the ones before it: physics (world, terrain, sensors,
+record) <- control (the laws) <- walk (the episode loop) <- task (the env, its settings and heads)."""
 
 
 def imported_modules(path: Path, root: Path) -> list[tuple[int, str]]:
@@ -56,12 +59,26 @@ def imported_modules(path: Path, root: Path) -> list[tuple[int, str]]:
 
 
 def room_of(module: str) -> str | None:
-    """The room of a module of ours (``steadystep.sim.env`` -> "sim", ``steadystep.cli`` ->
+    """The room of a module of ours (``steadystep.sim.task.env`` -> "sim", ``steadystep.cli`` ->
     "steadystep"), or None for any other package."""
     parts = module.split(".")
     if parts[0] != "steadystep":
         return None
     return parts[1] if len(parts) > 1 and parts[1] in ALLOWED and parts[1] != "steadystep" else "steadystep"
+
+
+def sim_part_violation(where: Path, line: int, module: str) -> list[str]:
+    """A message when a module of one part of ``sim`` imports a later part (``sim/__init__`` may import
+    any: it registers the env)."""
+    parts = where.parts
+    if len(parts) < 3 or parts[1] not in SIM_PARTS:
+        return []
+    target = module.split(".")[2] if module.count(".") >= 2 else ""
+    mine = SIM_PARTS.index(parts[1])
+    if target not in SIM_PARTS or SIM_PARTS.index(target) <= mine:
+        return []
+    below = ", ".join(SIM_PARTS[:mine]) or "no other part"
+    return [f"{where}:{line}: imports {module!r}; sim.{parts[1]} may import {below} of sim"]
 
 
 def layer_violations(root: Path) -> tuple[int, list[str]]:
@@ -78,6 +95,9 @@ def layer_violations(root: Path) -> tuple[int, list[str]]:
                     violations.append(f"{where}:{line}: imports {module!r}; write steadystep.{module}")
                     continue
                 target = room_of(module)
+                if target == room == "sim":
+                    violations += sim_part_violation(where, line, module)
+                    continue
                 if target is None or target == room or target in ALLOWED[room]:
                     continue
                 allowed = ", ".join(sorted(ALLOWED[room])) or "no other room"
@@ -94,6 +114,21 @@ def test_rooms_import_only_what_they_may():
     assert not violations, "layering violated:\n" + "\n".join(violations)
 
 
+def test_the_parts_of_sim_import_only_earlier_parts(tmp_path):
+    (tmp_path / "sim" / "control").mkdir(parents=True)
+    (tmp_path / "sim" / "walk").mkdir()
+    (tmp_path / "sim" / "control" / "law.py").write_text(
+        "from steadystep.sim.physics.world import World\nfrom steadystep.sim.walk.session import WalkSession\n"
+    )
+    (tmp_path / "sim" / "walk" / "loop.py").write_text("from steadystep.sim.control import law\n")
+    (tmp_path / "sim" / "__init__.py").write_text("from steadystep.sim.task.registration import ENV_ID\n")
+    checked, violations = layer_violations(tmp_path)
+    assert checked == 3
+    assert violations == [
+        "sim/control/law.py:2: imports 'steadystep.sim.walk.session'; sim.control may import physics of sim"
+    ]
+
+
 def test_the_checker_reports_file_line_and_import(tmp_path):
     (tmp_path / "kinematics" / "sub").mkdir(parents=True)
     (tmp_path / "kinematics" / "ok.py").write_text(
@@ -105,7 +140,7 @@ def test_the_checker_reports_file_line_and_import(tmp_path):
     )
     (tmp_path / "rl").mkdir()
     (tmp_path / "rl" / "train.py").write_text(
-        "import importlib\nimportlib.import_module('steadystep.sim.env')\nimport sim\n"
+        "import importlib\nimportlib.import_module('steadystep.sim.task.env')\nimport sim\n"
     )
     checked, violations = layer_violations(tmp_path)
     assert checked == 3
@@ -114,6 +149,7 @@ def test_the_checker_reports_file_line_and_import(tmp_path):
         f"kinematics/sub/bad.py:2: imports 'steadystep.gait'; room 'kinematics' {below_kinematics}",
         f"kinematics/sub/bad.py:6: imports 'steadystep.rl.agent'; room 'kinematics' {below_kinematics}",
         f"kinematics/sub/bad.py:8: imports 'steadystep.sim'; room 'kinematics' {below_kinematics}",
-        "rl/train.py:2: imports 'steadystep.sim.env'; room 'rl' may import core and third-party packages",
+        "rl/train.py:2: imports 'steadystep.sim.task.env'; room 'rl' may import core and third-party "
+        "packages",
         "rl/train.py:3: imports 'sim'; write steadystep.sim",
     ]

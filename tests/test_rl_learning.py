@@ -16,8 +16,10 @@ import numpy as np
 import pytest
 
 from steadystep.rl import evaluate, load_policy, train
-from steadystep.rl.benchmark import CARTPOLE  # the settings that solve CartPole, shared with the benchmark
 from steadystep.rl.callbacks import GreedyEvaluation
+from steadystep.rl.cartpole_speed import (
+    CARTPOLE,  # the settings that solve CartPole, shared with the benchmark
+)
 
 cartpole = functools.partial(gym.make, "CartPole-v1")
 

@@ -203,9 +203,9 @@ def test_walk_cli_takes_the_policys_stabilizer(tmp_path, capsys):
 
 def test_a_policy_trained_with_two_decisions_per_step_is_walked_with_two(tmp_path):
     """``[env] decisions_per_step = 2`` travels in the policy file: eval and walk decide at lift-off too."""
-    from steadystep.experiments.controllers import ControllerSpec, controller_env, policy_env_config
+    from steadystep.controllers import ControllerSpec, controller_env, policy_env_config
     from steadystep.rl.policy import load_policy
-    from steadystep.sim.episodes import run_episode
+    from steadystep.sim.task.rollout import run_episode
 
     torch.manual_seed(0)  # the network's weights pick the shifts: the same walk every run
     path = tmp_path / "twice.pt"

@@ -56,8 +56,8 @@ def test_every_action_keeps_the_com_over_the_sole_of_each_robot(robot):
     ours): every one of them leaves the CoM target on the support sole at every step of the plan."""
     import numpy as np
 
-    from steadystep.sim.actions import N_ACTIONS, action_to_shift
-    from steadystep.sim.env import UnevenWalkEnv
+    from steadystep.sim.control.com_shifts import N_ACTIONS, action_to_shift
+    from steadystep.sim.task.env import UnevenWalkEnv
 
     env = UnevenWalkEnv(robot=robot, terrain="flat", n_steps=4)
     try:

@@ -18,7 +18,7 @@ def _listing(folder: Path) -> list[str]:
 
 @pytest.fixture(scope="module")
 def flat_env():
-    from steadystep.sim.env import UnevenWalkEnv
+    from steadystep.sim.task.env import UnevenWalkEnv
 
     env = UnevenWalkEnv(n_steps=1, terrain="flat", observation="extended")
     yield env
@@ -59,8 +59,8 @@ def test_exploding_velocity_ends_the_episode_as_sim_diverged(flat_env):
 
 
 def test_a_failed_episode_record_leaves_no_file(flat_env, tmp_path, monkeypatch):
-    from steadystep.sim import record as record_module
-    from steadystep.sim.record import load_record
+    from steadystep.sim.physics import record as record_module
+    from steadystep.sim.physics.record import load_record
 
     flat_env.reset(seed=0, options={"record": True})
     flat_env.step(0)

@@ -9,11 +9,11 @@ import pytest
 from gymnasium.utils.env_checker import check_env
 
 from steadystep.core.errors import InvalidParameter
-from steadystep.sim.actions import AXIS_VALUES_MM, N_ACTIONS, action_to_shift, shift_to_action
-from steadystep.sim.env import UnevenWalkEnv
-from steadystep.sim.env_config import EnvConfig
-from steadystep.sim.episodes import SUMMARY_KEYS
-from steadystep.sim.terrain import TerrainConfig, generate_obstacles
+from steadystep.sim.control.com_shifts import AXIS_VALUES_MM, N_ACTIONS, action_to_shift, shift_to_action
+from steadystep.sim.physics.terrain import TerrainConfig, generate_obstacles
+from steadystep.sim.task.env import UnevenWalkEnv
+from steadystep.sim.task.env_config import EnvConfig
+from steadystep.sim.task.rollout import SUMMARY_KEYS
 
 
 @pytest.fixture(scope="module")
@@ -101,7 +101,7 @@ def test_reward_terms_sum_and_terminated_vs_truncated():
     e = UnevenWalkEnv(n_steps=2, terrain="flat", reward="shaped", shift_weight=200.0)
     e.reset(seed=0)
     done, names = False, ("reward_survive", "reward_fall", "reward_progress", "reward_tilt", "reward_shift")
-    for action in (18, 0, 0):  # 18: dx, dy = +10, +10 mm (sim/actions.py), then no shift
+    for action in (18, 0, 0):  # 18: dx, dy = +10, +10 mm (sim/control/com_shifts.py), then no shift
         _, reward, terminated, truncated, info = e.step(action)
         assert reward == pytest.approx(sum(info[k] for k in names))
         assert info["reward_shift"] == pytest.approx(-200.0 * 0.02 if action == 18 else 0.0)
@@ -166,7 +166,7 @@ def test_bad_env_arguments(kwargs, field):
 
 
 def test_residual_actions_add_to_the_feedback_law():
-    from steadystep.sim.controllers import FeedbackController
+    from steadystep.sim.control.feedback import FeedbackController
 
     env = UnevenWalkEnv(n_steps=3, base_controller="feedback")
     law = FeedbackController()

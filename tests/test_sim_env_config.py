@@ -3,11 +3,11 @@
 import pytest
 
 from steadystep.core.errors import ConfigError
-from steadystep.sim.env_config import EnvConfig
+from steadystep.sim.task.env_config import EnvConfig
 
 
 def test_evaluations_walk_with_the_step_budget_whatever_training_used():
-    from steadystep.sim.env import UnevenWalkEnv
+    from steadystep.sim.task.env import UnevenWalkEnv
 
     assert EnvConfig().extra_steps == 5  # by default training has the evaluations' budget
     settings = EnvConfig(terrain="flat", n_steps=4, extra_steps=0)
@@ -50,7 +50,7 @@ def test_bad_values_name_the_source_field_and_value(field, value, reason):
     with pytest.raises(ConfigError, match=rf"^run.toml \[env\]: {field}=.*: {reason}"):
         EnvConfig.from_dict({field: value}, "run.toml [env]")
     with pytest.raises(ConfigError, match=rf"^UnevenWalkEnv: {field}="):
-        from steadystep.sim.env import UnevenWalkEnv
+        from steadystep.sim.task.env import UnevenWalkEnv
 
         UnevenWalkEnv(**{field: value})
 

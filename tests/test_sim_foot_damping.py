@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 
 from steadystep.core.errors import InvalidParameter
-from steadystep.sim.env import UnevenWalkEnv
-from steadystep.sim.episodes import run_episode
-from steadystep.sim.foot_damping import FootDamping
+from steadystep.sim.control.foot_damping import FootDamping
+from steadystep.sim.task.env import UnevenWalkEnv
+from steadystep.sim.task.rollout import run_episode
 
 SOLE = (0.10, 0.06)
 WEIGHT = 18.0  # N, about the project biped's

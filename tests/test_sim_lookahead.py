@@ -6,12 +6,12 @@ import pytest
 
 from steadystep.core.errors import InvalidParameter
 from steadystep.gait.params import GaitParams
-from steadystep.sim.actions import action_to_shift
-from steadystep.sim.env import UnevenWalkEnv
-from steadystep.sim.episodes import run_episode
-from steadystep.sim.lookahead import LATERAL_CANDIDATES, LookaheadConfig, LookaheadController
-from steadystep.sim.session import EpisodeConfig, WalkSession
-from steadystep.sim.stabilizer import AnkleStabilizer
+from steadystep.sim.control.com_shifts import action_to_shift
+from steadystep.sim.control.stabilizer import AnkleStabilizer
+from steadystep.sim.task.env import UnevenWalkEnv
+from steadystep.sim.task.rollout import run_episode
+from steadystep.sim.walk.lookahead import LATERAL_CANDIDATES, LookaheadConfig, LookaheadController
+from steadystep.sim.walk.session import EpisodeConfig, WalkSession
 
 SHIFTS = [(0.0, -0.01), (0.005, 0.01), (0.0, 0.0), (0.0, -0.015)]
 

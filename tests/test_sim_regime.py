@@ -9,10 +9,10 @@ import pytest
 
 from steadystep.core.errors import InvalidParameter
 from steadystep.gait.params import GaitParams
-from steadystep.sim.actions import N_ACTIONS, action_to_shift
-from steadystep.sim.controllers import ConstantController, FeedbackController
-from steadystep.sim.session import EpisodeConfig, WalkSession
-from steadystep.sim.terrain import TerrainConfig, generate_obstacles
+from steadystep.sim.control.com_shifts import N_ACTIONS, action_to_shift
+from steadystep.sim.control.feedback import ConstantController, FeedbackController
+from steadystep.sim.physics.terrain import TerrainConfig, generate_obstacles
+from steadystep.sim.walk.session import EpisodeConfig, WalkSession
 
 
 def _walk(session, seed, policy=None):

@@ -10,9 +10,9 @@ import pytest
 from steadystep.cli import main
 from steadystep.core.errors import InvalidParameter
 from steadystep.gait.params import GaitParams
-from steadystep.sim.episodes import outcome, outcome_flips
-from steadystep.sim.session import EpisodeConfig, WalkSession
-from steadystep.sim.terrain import TerrainConfig
+from steadystep.sim.physics.terrain import TerrainConfig
+from steadystep.sim.task.rollout import outcome, outcome_flips
+from steadystep.sim.walk.session import EpisodeConfig, WalkSession
 
 
 def _walk(outcome_name: str, seed: int) -> dict:

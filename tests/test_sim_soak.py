@@ -1,7 +1,7 @@
 """Soak: many short episodes in one process must not grow its resident memory.
 
 Every ``reset`` rebuilds the PyBullet world (``resetSimulation`` then ``loadURDF``,
-:meth:`steadystep.sim.world.World.rebuild`), a known source of leaks. One episode here is a reset and
+:meth:`steadystep.sim.physics.world.World.rebuild`), a known source of leaks. One episode here is a reset and
 one walking step of ``UnevenWalkEnv(n_steps=1, extra_steps=0)``, about 0.25 s.
 
 - ``make test-slow`` (and CI) runs the short soak: 400 episodes, about 2 minutes. It asserts the bound
@@ -35,7 +35,7 @@ def _rss() -> int:
 
 def _soak(episodes: int) -> tuple[float, float, list[tuple[int, float]]]:
     """(reference RSS after the warm-up, final RSS, [(episode, RSS)] every 25 episodes), in bytes."""
-    from steadystep.sim.env import UnevenWalkEnv
+    from steadystep.sim.task.env import UnevenWalkEnv
 
     env = UnevenWalkEnv(n_steps=1, extra_steps=0, terrain="uneven")  # no budget: one step is the episode
     samples: list[tuple[int, float]] = []

@@ -7,10 +7,10 @@ import pytest
 
 from steadystep.core.errors import InvalidParameter
 from steadystep.gait.params import GaitParams
-from steadystep.sim.env import UnevenWalkEnv
-from steadystep.sim.episodes import run_episode
-from steadystep.sim.session import EpisodeConfig, WalkSession
-from steadystep.sim.stabilizer import AnkleStabilizer
+from steadystep.sim.control.stabilizer import AnkleStabilizer
+from steadystep.sim.task.env import UnevenWalkEnv
+from steadystep.sim.task.rollout import run_episode
+from steadystep.sim.walk.session import EpisodeConfig, WalkSession
 
 
 def test_offset_is_proportional_plus_rate_and_limited():

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from steadystep.core.errors import InvalidParameter
-from steadystep.sim.terrain import TerrainConfig, generate_obstacles
+from steadystep.sim.physics.terrain import TerrainConfig, generate_obstacles
 
 
 @pytest.mark.parametrize(

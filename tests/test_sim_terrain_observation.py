@@ -5,9 +5,9 @@ import math
 import numpy as np
 import pytest
 
-from steadystep.sim.env import UnevenWalkEnv
-from steadystep.sim.observations import TERRAIN_GRID
-from steadystep.sim.terrain import heights_at, sole_height_map
+from steadystep.sim.physics.terrain import heights_at, sole_height_map
+from steadystep.sim.task.env import UnevenWalkEnv
+from steadystep.sim.task.observations import TERRAIN_GRID
 
 BOX = np.array([[0.10, 0.02, 0.0, 0.01, 0.01, 0.004]])  # 10 mm square, 4 mm high, at (100, 20) mm
 

@@ -8,11 +8,11 @@ import pytest
 
 from steadystep.gait.generator import GaitGenerator
 from steadystep.gait.params import GaitParams
-from steadystep.sim.env import UnevenWalkEnv
-from steadystep.sim.episodes import run_episode
-from steadystep.sim.sensors import centre_of_pressure, corner_forces
-from steadystep.sim.session import EpisodeConfig, WalkSession
-from steadystep.sim.terrain import TerrainConfig
+from steadystep.sim.physics.sensors import centre_of_pressure, corner_forces
+from steadystep.sim.physics.terrain import TerrainConfig
+from steadystep.sim.task.env import UnevenWalkEnv
+from steadystep.sim.task.rollout import run_episode
+from steadystep.sim.walk.session import EpisodeConfig, WalkSession
 
 SHORT = {"n_steps": 3, "extra_steps": 0}
 
@@ -178,7 +178,7 @@ def test_a_tick_policy_file_carries_its_mode_and_is_walked_with_it(tmp_path, cap
     capsys.readouterr()
     assert main(["walk", "--policy", str(run / "policy.pt"), "--terrain", "flat", "--json"]) == 0
     assert '"sim_time_s"' in capsys.readouterr().out
-    from steadystep.experiments.controllers import ControllerSpec, controller_env
+    from steadystep.controllers import ControllerSpec, controller_env
 
     _, env = controller_env(ControllerSpec("policy", path=str(run / "policy.pt")), _policy_config(run))
     try:
@@ -189,7 +189,7 @@ def test_a_tick_policy_file_carries_its_mode_and_is_walked_with_it(tmp_path, cap
 
 
 def _policy_config(run):
-    from steadystep.experiments.controllers import policy_env_config
+    from steadystep.controllers import policy_env_config
     from steadystep.rl.policy import load_policy
 
     return policy_env_config(load_policy(run / "policy.pt")).for_evaluation()

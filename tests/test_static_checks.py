@@ -10,7 +10,7 @@ import pytest
 
 from steadystep.core.errors import ConfigError
 from steadystep.rl.config import DQNConfig
-from steadystep.sim.env_config import EnvConfig
+from steadystep.sim.task.env_config import EnvConfig
 
 ROOT = Path(__file__).resolve().parents[1]
 PACKAGES = ("core", "urdf", "kinematics", "gait", "sim", "viewer", "rl", "steadystep")

@@ -23,7 +23,7 @@ import umsgpack
 
 from steadystep.cli import main
 from steadystep.core.errors import RecordError, ViewerError
-from steadystep.sim.record import RECORD_ARRAYS, load_record, make_record, save_record
+from steadystep.sim.physics.record import RECORD_ARRAYS, load_record, make_record, save_record
 from steadystep.viewer import export_static_html, record_to_animation, synthetic_record
 from steadystep.viewer.scene import ARROW_GAIN, SceneViewer
 

@@ -2,13 +2,13 @@
 
 Two ways to use it::
 
-    from steadystep.sim.record import load_record
+    from steadystep.sim.physics.record import load_record
     from steadystep.viewer import SceneViewer, export_static_html
     with SceneViewer.open() as viewer:          # a meshcat server on 127.0.0.1 only; prints its URL
         viewer.show_record(load_record("episode.npz"), speed=0.5)
     export_static_html("episode.npz", "episode.html")   # no server: one file, works offline
 
-The room sits above ``sim``, whose record format (:mod:`steadystep.sim.record`) it reads; it runs no
+The room sits above ``sim``, whose record format (:mod:`steadystep.sim.physics.record`) it reads; it runs no
 physics. The names below load their module (and meshcat) on first use.
 """
 

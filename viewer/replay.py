@@ -10,7 +10,7 @@ from meshcat.animation import Animation
 
 from steadystep.core.errors import ViewerError
 from steadystep.core.files import atomic_write_text
-from steadystep.sim.record import EpisodeRecord, load_record
+from steadystep.sim.physics.record import EpisodeRecord, load_record
 from steadystep.viewer.scene import DEFAULT_FPS, SceneViewer
 
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from steadystep.core.errors import RecordError
-from steadystep.sim.record import EpisodeRecord
+from steadystep.sim.physics.record import EpisodeRecord
 
 
 def load_robot(source):

@@ -23,7 +23,7 @@ import numpy as np
 from meshcat.animation import Animation
 
 from steadystep.core.errors import InvalidParameter
-from steadystep.sim.record import EpisodeRecord
+from steadystep.sim.physics.record import EpisodeRecord
 from steadystep.viewer.geometry import (
     IDENTITY,
     XCylinder,

@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 
-from steadystep.sim.record import EpisodeRecord, make_record
+from steadystep.sim.physics.record import EpisodeRecord, make_record
 from steadystep.viewer.geometry import matrix_to_quat, quat_to_matrix, rot_x
 from steadystep.viewer.robot import load_robot
 

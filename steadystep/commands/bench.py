@@ -24,8 +24,8 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
 
 
 def run(args: argparse.Namespace) -> int:
-    from steadystep.experiments.benchmarks import robot_physics, run_benchmarks
     from steadystep.kinematics import describe_robot
+    from steadystep.studies.benchmarks import robot_physics, run_benchmarks
 
     say = lambda m: sys.stderr.write(f"bench: {m}\n")  # noqa: E731
     if args.robot:

@@ -11,7 +11,7 @@ EXIT_INTERRUPTED = 130
 """Exit code after Ctrl-C (128 + SIGINT, as a shell reports a command it stopped)."""
 BASELINES = ("open-loop", "feedback", "lookahead")
 """Controllers of ``walk --controller`` and ``eval --controller/--baseline`` that need no policy file;
-"lookahead" is the privileged reference of :mod:`steadystep.sim.lookahead`, which simulates each
+"lookahead" is the privileged reference of :mod:`steadystep.sim.walk.lookahead`, which simulates each
 candidate shift before it acts (about 15 times the cost of a walk)."""
 
 
@@ -41,8 +41,8 @@ def non_negative_int(text: str) -> int:
 
 
 def action_index(text: str) -> int:
-    """One of the 64 actions (steadystep.sim.actions: index 8 * fore-aft + lateral)."""
-    from steadystep.sim.actions import N_ACTIONS
+    """One of the 64 actions (steadystep.sim.control.com_shifts: index 8 * fore-aft + lateral)."""
+    from steadystep.sim.control.com_shifts import N_ACTIONS
 
     value = integer(text)
     if not 0 <= value < N_ACTIONS:
@@ -69,7 +69,7 @@ def non_negative(text: str) -> float:
 
 def mm_pair(text: str) -> tuple[float, float]:
     """Two millimetre values written "DX,DY" (e.g. "0,-0.3"), each within the env's MAX_COM_BIAS."""
-    from steadystep.sim.env_config import MAX_COM_BIAS
+    from steadystep.sim.task.env_config import MAX_COM_BIAS
 
     parts = text.split(",")
     if len(parts) != 2:
@@ -97,10 +97,10 @@ def print_json(obj) -> None:
 
 
 def add_env_options(parser: argparse.ArgumentParser, groups: tuple[str, ...], base: str = "") -> None:
-    """The :class:`~steadystep.sim.env_config.EnvConfig` fields of ``groups`` as options (lengths in mm
+    """The :class:`~steadystep.sim.task.env_config.EnvConfig` fields of ``groups`` as options (lengths in mm
     where the paper gives them). ``base`` says where an option left out comes from, e.g. "the policy's"."""
     from steadystep.core.settings import add_options
-    from steadystep.sim.env_config import EnvConfig
+    from steadystep.sim.task.env_config import EnvConfig
 
     add_options(parser, EnvConfig, groups, base)
 
@@ -108,6 +108,6 @@ def add_env_options(parser: argparse.ArgumentParser, groups: tuple[str, ...], ba
 def env_changes(args: argparse.Namespace, groups: tuple[str, ...]) -> dict:
     """The env fields given on the command line (SI units); those left out are not in the dict."""
     from steadystep.core.settings import options_given
-    from steadystep.sim.env_config import EnvConfig
+    from steadystep.sim.task.env_config import EnvConfig
 
     return options_given(args, EnvConfig, groups)

@@ -16,7 +16,7 @@ from steadystep.commands.common import (
     print_json,
 )
 from steadystep.commands.walk import ENV_GROUPS, env_config_of
-from steadystep.experiments.seeds import EVAL_SEED
+from steadystep.studies.seeds import EVAL_SEED
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
@@ -50,10 +50,10 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
 
 
 def run(args: argparse.Namespace) -> int:
-    from steadystep.experiments.controllers import ControllerSpec, check_policy_fits
-    from steadystep.experiments.evaluation import evaluate_spec, run_many, shared_pool
-    from steadystep.sim.env import UnevenWalkEnv
-    from steadystep.sim.episodes import outcome_flips, summarise
+    from steadystep.controllers import ControllerSpec, check_policy_fits
+    from steadystep.evaluation import evaluate_spec, run_many, shared_pool
+    from steadystep.sim.task.env import UnevenWalkEnv
+    from steadystep.sim.task.rollout import outcome_flips, summarise
 
     config, policy = env_config_of(args)  # a policy's env with the walk's step budget, not training's
     if policy is not None:

@@ -7,7 +7,7 @@ import argparse
 from pathlib import Path
 
 from steadystep.commands.common import non_negative_int, positive_int
-from steadystep.experiments.seeds import EPISODES_TICK, PAPER_TERRAIN_SEEDS
+from steadystep.studies.seeds import EPISODES_TICK, PAPER_TERRAIN_SEEDS
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
@@ -45,17 +45,17 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
 
 
 def run(args: argparse.Namespace) -> int:
-    from steadystep.experiments.reproduce import reproduce
+    from steadystep.studies.reproduce import reproduce
 
     reproduce(options_from_args(args))
     return 0
 
 
 def options_from_args(args: argparse.Namespace):
-    """The :class:`~steadystep.experiments.reproduce.ReproduceOptions` of the command line. With
+    """The :class:`~steadystep.studies.reproduce.ReproduceOptions` of the command line. With
     ``--policy`` the environment is the policy's own
-    (:func:`~steadystep.experiments.reproduce.resolved_env`)."""
-    from steadystep.experiments.reproduce import ReproduceOptions, resolved_env
+    (:func:`~steadystep.studies.reproduce.resolved_env`)."""
+    from steadystep.studies.reproduce import ReproduceOptions, resolved_env
 
     options = ReproduceOptions(
         out=args.out, policy=args.policy, episodes_train=args.episodes_train,

@@ -28,7 +28,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
 
 
 def run(args: argparse.Namespace) -> int:
-    from steadystep.experiments.sweep import format_table, load_sweep, run_sweep
+    from steadystep.studies.sweep import format_table, load_sweep, run_sweep
 
     sweep = load_sweep(args.config)
     try:

@@ -66,7 +66,7 @@ def resolve(args: argparse.Namespace):
     """The run's DQN config, env config and directory from the arguments (and a resumed run's files)."""
     from steadystep.rl.config import load_config
     from steadystep.rl.presets import dqn_preset
-    from steadystep.sim.env_config import EnvConfig
+    from steadystep.sim.task.env_config import EnvConfig
 
     out = args.out or Path("runs") / f"seed{args.seed}"
     if args.resume and (out / ENV_FILE).exists():
@@ -88,7 +88,7 @@ def resolve(args: argparse.Namespace):
 
 def run(args: argparse.Namespace) -> int:
     from steadystep.rl.trainer import train
-    from steadystep.sim.env import env_factory
+    from steadystep.sim.task.env import env_factory
 
     config, settings, out = resolve(args)
     env_fn = env_factory(settings)

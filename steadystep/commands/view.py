@@ -107,7 +107,7 @@ def gait_record(params=None, robot=None):
     from steadystep.gait.generator import plan_gait
     from steadystep.gait.params import robot_gait
     from steadystep.kinematics import describe_robot
-    from steadystep.sim.record import make_record
+    from steadystep.sim.physics.record import make_record
 
     robot = robot or describe_robot()
     params = params or robot_gait(robot.gait, source=robot.source)
@@ -151,13 +151,13 @@ def gait_record(params=None, robot=None):
 def live_record(terrain: str, seed: int = 0, policy_path: str | None = None, robot: str | None = None):
     """Simulate one episode on ``terrain`` with ``seed``, open loop or with the policy (walked on its own
     env, as ``steadystep walk --policy`` does), and return its record."""
-    from steadystep.experiments.controllers import (
+    from steadystep.controllers import (
         ControllerSpec,
         check_policy_fits,
         controller_env,
         policy_env_config,
     )
-    from steadystep.sim.env_config import EnvConfig
+    from steadystep.sim.task.env_config import EnvConfig
 
     config, spec, policy = EnvConfig(), ControllerSpec("open-loop"), None
     if policy_path is not None:
@@ -170,8 +170,8 @@ def live_record(terrain: str, seed: int = 0, policy_path: str | None = None, rob
     changes = {"terrain": terrain} | ({"robot": robot} if robot else {})
     config = config.replace("--terrain", **changes)  # before the physics engine is imported
 
-    from steadystep.sim.episodes import run_episode
-    from steadystep.sim.record import load_record
+    from steadystep.sim.physics.record import load_record
+    from steadystep.sim.task.rollout import run_episode
 
     controller, env = controller_env(spec, config)
     try:
@@ -187,7 +187,7 @@ def live_record(terrain: str, seed: int = 0, policy_path: str | None = None, rob
 
 
 def _source_record(args):
-    from steadystep.sim.record import load_record
+    from steadystep.sim.physics.record import load_record
 
     if args.record is not None:
         return load_record(args.record)

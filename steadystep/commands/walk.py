@@ -17,7 +17,7 @@ from steadystep.commands.common import (
 )
 
 ENV_GROUPS = ("terrain", "course", "control")
-"""The env options of ``walk`` and ``eval`` (:data:`steadystep.sim.env_config.GROUPS`)."""
+"""The env options of ``walk`` and ``eval`` (:data:`steadystep.sim.task.env_config.GROUPS`)."""
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
@@ -45,9 +45,9 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
 
 
 def controller_spec(args: argparse.Namespace):
-    """The :class:`~steadystep.experiments.controllers.ControllerSpec` of --controller /
+    """The :class:`~steadystep.controllers.ControllerSpec` of --controller /
     --constant-action / --policy."""
-    from steadystep.experiments.controllers import ControllerSpec
+    from steadystep.controllers import ControllerSpec
 
     if args.policy is not None:
         return ControllerSpec("policy", path=str(args.policy))
@@ -59,8 +59,8 @@ def controller_spec(args: argparse.Namespace):
 def env_config_of(args: argparse.Namespace):
     """(env config, policy or None): the policy's env with the walk's step budget (or the defaults),
     with the options given on the command line."""
-    from steadystep.experiments.controllers import policy_env_config
-    from steadystep.sim.env_config import EnvConfig
+    from steadystep.controllers import policy_env_config
+    from steadystep.sim.task.env_config import EnvConfig
 
     config, policy = EnvConfig(), None
     if args.policy is not None:
@@ -72,8 +72,8 @@ def env_config_of(args: argparse.Namespace):
 
 
 def run(args: argparse.Namespace) -> int:
-    from steadystep.experiments.controllers import check_policy_fits, controller_env
-    from steadystep.sim.episodes import SUMMARY_KEYS, run_episode
+    from steadystep.controllers import check_policy_fits, controller_env
+    from steadystep.sim.task.rollout import SUMMARY_KEYS, run_episode
 
     config, policy = env_config_of(args)
     options = {"gui": True} if args.gui else {}

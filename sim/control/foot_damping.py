@@ -1,0 +1,76 @@
+"""Foot damping: a CoP-based ankle admittance at every control tick (after Kajita et al., "Biped walking
+stabilization based on linear inverted pendulum tracking", IROS 2010, and the foot damping of
+mc_rtc's lipm_walking_controller stabilizer).
+
+Each sole's four corner load cells (:mod:`steadystep.sim.physics.sensors`) give its centre of pressure in the
+sole frame. While a sole carries at least ``min_force``, its ankle-roll and ankle-pitch target offsets
+move at a rate proportional to the CoP's distance from the sole centre, and leak back to zero with the
+time constant ``leak``::
+
+    d(roll offset)/dt  = roll_gain  * cop_y - roll offset  / leak
+    d(pitch offset)/dt = -pitch_gain * cop_x - pitch offset / leak
+
+A sole pressed on one edge (a box under it, or the CoM leaning that way) turns about that edge until the
+pressure spreads: the ankle follows the ground instead of the trunk tilting with the sole. It needs only
+the feet's load cells, as a small servo loop would run them. Gains in rad/s per m of CoP offset; the
+tuning is in docs/regime.md ("Foot damping").
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from steadystep.core.validate import check_number
+from steadystep.sim.physics.sensors import centre_of_pressure
+
+
+@dataclass(frozen=True)
+class FootDamping:
+    """The gains of the CoP-based ankle admittance (see the module docstring)."""
+
+    roll_gain: float = 10.0
+    """Ankle-roll offset rate per metre of lateral CoP offset (rad/s per m)."""
+    pitch_gain: float = 0.0
+    """Ankle-pitch offset rate per metre of fore-aft CoP offset (rad/s per m)."""
+    leak: float = 0.3
+    """Time constant (s) with which the offsets return to zero."""
+    min_force: float = 1.0
+    """Below this normal force (N) a sole is in the air: only the leak acts."""
+    max_offset: float = 0.2
+    """Limit of each offset (rad)."""
+
+    def validated(self) -> FootDamping:
+        check_number("roll_gain", self.roll_gain, 0.0, 1000.0)
+        check_number("pitch_gain", self.pitch_gain, 0.0, 1000.0)
+        check_number("leak", self.leak, positive=True)
+        check_number("min_force", self.min_force, 0.0)
+        check_number("max_offset", self.max_offset, 0.0, 0.5)
+        return self
+
+    def scaled(self, scale: float) -> FootDamping:
+        """The same damping for a robot whose soles are ``scale`` times as long: the gains per metre of
+        CoP offset divided by ``scale`` (the same rate for the same share of the sole), the contact
+        threshold times ``scale**3`` (a weight that grows with the volume)."""
+        check_number("scale", scale, positive=True)
+        if scale == 1.0:
+            return self
+        return replace(
+            self,
+            roll_gain=self.roll_gain / scale,
+            pitch_gain=self.pitch_gain / scale,
+            min_force=self.min_force * scale**3,
+        )
+
+    def update(
+        self, offsets: np.ndarray, loads: np.ndarray, sole_size: tuple[float, float], dt: float
+    ) -> None:
+        """One tick: move ``offsets`` ((2, 2): (left, right) x (roll, pitch), rad) in place from the
+        soles' corner ``loads`` ((2, 4), N)."""
+        for i in range(2):
+            rate = -offsets[i] / self.leak
+            force, cop = centre_of_pressure(loads[i], sole_size)
+            if force > self.min_force:
+                rate = rate + np.array([self.roll_gain * cop[1], -self.pitch_gain * cop[0]])
+            offsets[i] = np.clip(offsets[i] + dt * rate, -self.max_offset, self.max_offset)

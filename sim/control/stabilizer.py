@@ -1,0 +1,54 @@
+"""An ankle stabilizer: trunk-roll feedback on the ankle-roll joint targets at every control tick.
+
+The offline gait and the per-step CoM shifts of the paper act once per step; a sole that lands on a box
+tilts the robot *within* the step (docs/regime.md, "Mechanism of the falls"). :class:`AnkleStabilizer`
+reacts inside the step: at each control tick (100 Hz) it adds
+
+    offset = roll_gain * roll + roll_rate_gain * (roll - previous roll) / tick
+
+to the position target of both ankle-roll joints, where ``roll`` is the trunk roll measured at the end of
+the previous tick (rad, world frame, + lifts the left side). With a gain of 1 the offset turns each shin
+back by the trunk's roll about its sole: a supporting leg rights the trunk, and a swinging sole stays
+level with the ground instead of tilting with the trunk, so it lands flat. It is low-level feedback the
+servo loop of a real robot could run from its IMU (nothing privileged); the gains are the best of a
+small sweep on evaluation seeds (docs/regime.md, "An ankle stabilizer").
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from steadystep.core.errors import InvalidParameter
+from steadystep.core.validate import is_finite_number
+
+
+@dataclass(frozen=True)
+class AnkleStabilizer:
+    """Gains of the trunk-roll feedback on the ankle-roll targets (see the module docstring)."""
+
+    roll_gain: float = 1.0
+    """Ankle-roll target offset per unit of trunk roll (rad/rad)."""
+    roll_rate_gain: float = 0.05
+    """Ankle-roll target offset per unit of trunk roll rate (rad per rad/s, i.e. seconds); the rate is
+    the roll's change over one control tick."""
+    max_offset: float = 0.35
+    """Limit of the offset (rad, about 20 deg): a falling trunk must not wrench the feet around."""
+
+    def validated(self) -> AnkleStabilizer:
+        for name in ("roll_gain", "roll_rate_gain", "max_offset"):
+            value = getattr(self, name)
+            if not is_finite_number(value) or value < 0:
+                raise InvalidParameter(name, value, "must be a finite number >= 0")
+        return self
+
+    def offset(self, roll: float, previous_roll: float, tick: float) -> float:
+        """The ankle-roll target offset (rad) from the trunk roll now and one ``tick`` (s) ago (rad)."""
+        value = self.roll_gain * roll + self.roll_rate_gain * (roll - previous_roll) / tick
+        return max(-self.max_offset, min(self.max_offset, value))
+
+
+STABILIZERS = {"none": None, "ankle": AnkleStabilizer(), "cop": AnkleStabilizer()}
+"""The trunk-roll stabilizer of each name the env and the ``[env]`` table take (``stabilizer = "ankle"``);
+"cop" adds the foot damping of :mod:`steadystep.sim.control.foot_damping` (:data:`FOOT_DAMPING`)."""
+FOOT_DAMPING = {"cop"}
+"""The stabilizer names that also run the CoP-based foot damping."""

@@ -1,0 +1,291 @@
+"""Gymnasium environment: the paper's MDP (section 2.2) over a PyBullet walk on uneven ground, and the
+same walk with decisions inside the step.
+
+``EnvConfig.decision`` picks the mode:
+
+- ``"step"`` (the paper): one decision per walking step, at the start of its double support, before the
+  CoM moves onto the foot that has just landed (``decisions_per_step = 2`` adds one at lift-off). The
+  action is ``Discrete(64)``, the step's CoM shift (dx, dy) (:mod:`steadystep.sim.control.com_shifts`);
+  the state is ``observation``'s.
+- ``"tick"``: a decision every ``decision_period`` seconds all through the step, on the sensors of
+  ``sensors``; the action sets the targets of the ``heads`` (:mod:`steadystep.sim.task.action_heads`): the
+  CoM target shift (the 64 of the paper by default), and optionally ankle offsets and holding the gait's
+  clock in double support.
+
+:mod:`steadystep.sim.task.observations` has the entries of every state, with units and ranges.
+
+With ``base_controller="feedback"`` the action is a residual: each step's CoM shift is the feedback
+law's (:class:`steadystep.sim.control.feedback.FeedbackController`, from the roll at the step's start) plus
+the action's, clipped to +-15 mm per axis. ``info["action_shift_m"]`` is the shift applied.
+
+Reward (paper, Eq. 4): -10 when the robot falls (|roll| or |pitch| >= 60 deg, or the trunk drops),
++50 otherwise. ``reward="shaped"`` adds a forward-progress term (``progress_weight`` per metre), a tilt
+penalty (``tilt_weight`` per radian of the decision's peak |roll| + |pitch|) and an action cost
+(``shift_weight`` per metre of the action's |dx| + |dy|). Inside the step the survival reward, the tilt
+penalty and the action cost are scaled by ``decision_period`` over the step's duration, so that a step
+earns what it earns in the paper's mode. ``info`` holds every term (``reward_survive``, ``reward_fall``,
+``reward_progress``, ``reward_tilt``, ``reward_shift``), which sum to the reward.
+
+A fall is ``terminated``; reaching the end of the course, or running out of steps, is ``truncated``
+(the walk could go on: the value bootstraps, so finishing early never costs the +50s of later steps).
+The walk has ``n_steps`` (the course) plus ``extra_steps`` (default 5) to make up ground lost to slips
+and scuffs; ``info["success"]`` says whether the trunk crossed the goal line without a fall.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+from typing import ClassVar
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from steadystep.core.errors import InvalidParameter
+from steadystep.gait.params import GaitParams, robot_gait
+from steadystep.kinematics.robot_description import RobotDescription, describe_robot
+from steadystep.sim.control.com_shifts import MAX_SHIFT, N_ACTIONS, action_to_shift
+from steadystep.sim.control.foot_damping import FootDamping
+from steadystep.sim.control.stabilizer import FOOT_DAMPING, STABILIZERS
+from steadystep.sim.physics.terrain import TerrainConfig
+from steadystep.sim.physics.world import PhysicsConfig
+from steadystep.sim.task.action_heads import ActionHeads, TickAction
+from steadystep.sim.task.env_config import EnvConfig
+from steadystep.sim.task.observations import SensorReadings, StepObservation, TickObservation
+from steadystep.sim.walk.session import EpisodeConfig, StepResult, WalkSession
+
+REFERENCE_SOLE = np.array([0.10, 0.06])
+"""The project biped's sole (length, width) in m: the terrain's and the actions' sizes are given for it."""
+REWARD_TERMS = ("reward_survive", "reward_fall", "reward_progress", "reward_tilt", "reward_shift")
+SURVIVE, FALL = 50.0, -10.0
+"""The paper's rewards: per step survived, and for a fall."""
+
+
+class UnevenWalkEnv(gym.Env):
+    """The biped walks the offline gait; the agent shifts the CoM target, once per step or inside it.
+
+    ``config`` (:class:`~steadystep.sim.task.env_config.EnvConfig`, default: its defaults) defines the
+    environment; keyword arguments override its fields (``gymnasium.make(ENV_ID, terrain="flat")``),
+    checked like a TOML table. ``gui`` opens PyBullet's GUI.
+    """
+
+    metadata: ClassVar[dict] = {"render_modes": []}
+
+    def __init__(self, config: EnvConfig | None = None, *, gui: bool = False, **overrides):
+        base = config if config is not None else EnvConfig()
+        if not isinstance(base, EnvConfig):
+            raise InvalidParameter("config", base, "must be an EnvConfig")
+        self.config = cfg = base.replace("UnevenWalkEnv", **overrides) if overrides else base
+        self.decisions_per_step = cfg.decisions_per_step
+        self.robot = robot = describe_robot(cfg.robot)
+        self.scale = robot.sole_size[0] / REFERENCE_SOLE[0]
+        """The robot's size relative to the project biped's (sole lengths): the terrain scales by it."""
+        self.shift_scale = np.asarray(robot.sole_size, dtype=float) / REFERENCE_SOLE
+        """(fore-aft, lateral) scales of the CoM shifts: the sole's length and width over the project
+        biped's, so that a shift moves the CoM by the same share of the sole on every robot."""
+        self.shift_limit = MAX_SHIFT * self.shift_scale
+        """(dx, dy) m: the largest CoM shift, per axis."""
+        gait = robot_gait(robot.gait, cfg.gait_preset, robot.source).replace(n_steps=cfg.n_steps)
+        self.base_controller = None
+        if cfg.base_controller == "feedback":
+            from steadystep.sim.control.feedback import FeedbackController
+
+            gain = FeedbackController().kp_roll * self.shift_scale[1]
+            self.base_controller = FeedbackController(
+                kp_roll=gain, decision_period=gait.step_duration, max_shift=float(self.shift_limit[1])
+            )
+        self.terrain = scaled_terrain(cfg, robot, gait, self.scale)
+        self.session = WalkSession(
+            EpisodeConfig(
+                gait=gait,
+                terrain=self.terrain,
+                physics=PhysicsConfig(gui=bool(gui)).replace(**robot.physics),
+                stabilizer=STABILIZERS[cfg.stabilizer],
+                foot_damping=FootDamping().scaled(self.scale) if cfg.stabilizer in FOOT_DAMPING else None,
+                com_bias=cfg.com_bias,
+                extra_steps=cfg.extra_steps,
+            ),
+            robot,
+        )
+        self.tick_mode = cfg.decision == "tick"
+        self.step_share = cfg.decision_period / gait.step_duration if self.tick_mode else 1.0
+        """The share of a step one decision stands for (what the survival reward is scaled by)."""
+        if self.tick_mode:
+            self.heads = ActionHeads(cfg)
+            self.tick_observation = TickObservation(cfg, self.heads.size)
+            self.action_space = spaces.Discrete(self.heads.n)
+            self.observation_space = self.tick_observation.space
+            per_step = math.ceil(gait.step_duration / cfg.decision_period)
+            default_limit = (self.session.n_decisions + 1) * per_step + 50
+        else:
+            self.step_observation = StepObservation(cfg)
+            self.action_space = spaces.Discrete(N_ACTIONS)
+            self.observation_space = self.step_observation.space
+            default_limit = self.session.n_decisions * cfg.decisions_per_step
+        self.max_decisions = int(cfg.max_decisions or default_limit)
+        self.record = False
+        self._landing_shift = np.zeros(2)
+        self._decisions = 0
+        self._last_action = TickAction((0.0, 0.0))
+
+    # --- Gymnasium API --------------------------------------------------------------------------------
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        super().reset(seed=seed)
+        # the terrain comes from the env's generator, so reset(seed=s) reproduces it
+        terrain_seed = int(self.np_random.integers(2**31 - 1))
+        record = bool((options or {}).get("record", self.record))
+        self.session.reset(terrain_seed, record=record, **self._randomised())
+        self._decisions = 0
+        self._prev_distance = self.session.distance()
+        self._last_action = TickAction((0.0, 0.0))
+        if self.base_controller is not None:
+            self.base_controller.reset()
+        return self._observe(), self._info_base()
+
+    def step(self, action):
+        s = self.session
+        start = len(s.tilt)  # the decision's peak attitude goes into the tilt penalty
+        if s.fell:  # it fell while standing up, before the first step: nothing to run
+            result = StepResult(s.observation(), True, s.fall_reason, False, False, s.summary())
+            applied, size = (0.0, 0.0), 0.0
+        elif self.tick_mode:
+            result, applied, size = self._decide_in_step(action)
+        else:
+            result, applied, size = self._decide_per_step(action)
+        self._decisions += 1
+        terms = self._reward_terms(result, sum(s.tilt.peaks_since(start)), size)
+        reward = float(sum(terms.values()))
+        terminated = bool(result.fell)
+        truncated = bool(not terminated and (result.finished or self._decisions >= self.max_decisions))
+        info = {**self._info_base(), **terms, "action_shift_m": applied}
+        if terminated or truncated:
+            info["success"] = bool(result.reached_goal)
+        return self._observe(), reward, terminated, truncated, info
+
+    def close(self):
+        self.session.close()
+
+    # --- the two decision modes ---------------------------------------------------------------------
+    def _decide_per_step(self, action) -> tuple[StepResult, tuple[float, float], float]:
+        """The paper's mode: the action is the step's CoM shift (or, with two decisions per step, the
+        second one's change at lift-off)."""
+        dx, dy = (float(v) for v in np.multiply(action_to_shift(action), self.shift_scale))
+        size = abs(dx) + abs(dy)  # m, before any base controller adds to it
+        s = self.session
+        if self.base_controller is not None and not s.in_single_support:
+            # the residual: the feedback law's shift from the attitude now, plus the action's
+            bx, by = self.base_controller.shift(s.observation())
+            dx, dy = (float(v) for v in np.clip((bx + dx, by + dy), -self.shift_limit, self.shift_limit))
+        if self.decisions_per_step == 1:
+            return s.step((dx, dy)), (dx, dy), size
+        if not s.in_single_support:
+            self._landing_shift = np.array([dx, dy])
+            return s.begin_step((dx, dy)), (dx, dy), size
+        # the second decision moves the CoM again at lift-off; the total stays within the action range
+        total = np.clip(self._landing_shift + np.array([dx, dy]), -self.shift_limit, self.shift_limit)
+        return s.finish_step(total - self._landing_shift), (dx, dy), size
+
+    def _decide_in_step(self, action) -> tuple[StepResult, tuple[float, float], float]:
+        """A decision inside the step: set the heads' targets, then run ``decision_period``."""
+        cfg, s = self.config, self.session
+        decoded = self.heads.decode(action)
+        shift = tuple(float(v) for v in np.multiply(decoded.com, self.shift_scale))
+        s.generator.set_live_com_offset(shift, cfg.com_rate * self.scale, cfg.com_response)
+        if self.heads.n_ankle > 1:
+            s.set_ankle_offset(*decoded.ankle, cfg.ankle_rate)
+        if decoded.wait and s.generator.pause_left == 0 and s.generator.in_double_support():
+            s.generator.pause_clock(cfg.wait_ticks)
+        self._last_action = decoded
+        ticks = cfg.ticks_per_decision - cfg.latency_ticks
+        result = s.run_ticks(ticks, on_step_start=self._start_step) if ticks > 0 else None
+        if cfg.latency_ticks and (result is None or not (result.fell or result.finished)):
+            self._readings = self._read()  # what the policy sees is a tick old
+            result = s.run_ticks(cfg.latency_ticks, on_step_start=self._start_step)
+        else:
+            self._readings = None
+        size = abs(decoded.com[0]) + abs(decoded.com[1])
+        return result, tuple(s.generator.live_offset.tolist()), size
+
+    def _start_step(self, k: int) -> None:
+        """Before step ``k``'s first tick: its per-step CoM offset (the bias, and the base law's shift)."""
+        s = self.session
+        shift = s.com_bias.copy()
+        if self.base_controller is not None:
+            shift = shift + np.clip(
+                self.base_controller.shift(s.observation()), -self.shift_limit, self.shift_limit
+            )
+        s.generator.set_com_offset(k, shift)
+        if s.recorder is not None:
+            s.recorder.actions.append(shift.copy())
+
+    # --- helpers ----------------------------------------------------------------------------------------
+    def _reward_terms(self, result: StepResult, peak: float, size: float) -> dict[str, float]:
+        terms = dict.fromkeys(REWARD_TERMS, 0.0)
+        if result.fell:
+            terms["reward_fall"] = FALL
+        else:
+            terms["reward_survive"] = SURVIVE * self.step_share
+        if self.config.reward == "shaped":
+            distance = self.session.distance()
+            terms["reward_progress"] = self.config.progress_weight * (distance - self._prev_distance)
+            terms["reward_tilt"] = -self.config.tilt_weight * peak * self.step_share
+            terms["reward_shift"] = -self.config.shift_weight * size * self.step_share
+            self._prev_distance = distance
+        return terms
+
+    def _randomised(self) -> dict:
+        """This episode's draws of the training randomisation (nothing when it is off)."""
+        cfg, rng = self.config, self.np_random
+        out: dict = {}
+        if cfg.randomize_friction > 0:
+            out["friction"] = cfg.friction * (1 + rng.uniform(-1, 1) * cfg.randomize_friction)
+        if cfg.randomize_height > 0 and cfg.terrain == "uneven":
+            height = max(cfg.obstacle_height + rng.uniform(-1, 1) * cfg.randomize_height, 1e-4)
+            out["terrain"] = TerrainConfig(**{**self.terrain.__dict__, "obstacle_height": height})
+        if cfg.randomize_com_bias > 0:
+            out["com_bias"] = tuple(rng.uniform(-1, 1, 2) * cfg.randomize_com_bias)
+        return out
+
+    def _info_base(self) -> dict:
+        info = self.session.summary()
+        info["decision"] = self._decisions
+        return info
+
+    def _read(self) -> SensorReadings:
+        return SensorReadings(self.session).with_noise(self.config, self.np_random)
+
+    def _observe(self) -> np.ndarray:
+        if not self.tick_mode:
+            return self.step_observation.observe(self.session)
+        readings = self._readings if getattr(self, "_readings", None) is not None else self._read()
+        self._readings = None
+        return self.tick_observation.observe(self.session, readings, self.heads.normalised(self._last_action))
+
+
+def scaled_terrain(cfg: EnvConfig, robot: RobotDescription, gait: GaitParams, scale: float) -> TerrainConfig:
+    """The terrain of ``cfg`` for ``robot``: for the project biped as given; for a robot ``scale`` times
+    as large, boxes that many times higher and wider over its path (both soles' lanes), as many of them
+    per square metre of path as the biped meets, and the start clear of its standing soles."""
+    if scale == 1.0:
+        return TerrainConfig(
+            kind=cfg.terrain, obstacle_height=cfg.obstacle_height, obstacle_density=cfg.obstacle_density,
+            friction=cfg.friction,
+        ).validated()  # fmt: skip
+    reference = TerrainConfig()
+    half_width = gait.stance_width / 2 + robot.sole_size[1] / 2
+    density = cfg.obstacle_density * (half_width / reference.path_half_width) / scale**2
+    return TerrainConfig(
+        kind=cfg.terrain,
+        obstacle_height=cfg.obstacle_height * scale,
+        obstacle_density=density,
+        obstacle_size=reference.obstacle_size * scale,
+        path_half_width=half_width,
+        clear_start=robot.sole_size[0] / 2 + reference.clear_start - REFERENCE_SOLE[0] / 2,
+        friction=cfg.friction,
+    ).validated()
+
+
+def env_factory(config: EnvConfig) -> functools.partial:
+    """A picklable zero-argument factory of the env of ``config`` (worker processes rebuild it)."""
+    return functools.partial(UnevenWalkEnv, config)

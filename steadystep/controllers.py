@@ -1,0 +1,107 @@
+"""Controllers by name: a picklable :class:`ControllerSpec` that a worker process turns into a callable
+``act(observation, info) -> action`` and the env it walks on.
+
+Kinds: ``open-loop`` (the gait alone), ``feedback`` (the per-step law of
+:class:`steadystep.sim.control.feedback.FeedbackController`), ``constant`` (one of the 64 actions held all
+walk), ``lookahead`` (the privileged reference of :mod:`steadystep.sim.walk.lookahead`), ``policy`` (a
+``policy.pt``) and ``sb3`` (a Stable-Baselines3 model).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from steadystep.core.errors import CheckpointError
+from steadystep.sim.task.env import UnevenWalkEnv
+from steadystep.sim.task.env_config import EnvConfig
+
+LEARNED_KINDS = ("policy", "sb3")
+"""Controller kinds that were trained on their env, base controller included."""
+
+
+@dataclass(frozen=True)
+class ControllerSpec:
+    """``kind`` is "open-loop", "feedback", "constant" (``action``), "lookahead", "policy" (``path`` of a
+    policy.pt) or "sb3" (``path`` of a Stable-Baselines3 model trained on ``observation``)."""
+
+    kind: str
+    action: int = 0
+    path: str = ""
+    observation: str = "paper"
+    """The observation an "sb3" model was trained on (policy files carry their own)."""
+    algorithm: str = "dqn"
+    """The algorithm of an "sb3" model: "dqn" or "ppo"."""
+
+    @property
+    def label(self) -> str:
+        if self.kind == "constant":
+            return f"constant action {self.action}"
+        return self.kind
+
+    def build(self):
+        """(act callable or None, observation mode)."""
+        if self.kind == "open-loop":
+            return None, "paper"
+        if self.kind == "constant":
+            action = int(self.action)
+            return (lambda obs, info: action), "paper"
+        if self.kind == "feedback":
+            from steadystep.sim.control.feedback import FeedbackController
+
+            controller = FeedbackController()
+            return controller.act, controller.observation
+        if self.kind == "lookahead":
+            from steadystep.sim.walk.lookahead import LookaheadController
+
+            return LookaheadController(), "paper"  # bound to the env by controller_env
+        if self.kind == "policy":
+            from steadystep.rl.policy import load_policy
+
+            policy = load_policy(self.path)
+            observation = policy_env_config(policy).observation if "env" in policy.metadata else "paper"
+            return (lambda obs, info: policy.act(obs)), observation
+        if self.kind == "sb3":
+            from steadystep.studies.sb3 import load_sb3_policy
+
+            act = load_sb3_policy(self.path, self.algorithm)
+            return (lambda obs, info: act(obs)), self.observation
+        raise ValueError(f"unknown controller kind {self.kind!r}")
+
+
+def controller_env(spec: ControllerSpec, config: EnvConfig, **env_options) -> tuple:
+    """(controller, env): ``spec``'s controller and an :class:`~steadystep.sim.task.env.UnevenWalkEnv` of
+    ``config`` with the observation the controller needs; a controller that plays the env's own
+    simulation (the lookahead) comes bound to it. ``env_options`` go to the env too (e.g. ``gui``).
+
+    A baseline walks on the policy's terrain and robot, the ankle stabilizer included (low-level control,
+    like the servo gains), but without its ``base_controller``: the open loop is then the gait alone and
+    a constant action a constant shift, not a residual over the feedback law."""
+    controller, observation = spec.build()
+    changes = {"observation": observation}
+    if spec.kind not in LEARNED_KINDS:
+        changes["base_controller"] = "none"  # a residual policy's base law is part of it, not of the robot
+    env = UnevenWalkEnv(config.replace(**changes), **env_options)
+    if hasattr(controller, "bind"):
+        controller.bind(env)
+    return controller, env
+
+
+def policy_env_config(policy) -> EnvConfig:
+    """The :class:`~steadystep.sim.task.env_config.EnvConfig` a policy file records (its metadata's ``env``
+    table), validated: an error naming the file instead of a TypeError deep in the env."""
+    env = policy.metadata.get("env", {})
+    if not isinstance(env, dict):
+        raise CheckpointError(policy.path, f"metadata 'env' is {env!r}, expected a table of env settings")
+    return EnvConfig.from_dict(env, f"{policy.path} (metadata env)")
+
+
+def check_policy_fits(policy, env) -> None:
+    """CheckpointError unless the policy's network takes ``env``'s observation and gives its actions."""
+    obs_dim, n_actions = math.prod(env.observation_space.shape), int(env.action_space.n)
+    if (policy.obs_dim, policy.n_actions) != (obs_dim, n_actions):
+        raise CheckpointError(
+            policy.path,
+            f"the policy takes {policy.obs_dim} observations and gives {policy.n_actions} actions; this env "
+            f"has {obs_dim} and {n_actions} (a policy of another architecture or env)",
+        )

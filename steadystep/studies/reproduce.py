@@ -1,0 +1,442 @@
+"""The paper's reproduction: train (or load) the DQN, run the three scenarios, the baselines, the figures
+and the report. ``steadystep reproduce`` and ``make demo`` call :func:`reproduce`.
+
+Scenarios, on one seeded course (paper, section 3.3): (1) flat ground, open-loop gait; (2) uneven
+ground with the paper's 3 mm obstacles, open loop; (3) the same uneven ground with the DQN.
+Statistics run on unseen seeds of the training terrain, and (``paper_terrain_seeds``) at 3 mm for the
+paper's attitude bar.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import dataclasses
+import json
+import math
+import sys
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from steadystep.controllers import ControllerSpec, policy_env_config
+from steadystep.core.files import atomic_write_text
+from steadystep.evaluation import evaluate_spec, run_many, shared_pool
+from steadystep.rl.config import DQNConfig
+from steadystep.rl.episode import episode_seed
+from steadystep.rl.presets import dqn_preset
+from steadystep.sim.control.com_shifts import action_to_shift
+from steadystep.sim.task.env_config import EnvConfig
+from steadystep.sim.walk.session import EpisodeConfig
+from steadystep.studies.constant_search import CONSTANT_SEARCH_ROUNDS, best_constant_action
+from steadystep.studies.in_step import HAND_MADE, IN_STEP, hand_made_stats, in_step_env
+from steadystep.studies.seeds import EPISODES_TICK, EVAL_SEED, PAPER_TERRAIN_SEEDS, SCENARIO_SEED_OFFSET
+
+PAPER_OBSTACLE_HEIGHT = 0.003  # m: scenario 2 and 3 of the paper (its obstacles are 3-4 mm)
+
+
+@dataclass
+class ReproduceOptions:
+    """What ``steadystep reproduce`` does."""
+
+    out: Path = Path("report")
+    policy: Path | None = None
+    """Use this policy instead of training one."""
+    episodes_train: int = 360
+    """Training episodes (paper: 360)."""
+    episodes_tick: int = EPISODES_TICK
+    """Training episodes of the in-step DQN (:mod:`steadystep.studies.in_step`; 0: none)."""
+    episodes_eval: int = 100
+    """Unseen seeds per controller for the statistics."""
+    paper_terrain_seeds: int = PAPER_TERRAIN_SEEDS
+    """Unseen seeds for the open loop's and the DQN's statistics at the paper's 3 mm (0: none)."""
+    seed: int = 0
+    workers: int = 2
+    """Processes for training collection and evaluation."""
+    constant_search_rounds: tuple[int, ...] = CONSTANT_SEARCH_ROUNDS
+    """Successive-halving seeds per round for the best constant action (training seeds)."""
+    constant_candidates: tuple[int, ...] | None = None
+    """Actions the constant search considers (None: all 64)."""
+    env: EnvConfig | None = None
+    """The training env; None: the defaults (the "phase" observation and the shaped reward, measured
+    best) or, with ``policy``, the policy's own (:func:`resolved_env`)."""
+    dqn: DQNConfig = field(default_factory=lambda: dqn_preset("tuned"))
+    """The "tuned" preset (rl/presets.py); ``--dqn-preset paper`` gives the paper's Table 2."""
+    sb3: bool = True
+    """Also train Stable-Baselines3's DQN (per step) and PPO (in the step) when it is installed."""
+    lookahead: bool = False
+    """Also evaluate the privileged lookahead reference (:mod:`steadystep.sim.walk.lookahead`), the
+    ceiling of a per-step CoM shift; about 15 times the cost of another controller's evaluation."""
+
+
+class Progress:
+    """One line per stage on stderr, with the time elapsed since ``t0`` (a ``time.perf_counter()``
+    reading, which on Linux is the same clock in every process; default: now)."""
+
+    def __init__(self, enabled: bool = True, t0: float | None = None, prefix: str = ""):
+        self.enabled = enabled
+        self.t0 = time.perf_counter() if t0 is None else t0
+        self.prefix = prefix
+
+    def __call__(self, message: str) -> None:
+        if self.enabled:
+            sys.stderr.write(f"[{time.perf_counter() - self.t0:6.1f} s] {self.prefix}{message}\n")
+            sys.stderr.flush()
+
+
+def resolved_env(options: ReproduceOptions) -> EnvConfig:
+    """``options.env``, or when it is None the env of ``options.policy`` (its file's ``[env]``: terrain,
+    state, stabilizer, base controller; a residual policy is then evaluated over its base law and the
+    baselines on its robot) or, without a policy, the defaults."""
+    if options.env is not None:
+        return options.env
+    if options.policy is None:
+        return EnvConfig()
+    from steadystep.rl.policy import load_policy
+
+    return policy_env_config(load_policy(options.policy))
+
+
+def reproduce(options: ReproduceOptions, progress: Callable[[str], None] | None = None) -> dict:
+    """Run everything; write figures, summary.json, report.md and replay.html into ``options.out``.
+
+    With more than one worker, the walks that do not depend on the DQN (scenarios 1 and 2, the
+    constant search, the baselines' statistics: :func:`baseline_walks`) run from the start in a
+    background process at the lowest CPU priority, in the cycles training leaves idle; the DQN's own
+    evaluations then run at normal priority. The figures are the same either way.
+
+    ``progress`` takes one line per stage (default: :class:`Progress` on stderr). The background
+    process cannot call it: its lines go to stderr unless ``progress`` is a disabled :class:`Progress`.
+    """
+    from steadystep.studies.background import LowPriorityJob
+    from steadystep.studies.report import write_report
+
+    say = progress or Progress()
+    out = Path(options.out)
+    options = dataclasses.replace(options, env=resolved_env(options))  # a bad policy fails before out/
+    out.mkdir(parents=True, exist_ok=True)
+    t_start = time.perf_counter()
+    summary: dict = {"options": _jsonable(options), "paper": PAPER_RESULTS}
+    timing: dict = {}
+
+    with contextlib.ExitStack() as stack:
+        baselines = None
+        if options.workers > 1:
+            say("walking the baselines in the background, at the lowest CPU priority")
+            verbose = not isinstance(say, Progress) or say.enabled
+            baselines = stack.enter_context(
+                LowPriorityJob(baseline_walks, options, t_start, verbose, name="steadystep-baselines")
+            )
+
+        # --- 1. the DQN ----------------------------------------------------------------------------
+        metrics: list[dict] = []
+        tick_path = None
+        if options.policy is None:
+            say(f"training the DQN for {options.episodes_train} episodes ({options.workers} workers)")
+            result, measured = _train_dqn(options, options.env, options.episodes_train, out / "run")
+            policy_path = result.policy_path
+            metrics = result.metrics
+            summary["training"] = {
+                "episodes": result.episodes,
+                "env_steps": result.global_step,
+                "wall_s": round(result.wall_s, 1),
+                "measured_wall_s": measured,
+                "episodes_until_fall_rate_under_5pct": episodes_until(metrics, 0.05),
+                "beside_background_baselines": baselines is not None,
+            }
+            timing["training_done_s"] = round(time.perf_counter() - t_start, 1)
+            if options.episodes_tick:
+                say(f"training the in-step DQN for {options.episodes_tick} episodes")
+                tick = in_step_env(options.env)
+                result, measured = _train_dqn(options, tick, options.episodes_tick, out / "run_tick")
+                tick_path = result.policy_path
+                summary["training_tick"] = {
+                    "episodes": result.episodes,
+                    "decisions": result.global_step,
+                    "wall_s": round(result.wall_s, 1),
+                    "measured_wall_s": measured,
+                    "env": {k: tick.to_dict()[k] for k in IN_STEP},
+                }
+                timing["tick_training_done_s"] = round(time.perf_counter() - t_start, 1)
+        else:
+            policy_path = Path(options.policy)
+            summary["training"] = None
+
+        with shared_pool(options.workers):
+            _evaluate(options, summary, metrics, (policy_path, tick_path), say, baselines, timing, t_start)
+    summary["total_wall_s"] = round(time.perf_counter() - t_start, 1)
+    summary["timing"] = timing
+    _write_json(out / "summary.json", summary)
+    write_report(out, summary)
+    say(f"done in {summary['total_wall_s']:.0f} s: {out / 'report.md'}")
+    return summary
+
+
+def _train_dqn(options: ReproduceOptions, env: EnvConfig, episodes: int, run_dir: Path):
+    """Train ``options.dqn`` on ``env`` for ``episodes`` into ``run_dir`` (resumed when it holds a
+    checkpoint); (the trainer's result, measured wall time in s). Ctrl-C raises KeyboardInterrupt after
+    the checkpoint is saved: the same command resumes it."""
+    from steadystep.rl.trainer import train
+    from steadystep.sim.task.env import env_factory
+
+    config = options.dqn.replace(seed=options.seed, workers=options.workers)
+    t0 = time.perf_counter()
+    result = train(
+        env_factory(env), config, episodes=episodes, run_dir=run_dir, resume=True,
+        progress=sys.stderr.isatty(), policy_metadata={"env": env.to_dict()},
+    )  # fmt: skip
+    if result.interrupted:
+        raise KeyboardInterrupt
+    return result, round(time.perf_counter() - t0, 1)
+
+
+def baseline_walks(options: ReproduceOptions, t0: float | None = None, verbose: bool = True) -> dict:
+    """Everything that does not depend on the DQN: scenarios 1 and 2 (open loop, flat and 3 mm, on the
+    scenario course), the best constant action's search on training seeds and the statistics of the
+    open loop, the feedback law, the hand-made in-step controllers
+    (:data:`~steadystep.studies.in_step.HAND_MADE`) and that constant on the unseen seeds (and the
+    open loop's at 3 mm).
+
+    Runs in its own pool of ``options.workers`` processes; ``t0`` and ``verbose`` are for its progress
+    lines. Returns {"scenarios": {name: episode}, "best_constant_action": {...}, "stats": {...},
+    "done_s": seconds since t0}.
+    """
+    say = Progress(verbose, t0, prefix="baselines: ")
+    env = options.env.for_evaluation()  # the walk's step budget, not training's
+    course, uneven3, flat = _scenario_course(options, env)
+    seeds = evaluation_seeds(options)
+    with shared_pool(options.workers):
+        say("scenarios 1 and 2 on the seeded course")
+        scenarios = {
+            "flat_open_loop": run_many(ControllerSpec("open-loop"), flat, [course], 1)[0],
+            "uneven_open_loop": run_many(ControllerSpec("open-loop"), uneven3, [course], 1)[0],
+        }
+        stats = {}
+        for label, spec, kwargs, on in (
+            ("open_loop", ControllerSpec("open-loop"), env, seeds),
+            ("feedback", ControllerSpec("feedback"), env, seeds),
+            ("open_loop_3mm", ControllerSpec("open-loop"), uneven3, paper_terrain_seeds(options)),
+        ):
+            if on:
+                say(f"evaluating {label} on {len(on)} unseen seeds")
+                stats[label] = evaluate_spec(spec, kwargs, on, options.workers)
+        stats.update(hand_made_stats(env, seeds, options.workers, say))
+        say(f"searching the best constant action on training seeds (rounds {options.constant_search_rounds})")
+        first = episode_seed(options.seed, 0)
+        train_seeds = list(range(first, first + max(options.constant_search_rounds)))
+        best, table = best_constant_action(
+            env, train_seeds, options.workers, options.constant_search_rounds,
+            candidates=options.constant_candidates,
+        )  # fmt: skip
+        shift = action_to_shift(best)
+        if shift == (0.0, 0.0):  # +0 or -0 mm on both axes: the open loop's walks, bit for bit
+            stats["best_constant"] = dict(stats["open_loop"])
+        else:
+            say(f"evaluating best_constant on {len(seeds)} unseen seeds")
+            constant = ControllerSpec("constant", best)
+            stats["best_constant"] = evaluate_spec(constant, env, seeds, options.workers)
+    say("done")
+    return {
+        "scenarios": scenarios,
+        "best_constant_action": {"action": best, "shift_m": shift, "search": table},
+        "stats": stats,
+        "done_s": round(time.perf_counter() - say.t0, 1),
+    }
+
+
+def evaluation_seeds(options: ReproduceOptions) -> list[int]:
+    """The unseen seeds of the statistics."""
+    return list(range(EVAL_SEED, EVAL_SEED + options.episodes_eval))
+
+
+def paper_terrain_seeds(options: ReproduceOptions) -> list[int]:
+    """The unseen seeds of the statistics at the paper's 3 mm (the first of the same courses)."""
+    return list(range(EVAL_SEED, EVAL_SEED + options.paper_terrain_seeds))
+
+
+def _scenario_course(options: ReproduceOptions, env: EnvConfig) -> tuple[int, EnvConfig, EnvConfig]:
+    """(seed of the scenario course, its 3 mm uneven env, its flat env)."""
+    uneven3 = env.replace(terrain="uneven", obstacle_height=PAPER_OBSTACLE_HEIGHT)
+    return options.seed + SCENARIO_SEED_OFFSET, uneven3, env.replace(terrain="flat")
+
+
+def _evaluate(
+    options: ReproduceOptions, summary: dict, metrics: list[dict], policies: tuple[Path, Path | None], say,
+    baselines, timing: dict, t_start: float,
+) -> None:  # fmt: skip
+    """The DQN's scenario and statistics (``policies``: the per-step DQN's policy.pt and the in-step one's
+    or None), the baselines' (from the background job ``baselines``, or
+    walked here when it is None), the optional extras, figures and replay, into ``summary``."""
+    from steadystep.studies.report import write_figures
+
+    out = Path(options.out)
+    env = options.env.for_evaluation()  # the walk's step budget, not training's
+    policy_path, tick_path = policies
+    dqn = ControllerSpec("policy", path=str(policy_path))
+    summary["dqn_observation"] = options.env.observation
+    course, uneven3, _ = _scenario_course(options, env)
+    seeds = evaluation_seeds(options)
+
+    say("scenario 3 (the DQN) on the seeded course")
+    uneven_dqn = run_many(dqn, uneven3, [course], 1)[0]
+    dqn_stats = _policy_stats("dqn", dqn, (env, uneven3), options, say)
+    if baselines is None:
+        walked = baseline_walks(options, t_start, say.enabled if isinstance(say, Progress) else True)
+    else:
+        say("waiting for the background baselines")
+        walked = baselines.result()
+    timing["baselines_done_s"] = walked["done_s"]
+    base = walked["stats"]
+    scenarios = {**walked["scenarios"], "uneven_dqn": uneven_dqn}
+    summary["scenarios"] = {name: _episode_summary(ep) for name, ep in scenarios.items()}
+    summary["scenarios"]["course_seed"] = course
+    summary["scenarios"]["obstacle_height_m"] = PAPER_OBSTACLE_HEIGHT
+    summary["best_constant_action"] = walked["best_constant_action"]
+    stats = {name: base[name] for name in ("open_loop", "feedback", "best_constant", *HAND_MADE)}
+    stats["dqn"] = dqn_stats["dqn"]
+    if options.paper_terrain_seeds:
+        stats["dqn_3mm"], stats["open_loop_3mm"] = dqn_stats["dqn_3mm"], base["open_loop_3mm"]
+    if tick_path is not None:
+        tick_dqn = ControllerSpec("policy", path=str(tick_path))
+        tick_envs = (in_step_env(env), in_step_env(uneven3))
+        stats.update(_policy_stats("tick_dqn", tick_dqn, tick_envs, options, say))
+    if options.sb3:
+        stats["sb3_dqn"] = _sb3_baseline(options, env, seeds, say)
+        if options.episodes_tick:
+            stats["sb3_ppo"] = _sb3_baseline(options, env, seeds, say, algorithm="ppo")
+    if options.lookahead:
+        say(
+            f"evaluating the lookahead reference on {len(seeds)} unseen seeds (slow: it simulates each shift)"
+        )
+        stats["lookahead"] = evaluate_spec(ControllerSpec("lookahead"), env, seeds, options.workers)
+    summary["evaluation"] = {
+        "seeds": [seeds[0], seeds[-1]],
+        "terrain": env.to_dict(),
+        "course_steps": env.n_steps,
+        "extra_steps": env.extra_steps,
+        "training_extra_steps": options.env.extra_steps,
+        "goal_hold_s": EpisodeConfig().goal_hold,
+        "results": stats,
+    }
+
+    # --- figures and replay ---------------------------------------------------------------------------
+    say("figures and report")
+    summary["figures"] = write_figures(out, scenarios, metrics)
+    summary["replay"] = _replay(out, dqn, uneven3, course)
+
+
+def _policy_stats(label: str, spec: ControllerSpec, envs: tuple, options: ReproduceOptions, say) -> dict:
+    """``spec``'s statistics on the unseen seeds of ``envs[0]`` (key ``label``) and, when the run asks
+    for them, on the paper's 3 mm terrain ``envs[1]`` (key ``label``_3mm)."""
+    stats = {}
+    for key, config, on in (
+        (label, envs[0], evaluation_seeds(options)),
+        (f"{label}_3mm", envs[1], paper_terrain_seeds(options)),
+    ):
+        if on:
+            say(f"evaluating {key} on {len(on)} unseen seeds")
+            stats[key] = evaluate_spec(spec, config, on, options.workers)
+    return stats
+
+
+PAPER_RESULTS = {
+    "flat_lateral_within_deg": 2.0,
+    "flat_fore_aft_within_deg": 0.5,
+    "uneven_without_dqn": "falls",
+    "uneven_with_dqn_within_deg": 2.0,
+    "uneven_with_dqn_peak_deg": 3.0,
+    "training_episodes": 360,
+}
+
+
+def episodes_until(metrics: list[dict], threshold: float, window: int = 20) -> int | None:
+    """First episode (1-based count) after which the fall rate of the last ``window`` episodes is below
+    ``threshold``; None if never."""
+    falls = [bool(r["fell"]) for r in metrics]
+    for i in range(window, len(falls) + 1):
+        if sum(falls[i - window : i]) / window < threshold:
+            return i
+    return None
+
+
+def _episode_summary(ep: dict) -> dict:
+    keys = ("fell", "fall_reason", "steps_completed", "distance_m", "max_abs_roll_deg", "max_abs_pitch_deg",
+            "rms_roll_deg", "rms_pitch_deg", "success")  # fmt: skip
+    out = {k: ep.get(k) for k in keys}
+    settled = ep["t"] > 0.0
+    out["p95_abs_roll_deg"] = float(np.percentile(np.degrees(np.abs(ep["roll"][settled])), 95))
+    out["p95_abs_pitch_deg"] = float(np.percentile(np.degrees(np.abs(ep["pitch"][settled])), 95))
+    return out
+
+
+def _replay(out: Path, spec: ControllerSpec, config: EnvConfig, seed: int) -> str | None:
+    """Record scenario 3 again and export it as a static meshcat HTML."""
+    from steadystep.controllers import controller_env
+    from steadystep.sim.task.rollout import run_episode
+    from steadystep.viewer import export_static_html
+
+    controller, env = controller_env(spec, config)
+    try:
+        record = out / "scenario3.npz"
+        run_episode(env, controller, seed=seed, record=record)
+    finally:
+        env.close()
+    export_static_html(record, out / "replay.html")
+    return "replay.html"
+
+
+def _sb3_baseline(
+    options: ReproduceOptions, env: EnvConfig, seeds: list[int], say, algorithm: str = "dqn"
+) -> dict:
+    """Stable-Baselines3's DQN with our hyper-parameters on the training env, or (``algorithm`` "ppo")
+    its PPO with its own defaults on the in-step DQN's env; trained, then evaluated on ``seeds``."""
+    name = algorithm.upper()
+    try:
+        import stable_baselines3  # noqa: F401
+    except ImportError:
+        say(f"Stable-Baselines3 is not installed (pip install '.[baselines]'): its {name} is skipped")
+        return {"skipped": "stable-baselines3 not installed; pip install '.[baselines]'"}
+    from steadystep.studies.sb3 import train_sb3_dqn, train_sb3_ppo
+
+    out = options.out / "sb3"
+    if algorithm == "ppo":
+        trained_on, evaluated_on = in_step_env(options.env), in_step_env(env)
+        say(f"training Stable-Baselines3's PPO in the step for {options.episodes_tick} episodes")
+        path, wall = train_sb3_ppo(trained_on, options.episodes_tick, options.seed, out)
+    else:
+        trained_on, evaluated_on = options.env, env
+        say(
+            f"training Stable-Baselines3's DQN for {options.episodes_train} episodes (paper hyper-parameters)"
+        )
+        path, wall = train_sb3_dqn(trained_on, options.dqn, options.episodes_train, options.seed, out)
+    say(f"evaluating sb3_{algorithm} on {len(seeds)} unseen seeds")
+    spec = ControllerSpec("sb3", path=str(path), observation=trained_on.observation, algorithm=algorithm)
+    result = evaluate_spec(spec, evaluated_on, seeds, options.workers)
+    result["training_wall_s"] = round(wall, 1)
+    return result
+
+
+def _jsonable(obj):
+    if hasattr(obj, "__dataclass_fields__"):
+        return {k: _jsonable(getattr(obj, k)) for k in obj.__dataclass_fields__}
+    if isinstance(obj, (list, tuple)):
+        return [_jsonable(v) for v in obj]
+    if isinstance(obj, Path):
+        return str(obj)
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return None
+    return obj
+
+
+def _write_json(path: Path, obj) -> None:
+    atomic_write_text(path, json.dumps(_jsonable(obj), indent=2, default=_default) + "\n")
+
+
+def _default(obj):
+    if isinstance(obj, np.generic):
+        return obj.item()
+    if isinstance(obj, np.ndarray):
+        return obj.tolist()
+    return str(obj)

@@ -1,0 +1,112 @@
+"""The reproduction pipeline on a tiny budget: every file is written, the JSON has its keys, the figures
+are real images, the report shows them."""
+
+import json
+import re
+import subprocess
+import sys
+
+import matplotlib.image as mpimg
+import numpy as np
+import pytest
+
+
+def _quick(out, *options):
+    cmd = ["reproduce", "--quick", "--no-sb3", *options, "--out", str(out)]
+    run = subprocess.run(
+        [sys.executable, "-m", "steadystep", *cmd], capture_output=True, text=True, timeout=600
+    )
+    assert run.returncode == 0, run.stderr
+    return run, json.loads((out / "summary.json").read_text())
+
+
+@pytest.fixture(scope="module")
+def quick_in_one_process(tmp_path_factory):
+    out = tmp_path_factory.mktemp("quick") / "report"
+    return (out, *_quick(out, "--lookahead", "--workers", "1", "--paper-terrain-seeds", "2"))
+
+
+def test_reproduce_quick_writes_the_report(quick_in_one_process):
+    out, run, summary = quick_in_one_process
+    assert {"training", "scenarios", "evaluation", "best_constant_action", "figures", "replay"} <= set(
+        summary
+    )
+    results = summary["evaluation"]["results"]
+    assert {
+        *("open_loop", "feedback", "best_constant", "dqn", "dqn_3mm", "open_loop_3mm", "lookahead"),
+        *("cop", "cop_feedback", "tick_dqn", "tick_dqn_3mm"),
+    } <= set(results)
+    assert summary["training_tick"]["episodes"] == 2 and summary["training_tick"]["env"]["decision"] == "tick"
+    # the in-step DQN decides every 0.1 s: far more decisions per walk than the per-step one
+    assert results["tick_dqn"]["actions"]["decisions"] > 5 * results["dqn"]["actions"]["decisions"]
+    for r in results.values():
+        assert {"episodes", "fall_rate", "fall_rate_ci95", "success_rate", "roll_deg", "pitch_deg"} <= set(r)
+    assert set(summary["scenarios"]) >= {"flat_open_loop", "uneven_open_loop", "uneven_dqn"}
+    assert summary["scenarios"]["flat_open_loop"]["fell"] is False
+    report = (out / "report.md").read_text()
+    assert f"standing {summary['evaluation']['goal_hold_s']:g} s without falling" in report
+    assert "| lookahead reference" in report and "(3 mm), DQN, over 2 seeds" in report
+    assert "(3 mm), in-step DQN, over 2 seeds" in report and "The in-step DQN's greedy actions" in report
+    for row in ("| CoP ankle stabilizer", "| CoP stabilizer + feedback law", "| in-step DQN (every 0.1 s"):
+        assert row in report
+    for name in summary["figures"].values():
+        image = mpimg.imread(out / name)
+        assert image.shape[0] > 200 and np.std(image) > 0.01  # drawn, not blank
+        assert f"({name})" in report
+    assert {"fig6a", "fig6b", "fig7a", "fig7b", "fig8", "returns"} <= set(summary["figures"])
+    assert (out / "replay.html").stat().st_size > 100_000
+    stages = re.findall(r"^\[\s*\d+\.\d s\] (\w[^\n]*)$", run.stderr, flags=re.M)  # one line per stage
+    assert stages[0].startswith("training the DQN") and stages[-1].startswith("done in"), run.stderr
+    assert any(s.startswith("evaluating dqn on 2 unseen seeds") for s in stages), stages
+
+
+def test_baselines_walked_in_the_background_give_the_same_figures(quick_in_one_process, tmp_path):
+    """With 2 workers the baselines walk in a low-priority process beside training: same results
+    (here without the statistics at 3 mm)."""
+    _, _, alone = quick_in_one_process
+    run, beside = _quick(tmp_path / "report", "--workers", "2", "--paper-terrain-seeds", "0")
+    assert "baselines: done" in run.stderr
+    assert not {"dqn_3mm", "open_loop_3mm"} & set(beside["evaluation"]["results"])  # 0: not run
+    assert beside["training"]["beside_background_baselines"] is True
+    assert beside["timing"]["baselines_done_s"] <= beside["total_wall_s"]
+    for name in ("open_loop", "feedback", "best_constant", "cop", "cop_feedback"):
+        assert beside["evaluation"]["results"][name] == alone["evaluation"]["results"][name], name
+    assert beside["best_constant_action"] == alone["best_constant_action"]
+    for name in ("flat_open_loop", "uneven_open_loop"):
+        assert beside["scenarios"][name] == alone["scenarios"][name], name
+    report = (tmp_path / "report" / "report.md").read_text()
+    assert "beside the baselines' walks" in report and "DQN, over" not in report
+
+
+def test_reproduce_with_a_policy_evaluates_it_on_its_own_env(tmp_path):
+    """A residual policy's report runs over its base law and stabilizer, not the default env."""
+    from steadystep.cli import build_parser
+    from steadystep.commands.reproduce import options_from_args
+    from steadystep.rl.policy import save_policy
+    from steadystep.rl.q_network import QNetwork
+
+    env = {
+        "observation": "phase",
+        "base_controller": "feedback",
+        "stabilizer": "ankle",
+        "shift_weight": 200.0,
+    }
+    path = save_policy(tmp_path / "residual.pt", QNetwork(3, 64, (8,)), {"env": env})
+    args = build_parser().parse_args(["reproduce", "--policy", str(path), "--quick", "--out", str(tmp_path)])
+    options = options_from_args(args)
+    assert options.env.to_dict() | env == options.env.to_dict() and options.env.n_steps == 3
+    default = options_from_args(build_parser().parse_args(["reproduce", "--quick"]))
+    assert default.env.base_controller == "none" and default.env.stabilizer == "none"
+
+
+def test_ctrl_c_during_training_stops_the_reproduction(tmp_path, monkeypatch):
+    """An interrupted training (its checkpoint saved) ends the run: no report of a half-trained DQN."""
+    from types import SimpleNamespace
+
+    from steadystep.rl import trainer
+    from steadystep.studies.reproduce import ReproduceOptions, reproduce
+
+    monkeypatch.setattr(trainer, "train", lambda *a, **k: SimpleNamespace(interrupted=True))
+    with pytest.raises(KeyboardInterrupt):
+        reproduce(ReproduceOptions(out=tmp_path / "out", workers=1), progress=lambda message: None)
+    assert not (tmp_path / "out" / "summary.json").exists()

@@ -24,7 +24,7 @@ SHORT = "EnvConfig(terrain='flat', n_steps=2, extra_steps=0)"
 POOL_STARTING = f"""
 import os, signal, time
 from steadystep.controllers import ControllerSpec
-from steadystep.evaluation import run_many, shared_pool
+from steadystep.evaluation.walks import run_many, shared_pool
 from steadystep.sim.task.env_config import EnvConfig
 with shared_pool(2):
     signal.signal(signal.SIGINT, signal.SIG_IGN)
@@ -37,7 +37,7 @@ print("walked", [e["seed"] for e in episodes])
 POOL_WALKING = f"""
 import os, signal, threading
 from steadystep.controllers import ControllerSpec
-from steadystep.evaluation import run_many, shared_pool
+from steadystep.evaluation.walks import run_many, shared_pool
 from steadystep.sim.task.env_config import EnvConfig
 spec = ControllerSpec("open-loop")
 with shared_pool(2):

@@ -8,7 +8,7 @@ pytest.importorskip("stable_baselines3", reason="the baselines extra: pip instal
 from stable_baselines3.common.env_checker import check_env
 
 from steadystep.controllers import ControllerSpec
-from steadystep.evaluation import evaluate_spec
+from steadystep.evaluation.walks import evaluate_spec
 from steadystep.rl.config import DQNConfig
 from steadystep.sim.task.env import UnevenWalkEnv
 from steadystep.sim.task.env_config import EnvConfig

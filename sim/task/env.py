@@ -124,6 +124,13 @@ class UnevenWalkEnv(gym.Env):
             self.observation_space = self.step_observation.space
             default_limit = self.session.n_decisions * cfg.decisions_per_step
         self.max_decisions = int(cfg.max_decisions or default_limit)
+        self.dt = cfg.decision_period if self.tick_mode else gait.step_duration / cfg.decisions_per_step
+        """Simulated seconds per decision (Gymnasium's MuJoCo envs name it so): the decision period
+        inside the step, a walking step's duration (or half of it with two decisions) per step. The
+        learner's schedules in seconds are converted to decisions with it."""
+        self.zero_action = 0
+        """The action index that leaves the walk as the base controller (or the bare gait) makes it: no
+        CoM shift, no ankle offset, no wait (index 0 in every mode)."""
         self.record = False
         self._landing_shift = np.zeros(2)
         self._decisions = 0

@@ -51,9 +51,10 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
 
 def run(args: argparse.Namespace) -> int:
     from steadystep.controllers import ControllerSpec, check_policy_fits
-    from steadystep.evaluation import evaluate_spec, run_many, shared_pool
+    from steadystep.evaluation.comparison import outcome_flips
+    from steadystep.evaluation.summary import summarise
+    from steadystep.evaluation.walks import evaluate_spec, run_many, shared_pool
     from steadystep.sim.task.env import UnevenWalkEnv
-    from steadystep.sim.task.rollout import outcome_flips, summarise
 
     config, policy = env_config_of(args)  # a policy's env with the walk's step budget, not training's
     if policy is not None:

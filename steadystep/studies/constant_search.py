@@ -11,7 +11,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from steadystep.controllers import ControllerSpec
-from steadystep.evaluation import map_tasks
+from steadystep.evaluation.walks import map_tasks
 from steadystep.sim.control.com_shifts import N_ACTIONS, action_to_shift
 from steadystep.sim.task.env_config import EnvConfig
 

@@ -11,7 +11,7 @@ The same training from the command line::
 from __future__ import annotations
 
 from steadystep.controllers import ControllerSpec
-from steadystep.evaluation import evaluate_spec
+from steadystep.evaluation.walks import evaluate_spec
 from steadystep.sim.task.env_config import EnvConfig
 
 IN_STEP = {

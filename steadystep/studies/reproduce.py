@@ -23,7 +23,7 @@ import numpy as np
 
 from steadystep.controllers import ControllerSpec, policy_env_config
 from steadystep.core.files import atomic_write_text
-from steadystep.evaluation import evaluate_spec, run_many, shared_pool
+from steadystep.evaluation.walks import evaluate_spec, run_many, shared_pool
 from steadystep.rl.config import DQNConfig
 from steadystep.rl.episode import episode_seed
 from steadystep.rl.presets import dqn_preset

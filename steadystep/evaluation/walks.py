@@ -1,4 +1,4 @@
-"""Walk a controller over many seeds in parallel processes, and the statistics of those walks.
+"""Walk a controller over many seeds in parallel processes.
 
 Each task builds its env once and walks a chunk of seeds; the episodes do not depend on the split
 (``reset(seed)`` rebuilds the world), so results come back in seed order whatever the workers did.
@@ -13,8 +13,9 @@ from contextlib import contextmanager
 
 from steadystep.controllers import ControllerSpec, controller_env
 from steadystep.core.signals import spawn_context, start_worker
+from steadystep.evaluation.summary import summarise
 from steadystep.sim.task.env_config import EnvConfig
-from steadystep.sim.task.rollout import run_seeds, summarise
+from steadystep.sim.task.rollout import run_seeds
 
 CHUNKS_PER_WORKER = 4
 """Seed chunks per worker in :func:`run_many`: falls end episodes early, and several chunks each

@@ -9,9 +9,9 @@ import pytest
 
 from steadystep.cli import main
 from steadystep.core.errors import InvalidParameter
+from steadystep.evaluation.comparison import mcnemar, outcome, outcome_flips, paired, pooled
 from steadystep.gait.params import GaitParams
 from steadystep.sim.physics.terrain import TerrainConfig
-from steadystep.sim.task.rollout import outcome, outcome_flips
 from steadystep.sim.walk.session import EpisodeConfig, WalkSession
 
 
@@ -34,7 +34,7 @@ def test_outcomes_and_flips_are_counted_per_seed():
 
 def test_flips_refuse_runs_that_do_not_pair_up():
     walks = [_walk("fell", 1), _walk("short", 2)]
-    with pytest.raises(ValueError, match="2 reference walks against 1"):
+    with pytest.raises(ValueError, match="2 walks against 1"):
         outcome_flips(walks, walks[:1])
     with pytest.raises(ValueError, match="seed 1 compared with seed 2"):
         outcome_flips(walks, walks[::-1])
@@ -83,3 +83,46 @@ def test_eval_with_a_zero_bias_changes_no_outcome(capsys):
     assert main([*argv, "--workers", "1", "--sensitivity-mm", "0,0"]) == 0
     text = capsys.readouterr().out
     assert "CoM moved by (0, 0) mm: falls 0.0%, success 100.0%; 0 of 2 walks change outcome" in text
+
+
+def _walks(outcomes: str) -> list[dict]:
+    """Walks from letters: f fell, s succeeded, - stopped short."""
+    return [{"seed": i, "fell": c == "f", "success": c == "s"} for i, c in enumerate(outcomes)]
+
+
+def test_mcnemar_exact_p_on_known_counts():
+    # 2 seeds where only the policy fell, 10 where only the baseline fell: under the null each of the 12
+    # discordant seeds is a fair coin, so P(X <= 2) = (1 + 12 + 66) / 4096
+    test = mcnemar(2, 10)
+    assert test["p_baseline_more"] == pytest.approx(79 / 4096, rel=1e-12)
+    assert test["p_two_sided"] == pytest.approx(158 / 4096, rel=1e-12)
+    assert test["p_policy_more"] == pytest.approx(1 - 13 / 4096, rel=1e-12)
+    assert mcnemar(0, 0) == {"p_two_sided": 1.0, "p_policy_more": 1.0, "p_baseline_more": 1.0}
+    assert mcnemar(10, 2)["p_policy_more"] == pytest.approx(79 / 4096, rel=1e-12)
+
+
+def test_paired_counts_the_discordant_seeds_of_falls_and_of_success():
+    policy = _walks("sssf-s-ff")
+    baseline = _walks("sfsfs--sf")
+    result = paired(policy, baseline)
+    assert result["episodes"] == 9
+    fell = result["fell"]
+    assert (fell["only_policy"], fell["only_baseline"], fell["both"], fell["neither"]) == (1, 1, 2, 5)
+    assert fell["p_two_sided"] == 1.0
+    success = result["success"]
+    assert (success["only_policy"], success["only_baseline"], success["both"], success["neither"]) == (
+        2, 2, 2, 3,
+    )  # fmt: skip
+    with pytest.raises(ValueError, match="seed 0 compared with seed 8"):
+        paired(policy, baseline[::-1])
+
+
+def test_pooled_adds_the_runs_counts_before_testing():
+    baseline = _walks("ffff------")
+    runs = [paired(_walks(o), baseline) for o in ("f---------", "ff--------", "-f--f-----")]
+    total = pooled(runs)
+    assert total["episodes"] == 30
+    fell = total["fell"]
+    assert (fell["only_policy"], fell["only_baseline"], fell["both"]) == (1, 8, 4)
+    assert fell["neither"] == 30 - 13
+    assert fell["p_baseline_more"] == pytest.approx(mcnemar(1, 8)["p_baseline_more"])

@@ -3,7 +3,7 @@
 import pytest
 
 from steadystep.controllers import ControllerSpec, controller_env
-from steadystep.evaluation import run_many, shared_pool
+from steadystep.evaluation.walks import run_many, shared_pool
 from steadystep.sim.task.env_config import EnvConfig
 from steadystep.studies.constant_search import best_constant_action
 
@@ -45,7 +45,7 @@ def test_constant_search_returns_the_fewest_falls_among_its_candidates():
 def test_constant_search_walks_each_distinct_shift_and_seed_once(monkeypatch):
     """Actions 0, 4 and 32 are all (0, 0) (+0 or -0 mm): one walk per seed serves the three, and a
     later round plays only its new seeds; the table is what walking every action would give."""
-    from steadystep import evaluation
+    from steadystep.evaluation import walks as evaluation
 
     walked = []
     real = evaluation.walk_chunk

@@ -3,7 +3,7 @@
 Nothing here knows the biped: the room imports only ``core`` (tests/test_layering.py), and the CartPole
 tests prove it learns. Main entry points: :class:`DQNConfig` / :func:`load_config`, :func:`train` ->
 :class:`TrainResult`, :func:`load_policy` -> :class:`GreedyPolicy`, :func:`export_torchscript`,
-:func:`evaluate`, :class:`GreedyEvaluation` (a stop-when-solved callback). The names below load their
+:func:`evaluate_greedy`, :class:`GreedyEvaluation` (a stop-when-solved callback). The names below load their
 module (and torch) on first use.
 """
 
@@ -14,7 +14,6 @@ _EXPORTS = {
     "DQNConfig": "config",
     "EpisodeCollector": "collect",
     "EpisodeData": "collect",
-    "Evaluation": "evaluation",
     "GreedyEvaluation": "callbacks",
     "GreedyPolicy": "policy",
     "METRICS_COLUMNS": "trainer",
@@ -23,7 +22,7 @@ _EXPORTS = {
     "ReplayBuffer": "replay_buffer",
     "TrainResult": "trainer",
     "collect_episodes": "collect",
-    "evaluate": "evaluation",
+    "evaluate_greedy": "validation",
     "export_torchscript": "policy",
     "load_config": "config",
     "load_policy": "policy",

@@ -2,8 +2,8 @@
 
 Semantics of a run with K workers: training proceeds in *rounds*. In each round the learner sends the
 current online weights to K processes; each plays one whole episode ε-greedily with those weights
-(episodes k … k+K-1 of the run, ε fixed at its value for the round's first step, uniform random while
-the run is in its warm-up), and returns the transitions and metrics. The learner then feeds the
+(episodes k … k+K-1 of the run, ε fixed at its value for the round's first step, ``warmup_epsilon``
+while the run is in its warm-up), and returns the transitions and metrics. The learner then feeds the
 round's transitions into replay memory in episode order, taking gradient steps and target copies on
 exactly the per-environment-step schedule of the one-process loop. So the only difference from
 ``workers = 1`` is that the acting policy is up to one round stale.
@@ -128,6 +128,27 @@ def _worker_play(task: tuple[Mapping[str, np.ndarray], int, int, float]) -> Epis
     return play_episode(_worker["env"], net, episode, seed=seed, epsilon=epsilon)
 
 
+def validation_act(net: QNetwork, constant_action: int | None):
+    """The greedy action of ``net``, or ``constant_action`` held (a baseline)."""
+    from steadystep.rl.validation import network_act
+
+    if constant_action is not None:
+        action = int(constant_action)
+        return lambda obs: action
+    return network_act(net, net.obs_dim)
+
+
+def _worker_validate(task: tuple[Mapping[str, np.ndarray] | None, Sequence[int], int | None]) -> list[dict]:
+    from steadystep.rl.validation import play_greedy
+
+    weights, seeds, constant_action = task
+    net: QNetwork = _worker["net"]
+    if weights is not None:
+        net.load_state_dict({k: torch.from_numpy(v) for k, v in weights.items()})
+    act = validation_act(net, constant_action)
+    return [play_greedy(_worker["env"], act, seed) for seed in seeds]
+
+
 # -- learner side ----------------------------------------------------------------------------------
 
 
@@ -201,6 +222,32 @@ class EpisodeCollector:
             return done
         arrays = {k: v.detach().numpy().copy() for k, v in weights.items()}
         return self._pool.submit(_worker_play, (arrays, episode, seed, epsilon))
+
+    def validate(
+        self,
+        weights: Mapping[str, torch.Tensor] | None,
+        seeds: Sequence[int],
+        constant_action: int | None = None,
+    ) -> list[dict]:
+        """One greedy episode per seed (:func:`steadystep.rl.validation.play_greedy`) with ``weights``, or
+        with ``constant_action`` held; results in seed order. The seeds are split over the workers."""
+        seeds = list(seeds)
+        if self._pool is None:
+            from steadystep.rl.validation import play_greedy
+
+            if self._env is None:
+                self._env = self._env_fn()
+                self._net = QNetwork.from_architecture(self._arch)
+            assert self._net is not None
+            if weights is not None:
+                self._net.load_state_dict({k: v.detach() for k, v in weights.items()})
+            act = validation_act(self._net, constant_action)
+            return [play_greedy(self._env, act, s) for s in seeds]
+        arrays = None if weights is None else {k: v.detach().numpy().copy() for k, v in weights.items()}
+        chunks = [seeds[i :: self.workers * 2] for i in range(min(len(seeds), self.workers * 2))]
+        played = self._pool.map(_worker_validate, [(arrays, chunk, constant_action) for chunk in chunks])
+        by_seed = {o["seed"]: o for chunk in played for o in chunk}
+        return [by_seed[s] for s in seeds]
 
     def close(self, *, terminate: bool = False) -> None:
         """Stop the workers (``terminate``: at once, abandoning running episodes) and close the env."""

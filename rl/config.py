@@ -21,11 +21,12 @@ source (file), the field and the value (:mod:`steadystep.core.settings` declares
 from __future__ import annotations
 
 import dataclasses
+import math
 from dataclasses import dataclass
 from os import PathLike
 from pathlib import Path
 
-from steadystep.core.errors import ConfigError
+from steadystep.core.errors import ConfigError, InvalidParameter
 from steadystep.core.files import atomic_write_text
 from steadystep.core.settings import Settings, setting
 from steadystep.core.toml_io import read_toml
@@ -64,8 +65,12 @@ class DQNConfig(Settings):
         0, "env steps after the warm-up over which ε falls linearly to epsilon_end (0: at once)", minimum=0
     )
     learning_starts: int = setting(
-        1000, "warm-up: env steps of uniformly random actions (ε = 1) before the first update", minimum=0
+        1000, "warm-up: env steps before the first update, acting with warmup_epsilon", minimum=0
     )
+    warmup_epsilon: float = setting(
+        1.0, "ε during the warm-up (1: uniformly random actions; lower: explore around the greedy start)",
+        minimum=0.0, maximum=1.0,
+    )  # fmt: skip
 
     # --- replay memory and target -----------------------------------------------------------------
     buffer_size: int = setting(50_000, "capacity N of the replay memory, in transitions", minimum=1)
@@ -83,6 +88,46 @@ class DQNConfig(Settings):
     )  # fmt: skip
     double_dqn: bool = setting(False, "Double DQN: the online net picks a', the target net evaluates it")
     dueling: bool = setting(False, "dueling head: Q(s, a) = V(s) + A(s, a) - mean_a' A(s, a')")
+
+    # --- schedules in simulated time -------------------------------------------------------------
+    # For an env that reports ``dt`` (simulated seconds per env step, as Gymnasium's MuJoCo envs do),
+    # these give the schedule in seconds, so that one setting means the same whatever the decision
+    # rate; when set, each replaces its per-step field (:meth:`DQNConfig.in_steps`).
+    horizon_s: float | None = setting(
+        None, "discount as a time constant: gamma = exp(-dt / horizon_s) per env step of dt seconds",
+        unit="s", above=0.0,
+    )  # fmt: skip
+    learning_starts_s: float | None = setting(
+        None, "warm-up in simulated seconds (replaces learning_starts)", unit="s", minimum=0.0
+    )
+    exploration_s: float | None = setting(
+        None, "simulated seconds over which epsilon decays (replaces epsilon_decay_steps)", unit="s",
+        minimum=0.0,
+    )  # fmt: skip
+    target_update_s: float | None = setting(
+        None, "simulated seconds between target copies (replaces target_update_interval)", unit="s",
+        above=0.0,
+    )  # fmt: skip
+    n_step_s: float | None = setting(
+        None, "simulated seconds of the bootstrapped return (replaces n_step; at least one step)", unit="s",
+        above=0.0,
+    )  # fmt: skip
+
+    # --- starting from the base behaviour and keeping the best ------------------------------------
+    zero_action_margin: float = setting(
+        0.0,
+        "start from the env's zero action (its base behaviour): Q's output layer starts at zero weights "
+        "and the zero action's value this much above the others, so the first greedy action is the zero "
+        "action in every state (0: a random start)",
+        minimum=0.0,
+    )
+    validation_every: int = setting(
+        0, "episodes between two validations of the greedy policy on the validation seeds (0: none)",
+        minimum=0,
+    )  # fmt: skip
+    validation_episodes: int = setting(
+        20, "validation seeds, one greedy episode each, the same at every validation", minimum=1
+    )
 
     # --- run --------------------------------------------------------------------------------------
     seed: int = setting(
@@ -107,14 +152,39 @@ class DQNConfig(Settings):
         choices=START_METHODS,
     )  # fmt: skip
 
+    def in_steps(self, dt: float | None) -> DQNConfig:
+        """This config with each schedule given in seconds (``*_s``) turned into env steps of ``dt``
+        simulated seconds: gamma = exp(-dt / horizon_s), ``learning_starts``, ``epsilon_decay_steps``
+        and ``target_update_interval`` the nearest whole number of steps (at least 1 for the target
+        interval), ``n_step`` at least 1. Unchanged when no ``*_s`` field is set; InvalidParameter
+        when one is and the env reports no ``dt``."""
+        given = {name: getattr(self, name) for name in TIMED if getattr(self, name) is not None}
+        if not given:
+            return self
+        if dt is None or not dt > 0:
+            name = next(iter(given))
+            raise InvalidParameter(name, given[name], "needs an env that reports dt (seconds per step)")
+        changes: dict = {}
+        if self.horizon_s is not None:
+            changes["gamma"] = math.exp(-dt / self.horizon_s)
+        if self.learning_starts_s is not None:
+            changes["learning_starts"] = round(self.learning_starts_s / dt)
+        if self.exploration_s is not None:
+            changes["epsilon_decay_steps"] = round(self.exploration_s / dt)
+        if self.target_update_s is not None:
+            changes["target_update_interval"] = max(1, round(self.target_update_s / dt))
+        if self.n_step_s is not None:
+            changes["n_step"] = max(1, round(self.n_step_s / dt))
+        return self.replace(**changes)
+
     def epsilon_at(self, step: int) -> float:
         """ε of the behaviour policy at global environment step ``step`` (0-based).
 
-        1.0 during the warm-up (``step < learning_starts``); then linear from ``epsilon_start`` to
-        ``epsilon_end`` over ``epsilon_decay_steps`` steps, constant afterwards.
+        ``warmup_epsilon`` during the warm-up (``step < learning_starts``); then linear from
+        ``epsilon_start`` to ``epsilon_end`` over ``epsilon_decay_steps`` steps, constant afterwards.
         """
         if step < self.learning_starts:
-            return 1.0
+            return self.warmup_epsilon
         if self.epsilon_decay_steps <= 0:
             return self.epsilon_end
         frac = min(1.0, (step - self.learning_starts) / self.epsilon_decay_steps)
@@ -122,6 +192,24 @@ class DQNConfig(Settings):
 
 
 FIELDS: tuple[str, ...] = tuple(f.name for f in dataclasses.fields(DQNConfig))
+TIMED = {
+    "horizon_s": "gamma",
+    "learning_starts_s": "learning_starts",
+    "exploration_s": "epsilon_decay_steps",
+    "target_update_s": "target_update_interval",
+    "n_step_s": "n_step",
+}
+"""Each schedule in seconds and the per-step field it replaces."""
+
+
+def with_overrides(config: DQNConfig, changes: dict, source: str = "overrides") -> DQNConfig:
+    """``config`` with ``changes``; a per-step field given without its seconds twin (``gamma`` without
+    ``horizon_s``, ...) switches that twin off, so that the value given is the one used."""
+    changes = dict(changes)
+    for timed, per_step in TIMED.items():
+        if per_step in changes and timed not in changes:
+            changes[timed] = None
+    return config.replace(source, **changes)
 
 
 def config_from_dict(values: dict, source: str = "DQNConfig") -> DQNConfig:

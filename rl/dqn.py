@@ -19,7 +19,7 @@ import torch
 import torch.nn.functional as F
 from gymnasium import spaces
 
-from steadystep.core.errors import IncompatibleEnv
+from steadystep.core.errors import IncompatibleEnv, InvalidParameter
 from steadystep.rl.config import DQNConfig
 from steadystep.rl.q_network import QNetwork
 from steadystep.rl.replay_buffer import ReplayBatch
@@ -32,6 +32,21 @@ def space_dims(observation_space: spaces.Space, action_space: spaces.Space) -> t
     if not isinstance(observation_space, spaces.Box) or len(observation_space.shape) != 1:
         raise IncompatibleEnv(f"DQN needs a 1-D Box observation space, got {observation_space}")
     return int(observation_space.shape[0]), int(action_space.n)
+
+
+def zero_action_of(env: Any) -> int | None:
+    """The env's zero action (the agent's index of the action that keeps its base behaviour), if it names
+    one (``env.unwrapped.zero_action`` in the env's own indices), else None."""
+    value = getattr(getattr(env, "unwrapped", env), "zero_action", None)
+    if value is None:
+        return None
+    return int(value) - int(getattr(env.action_space, "start", 0))
+
+
+def env_dt(env: Any) -> float | None:
+    """Simulated seconds per env step (``env.unwrapped.dt``, as Gymnasium's MuJoCo envs report), if any."""
+    value = getattr(getattr(env, "unwrapped", env), "dt", None)
+    return float(value) if value is not None else None
 
 
 def env_action(action_space: spaces.Discrete, index: int) -> int:
@@ -56,7 +71,9 @@ class DQNAgent:
     ``torch.set_num_threads(config.torch_threads)`` (process-wide).
     """
 
-    def __init__(self, obs_dim: int, n_actions: int, config: DQNConfig | None = None):
+    def __init__(
+        self, obs_dim: int, n_actions: int, config: DQNConfig | None = None, zero_action: int | None = None
+    ):
         self.config = config = config if config is not None else DQNConfig()
         torch.set_num_threads(config.torch_threads)
         self.obs_dim = int(obs_dim)
@@ -65,6 +82,15 @@ class DQNAgent:
             torch.manual_seed(config.seed)
             self.online = QNetwork(obs_dim, n_actions, config.hidden_sizes, config.dueling)
             self.target = QNetwork(obs_dim, n_actions, config.hidden_sizes, config.dueling)
+        if config.zero_action_margin > 0:
+            if zero_action is None:
+                raise InvalidParameter(
+                    "zero_action_margin", config.zero_action_margin,
+                    "needs the env's zero action (an env attribute zero_action: its base behaviour)",
+                )  # fmt: skip
+            self.online.start_at(int(zero_action), config.zero_action_margin)
+        self.zero_action = zero_action
+        """The action the greedy policy starts at (its base behaviour), or None for a random start."""
         self.target.load_state_dict(self.online.state_dict())
         self.target.requires_grad_(False)
         self.optimizer = make_adam(self.online.parameters(), config.learning_rate)
@@ -79,8 +105,9 @@ class DQNAgent:
 
     @classmethod
     def for_env(cls, env: Any, config: DQNConfig | None = None) -> DQNAgent:
-        """An agent shaped for ``env``'s spaces (IncompatibleEnv if they do not fit)."""
-        return cls(*space_dims(env.observation_space, env.action_space), config)
+        """An agent shaped for ``env``'s spaces (IncompatibleEnv if they do not fit), starting at its
+        ``zero_action`` when the config asks for it."""
+        return cls(*space_dims(env.observation_space, env.action_space), config, zero_action_of(env))
 
     # -- acting ------------------------------------------------------------------------------------
 

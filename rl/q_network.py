@@ -36,6 +36,20 @@ class QNetwork(nn.Module):
         self.head = nn.Linear(width, self.n_actions)  # advantages A(s, ·) when dueling, else Q(s, ·)
         self.value = nn.Linear(width, 1) if self.dueling else nn.Identity()
 
+    def start_at(self, action: int, margin: float) -> QNetwork:
+        """Make ``action`` the greedy one in every state: the output layers' weights zero (the value head's
+        too), their biases zero but ``margin`` for ``action``. Gradients still reach every layer (the
+        output weights first). Returns self."""
+        if not 0 <= action < self.n_actions or not margin > 0:
+            raise ValueError(f"start_at needs an action in [0, {self.n_actions}) and a margin > 0")
+        with torch.no_grad():
+            for layer in (self.head, self.value):
+                if isinstance(layer, nn.Linear):
+                    layer.weight.zero_()
+                    layer.bias.zero_()
+            self.head.bias[action] = margin
+        return self
+
     def forward(self, obs: torch.Tensor) -> torch.Tensor:
         """Q-values ``(B, n_actions)`` of observations ``(B, obs_dim)``."""
         features = self.trunk(obs)

@@ -50,6 +50,7 @@ class RunLog:
         self._csv: TextIO = csv_path.open("a", newline="", encoding="utf-8")
         self._writer = csv.writer(self._csv, lineterminator="\n")
         self._tb = SummaryWriter(str(run_dir / TB_DIR), purge_step=len(rows_so_far) if resumed else None)
+        self.validation = ValidationLog(run_dir, self._tb)
 
     def write(self, row: dict[str, Any]) -> None:
         self._writer.writerow([_format_cell(row[c]) for c in METRICS_COLUMNS])
@@ -77,6 +78,44 @@ class RunLog:
     def close(self) -> None:
         self._csv.close()
         self._tb.close()
+
+
+VALIDATION_COLUMNS = (
+    "episode",  # training episodes before the validation (0: the baseline, before any)
+    "global_step",  # env steps before it
+    "fall_rate",  # share of the validation seeds whose greedy episode terminated
+    "success_rate",  # share that succeeded (info["success"], else reached the time limit)
+    "mean_return",  # mean undiscounted return
+    "score",  # success_rate - fall_rate: what the best policy is chosen by
+    "best",  # the best round so far (its policy is the one kept)
+    "baseline",  # this row is the baseline's: the zero action held (the base behaviour)
+)
+VALIDATION_FILE = "validation.csv"
+
+
+class ValidationLog:
+    """validation.csv (rewritten whole at each round: it is short) and TensorBoard scalars
+    ``validation/*`` at the x of the episodes trained, with the baseline's beside them."""
+
+    def __init__(self, run_dir: Path, tb: Any):
+        self._path = run_dir / VALIDATION_FILE
+        self._tb = tb
+
+    def write(self, validator: Any, new_round: Any | None = None) -> None:
+        rows, baseline, best = [], validator.baseline, validator.best
+        for r in ([baseline] if baseline is not None else []) + list(validator.history):
+            s = r.summary()
+            rows.append({**s, "best": r is best, "baseline": r is baseline})
+        lines = [",".join(VALIDATION_COLUMNS)]
+        lines += [",".join(_format_cell(row[c]) for c in VALIDATION_COLUMNS) for row in rows]
+        atomic_write(self._path, lambda fh: fh.write(("\n".join(lines) + "\n").encode()))
+        if new_round is not None and self._tb is not None:
+            k = new_round.episode
+            for key in ("fall_rate", "success_rate", "score", "mean_return"):
+                self._tb.add_scalar(f"validation/{key}", float(getattr(new_round, key)), k)
+            if baseline is not None:
+                self._tb.add_scalar("validation/base_fall_rate", baseline.fall_rate, k)
+                self._tb.add_scalar("validation/base_success_rate", baseline.success_rate, k)
 
 
 class Progress:

@@ -8,7 +8,7 @@
      4  for episode = 1 … M:
      5      reset the env (seed derived from the run seed and the episode), observe s_1
      6      for t = 1 … T:
-     7          a_t = random with probability ε, else argmax_a Q(s_t, a)     (random during warm-up)
+     7          a_t = random with probability ε, else argmax_a Q(s_t, a)     (warm-up: warmup_epsilon)
      8          execute a_t, observe r_t, s_{t+1}, terminated, truncated
      9          store (s_t, a_t, r_t, s_{t+1}) in D                       (n-step windows: rl.replay_buffer)
     10          every train_frequency steps after the warm-up, gradient_steps times:
@@ -59,14 +59,23 @@ from steadystep.rl.checkpoint import (
 )
 from steadystep.rl.collect import EpisodeCollector
 from steadystep.rl.config import DQNConfig, load_config, save_config
-from steadystep.rl.dqn import DQNAgent, space_dims
+from steadystep.rl.dqn import DQNAgent, env_dt, space_dims, zero_action_of
 from steadystep.rl.learner import Learner, learn_from_collected, play_and_learn
 from steadystep.rl.policy import save_policy
+from steadystep.rl.q_network import QNetwork
 from steadystep.rl.replay_buffer import ReplayBuffer
 from steadystep.rl.run_log import METRICS_COLUMNS, METRICS_FILE, Progress, RunLog
 from steadystep.rl.serialization import atomic_torch_save
+from steadystep.rl.validation import (
+    ValidationRound,
+    Validator,
+    in_process_validation,
+    selection_metadata,
+    validation_seeds,
+    validation_summary,
+)
 
-CONFIG_FILE, POLICY_FILE = "config.toml", "policy.pt"
+CONFIG_FILE, POLICY_FILE, LAST_POLICY_FILE = "config.toml", "policy.pt", "last_policy.pt"
 
 Callback = Callable[[dict[str, Any], DQNAgent], "bool | None"]
 """Called after every episode with its metrics row and the agent; returning ``False`` stops training."""
@@ -96,7 +105,11 @@ class TrainResult:
     checkpoint_path: Path | None = None
     policy_path: Path | None = None
     config: DQNConfig = field(default_factory=DQNConfig)
-    """The resolved config of the run."""
+    """The resolved config of the run (schedules in seconds turned into env steps)."""
+    validation: dict[str, Any] | None = None
+    """With validation: the baseline's round, the best round, every round (summaries without outcomes),
+    whether the best beat the baseline, and the seeds; :func:`steadystep.rl.validation.validation_line`
+    tells it in one line."""
 
 
 class _Run:
@@ -116,17 +129,22 @@ class _Run:
         self.checkpoint_path: Path | None = None
         self.in_flight: dict[int, tuple[dict, float]] = {}
         """Episodes a pipeline of workers is playing: the weights and ε each was started with."""
+        self.validator: Validator | None = None
+        self.play_validation: Callable[[Any, Sequence[int], int | None], list[dict]] | None = None
+        """(weights or None, seeds, constant action or None) -> outcomes, in the workers or here."""
 
     def clock(self) -> float:
         return self.wall_before + (time.perf_counter() - self.t0)
 
     def finish_episode(self, row: dict[str, Any]) -> bool:
-        """Line 16: log and call back; False when a callback asks to stop."""
+        """Line 16: log, validate when due, and call back; False when a callback asks to stop."""
         self.metrics.append(row)
         if self.log is not None:
             self.log.write(row)
         if self.bar is not None:
             self.bar.update(row)
+        if self.validator is not None and self.validator.due(len(self.metrics)):
+            self.validate()
         agent = self.learner.agent
         return all([cb(row, agent) is not False for cb in self.callbacks])  # every callback sees every row
 
@@ -141,6 +159,26 @@ class _Run:
 
         return left
 
+    def validate(self) -> None:
+        """A validation round of the greedy policy now, kept if it is the best."""
+        validator, agent = self.validator, self.learner.agent
+        assert validator is not None and self.play_validation is not None
+        weights = agent.online.state_dict()
+        outcomes = self.play_validation(weights, validator.seeds, None)
+        round_ = ValidationRound.of(len(self.metrics), self.learner.global_step, outcomes)
+        validator.record(round_, weights)
+        if self.log is not None:
+            self.log.validation.write(validator, round_)
+
+    def validate_baseline(self) -> None:
+        """The baseline's round (the zero action held), before the first episode."""
+        validator, agent = self.validator, self.learner.agent
+        assert validator is not None and self.play_validation is not None
+        outcomes = self.play_validation(None, validator.seeds, validator.baseline_action)
+        validator.set_baseline(outcomes, agent.online.state_dict())
+        if self.log is not None:
+            self.log.validation.write(validator, validator.baseline)
+
     def checkpoint_due(self, before: int) -> bool:
         every = self.config.checkpoint_every
         return every > 0 and len(self.metrics) // every > before // every
@@ -150,6 +188,8 @@ class _Run:
             state = checkpoint_dict(
                 self.config, self.learner, self.act_rng, self.metrics, self.clock(), self.in_flight
             )
+            if self.validator is not None:
+                state["validation"] = self.validator.state_dict()
             atomic_torch_save(state, self.checkpoint_path)
             self.log.flush()
 
@@ -227,6 +267,26 @@ def _loop_with_workers(
     return False
 
 
+def _run_loop(
+    run: _Run, env, collector: EpisodeCollector | None, budget_left: Callable[[], bool], episodes: int | None
+) -> bool:
+    """The baseline's validation when it is due, then lines 4-17 in the loop the config asks for; True
+    if a callback stopped the run."""
+    config, validator = run.config, run.validator
+    if validator is not None:
+        agent = run.learner.agent
+        run.play_validation = (
+            collector.validate if collector is not None else in_process_validation(env, agent)
+        )
+        if validator.baseline_action is not None and validator.baseline is None:
+            run.validate_baseline()
+    if collector is None:
+        return _loop_in_process(run, env, budget_left)
+    if config.in_flight >= config.workers:
+        return _loop_pipelined(run, collector, budget_left, episodes)
+    return _loop_with_workers(run, collector, budget_left, episodes)
+
+
 def _prepare_run_dir(run_dir: Path, resume: bool) -> None:
     if run_dir.exists() and not run_dir.is_dir():
         raise RunDirError(run_dir, "exists and is not a directory")
@@ -238,12 +298,23 @@ def _prepare_run_dir(run_dir: Path, resume: bool) -> None:
     # a run that fails on bad input leaves nothing on disk
 
 
-def _new_run(env, config: DQNConfig, callbacks, ckpt: dict | None, ckpt_path: Path | None) -> _Run:
-    """Lines 1-3: replay memory, Q and its target, for ``env``'s spaces; restored from ``ckpt``."""
+def _new_run(
+    env, config: DQNConfig, callbacks, ckpt: dict | None, ckpt_path: Path | None, validation_seed: int | None
+) -> _Run:
+    """Lines 1-3: replay memory, Q and its target, for ``env``'s spaces (Q starting at the env's zero
+    action when the config asks), and the validation plan; restored from ``ckpt``."""
     obs_dim, n_actions = space_dims(env.observation_space, env.action_space)
     buffer = ReplayBuffer(config.buffer_size, obs_dim, n_step=config.n_step, gamma=config.gamma)  # 1
-    agent = DQNAgent(obs_dim, n_actions, config)  # 2-3
+    zero = zero_action_of(env) if config.zero_action_margin > 0 else None
+    agent = DQNAgent(obs_dim, n_actions, config, zero_action=zero)  # 2-3
     run = _Run(config, Learner(config, agent, buffer), callbacks)
+    if config.validation_every > 0:
+        if validation_seed is None:
+            raise InvalidParameter(
+                "validation_seed", None, "validation_every > 0 needs the first validation seed"
+            )
+        seeds = validation_seeds(validation_seed, config.validation_episodes)
+        run.validator = Validator(seeds, config.validation_every, baseline_action=zero)
     if ckpt is not None:
         assert ckpt_path is not None
         restore(ckpt_path, ckpt, run.learner, run.act_rng)
@@ -251,20 +322,33 @@ def _new_run(env, config: DQNConfig, callbacks, ckpt: dict | None, ckpt_path: Pa
         run.wall_before = float(ckpt["counters"]["wall_s"])
         flying = ckpt.get("in_flight", {})
         run.in_flight = {int(k): (v["weights"], float(v["epsilon"])) for k, v in flying.items()}
+        if run.validator is not None and "validation" in ckpt:
+            run.validator.load_state_dict(ckpt["validation"])
     return run
 
 
 def _save_policy(run: _Run, run_path: Path, policy_metadata: Mapping[str, Any] | None) -> Path:
-    """The last checkpoint and line 18: the greedy policy, with the run's counters and config."""
+    """The last checkpoint and line 18: the greedy policy, with the run's counters and config. With
+    validation, policy.pt is the best validated policy and last_policy.pt the last one."""
     run.save_checkpoint()
     learner = run.learner
     meta = {"episodes": len(run.metrics), "global_step": learner.global_step, "config": run.config.to_dict()}
     meta.update(policy_metadata or {})
-    return save_policy(run_path / POLICY_FILE, learner.agent, meta)
+    validator = run.validator
+    if validator is None or validator.best_weights is None:
+        return save_policy(run_path / POLICY_FILE, learner.agent, meta)
+    save_policy(run_path / LAST_POLICY_FILE, learner.agent, {**meta, "selected": "last"})
+    best = QNetwork.from_architecture(learner.agent.online.architecture())
+    best.load_state_dict(validator.best_weights)
+    return save_policy(
+        run_path / POLICY_FILE, best, {**meta, "selected": "best", **selection_metadata(validator)}
+    )
 
 
-def _resolve_run(run_dir, resume: bool, config: DQNConfig | None, default_config: DQNConfig | None):
-    """(run directory or None, checkpoint or None, the run's config) before anything is written."""
+def _resolve_run(run_dir, resume: bool, config: DQNConfig | None, default_config: DQNConfig | None, dt):
+    """(run directory or None, checkpoint or None, the run's config) before anything is written; the
+    schedules in seconds become env steps of the env's ``dt``."""
+    config, default_config = (c.in_steps(dt) if c is not None else None for c in (config, default_config))
     run_path = Path(run_dir) if run_dir is not None else None
     if resume and run_path is None:
         raise InvalidParameter("resume", resume, "needs run_dir (the directory holding checkpoint.pt)")
@@ -277,7 +361,7 @@ def _resolve_run(run_dir, resume: bool, config: DQNConfig | None, default_config
         elif resume and config is None and (run_path / CONFIG_FILE).exists():
             config = load_config(run_path / CONFIG_FILE)  # stopped before its first checkpoint
     config = resolve_config(config or (None if ckpt is not None else default_config), ckpt, ckpt_path)
-    return run_path, ckpt, config
+    return run_path, ckpt, config.in_steps(dt)
 
 
 def _open_run_dir(run: _Run, run_path: Path, run_files: Mapping[str, str], resumed: bool) -> None:
@@ -315,6 +399,7 @@ def train(
     run_files: Mapping[str, str] | None = None,
     policy_metadata: Mapping[str, Any] | None = None,
     default_config: DQNConfig | None = None,
+    validation_seed: int | None = None,
 ) -> TrainResult:
     """Train a DQN on the env made by ``env_fn()`` (Discrete actions, 1-D Box observations).
 
@@ -331,17 +416,22 @@ def train(
     cut back to the episodes the checkpoint holds. ``run_files`` are text files written into the run
     directory before the first episode (e.g. the env's settings); ``policy_metadata`` goes into
     policy.pt's metadata. ``callbacks`` run after each episode (see ``Callback``).
+
+    Schedules given in seconds (``horizon_s``, ``exploration_s``, ...) are turned into env steps with
+    the env's ``dt`` (:meth:`DQNConfig.in_steps`). With ``config.validation_every = N > 0`` the greedy
+    policy is validated every N episodes on the seeds ``validation_seed``, ``validation_seed + 1``, ...
+    (``config.validation_episodes`` of them), in the collection workers (:mod:`steadystep.rl.validation`);
+    policy.pt is then the best validated policy, and last_policy.pt the last.
     KeyboardInterrupt stops the run cleanly: an unfinished episode is dropped (a resume replays it),
     a checkpoint and the policy are saved, and ``TrainResult.interrupted`` is set.
     """
     _check_budget(episodes, total_steps)
-    run_path, ckpt, config = _resolve_run(run_dir, resume, config, default_config)
-    ckpt_path = run_path / CHECKPOINT_FILE if run_path is not None else None
-
     with contextlib.ExitStack() as cleanup:  # closes env, workers, log and bar however train() ends
         env = env_fn()
         cleanup.callback(env.close)
-        run = _new_run(env, config, callbacks, ckpt, ckpt_path)  # 1-3, or the checkpoint's
+        run_path, ckpt, config = _resolve_run(run_dir, resume, config, default_config, env_dt(env))
+        ckpt_path = run_path / CHECKPOINT_FILE if run_path is not None else None
+        run = _new_run(env, config, callbacks, ckpt, ckpt_path, validation_seed)  # 1-3, or the checkpoint's
         agent, buffer = run.learner.agent, run.learner.buffer
         collector = None
         if config.workers > 1:  # started before the log's and the bar's threads exist (matters for fork)
@@ -354,19 +444,15 @@ def train(
         if run_path is not None:
             _open_run_dir(run, run_path, run_files or {}, resumed=ckpt is not None)
             cleanup.callback(run.log.close)
+            if run.validator is not None:
+                run.log.validation.write(run.validator)  # a resumed run's rounds after its checkpoint go
         run.bar = Progress(progress, episodes, total_steps, len(run.metrics), run.learner.global_step)
         cleanup.callback(run.bar.close)
         run.t0 = time.perf_counter()
 
-        budget_left = run.budget(episodes, total_steps)
         interrupted = stopped = False
         try:
-            if collector is None:
-                stopped = _loop_in_process(run, env, budget_left)
-            elif config.in_flight >= config.workers:
-                stopped = _loop_pipelined(run, collector, budget_left, episodes)
-            else:
-                stopped = _loop_with_workers(run, collector, budget_left, episodes)
+            stopped = _run_loop(run, env, collector, run.budget(episodes, total_steps), episodes)
         except KeyboardInterrupt:
             interrupted = True
             buffer.drop_pending()  # the unfinished episode is dropped; a resume replays it
@@ -378,4 +464,5 @@ def train(
             agent=agent, metrics=run.metrics, episodes=len(run.metrics), global_step=run.learner.global_step,
             interrupted=interrupted, stopped_by_callback=stopped, wall_s=run.clock(), run_dir=run_path,
             checkpoint_path=ckpt_path, policy_path=policy_path, config=config,
+            validation=validation_summary(run.validator),
         )  # fmt: skip

@@ -75,12 +75,14 @@ def controller_env(spec: ControllerSpec, config: EnvConfig, **env_options) -> tu
     simulation (the lookahead) comes bound to it. ``env_options`` go to the env too (e.g. ``gui``).
 
     A baseline walks on the policy's terrain and robot, the ankle stabilizer included (low-level control,
-    like the servo gains), but without its ``base_controller``: the open loop is then the gait alone and
-    a constant action a constant shift, not a residual over the feedback law."""
+    like the servo gains), but without its ``base_controller`` and deciding per step: the open loop is
+    then the gait (and stabilizer) alone and a constant action a constant shift, not a residual over the
+    feedback law, whatever the policy's decision mode."""
     controller, observation = spec.build()
     changes = {"observation": observation}
     if spec.kind not in LEARNED_KINDS:
         changes["base_controller"] = "none"  # a residual policy's base law is part of it, not of the robot
+        changes["decision"] = "step"  # the hand-made laws act per step (the zero action walks the same)
     env = UnevenWalkEnv(config.replace(**changes), **env_options)
     if hasattr(controller, "bind"):
         controller.bind(env)
@@ -105,3 +107,27 @@ def check_policy_fits(policy, env) -> None:
             f"the policy takes {policy.obs_dim} observations and gives {policy.n_actions} actions; this env "
             f"has {obs_dim} and {n_actions} (a policy of another architecture or env)",
         )
+
+
+def same_training(paths) -> list:
+    """The policies of ``paths``, loaded; CheckpointError naming the file when one was trained on another
+    task or env than the first (several policies are evaluated as runs of one task, on one env)."""
+    from steadystep.rl.policy import load_policy
+
+    policies = [load_policy(p) for p in paths]
+    first = policies[0]
+    reference = (first.metadata.get("task"), policy_env_config(first).to_dict())
+    for policy in policies[1:]:
+        task, env = policy.metadata.get("task"), policy_env_config(policy).to_dict()
+        if task != reference[0]:
+            raise CheckpointError(
+                policy.path,
+                f"trained on task {task!r}, {first.path} on {reference[0]!r}: evaluate them apart",
+            )
+        if env != reference[1]:
+            differ = sorted(k for k in env if env[k] != reference[1].get(k))
+            raise CheckpointError(
+                policy.path,
+                f"trained on another env than {first.path} ({', '.join(differ)} differ): evaluate them apart",
+            )
+    return policies

@@ -15,13 +15,15 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
-from steadystep.rl import evaluate, load_policy, train
+from steadystep.rl import evaluate_greedy, load_policy, train
 from steadystep.rl.callbacks import GreedyEvaluation
 from steadystep.rl.cartpole_speed import (
     CARTPOLE,  # the settings that solve CartPole, shared with the benchmark
 )
+from steadystep.rl.validation import mean_return
 
 cartpole = functools.partial(gym.make, "CartPole-v1")
+SEEDS = range(10**9, 10**9 + 20)  # evaluation seeds, apart from every training episode's
 
 BUDGET = 6000
 
@@ -31,9 +33,9 @@ def test_cartpole_is_solved_on_a_small_budget(tmp_path):
     returns = np.array([r["return"] for r in res.metrics])
     assert returns[-10:].mean() > 4 * returns[:10].mean()  # ε-greedy training returns improve too
     policy = load_policy(res.policy_path)
-    ev = evaluate(policy, cartpole, 20)
-    assert ev.mean_return >= 195, ev.returns
-    assert ev.mean_return > 10 * evaluate(lambda obs: 0, cartpole, 5).mean_return  # always-left: ~10
+    greedy = mean_return(evaluate_greedy(policy, cartpole, SEEDS))
+    assert greedy >= 195, greedy
+    assert greedy > 10 * mean_return(evaluate_greedy(lambda obs: 0, cartpole, SEEDS[:5]))  # always-left: ~10
 
 
 def test_greedy_evaluation_callback_stops_when_solved():
@@ -48,11 +50,11 @@ def test_greedy_evaluation_callback_stops_when_solved():
 @pytest.mark.parametrize("seed", [1, 2, 3])
 def test_cartpole_solved_for_other_seeds(seed):
     res = train(cartpole, CARTPOLE.replace(seed=seed), total_steps=BUDGET, progress=False)
-    assert evaluate(res.agent, cartpole, 20).mean_return >= 195
+    assert mean_return(evaluate_greedy(res.agent, cartpole, SEEDS)) >= 195
 
 
 @pytest.mark.slow
 def test_cartpole_solved_with_two_workers():
     cfg = CARTPOLE.replace(workers=2)  # spawn: env_fn is a functools.partial, picklable
     res = train(cartpole, cfg, total_steps=BUDGET, progress=False)
-    assert evaluate(res.agent, cartpole, 20).mean_return >= 195
+    assert mean_return(evaluate_greedy(res.agent, cartpole, SEEDS)) >= 195

@@ -40,6 +40,24 @@ def non_negative_int(text: str) -> int:
     return value
 
 
+def seed_list(text: str) -> tuple[int, ...]:
+    """Training seeds written "A-B" (inclusive, A <= B) or "A,B,C": integers >= 0, none twice."""
+    text = text.strip()
+    if not text:
+        raise argparse.ArgumentTypeError("no seeds: write A-B (e.g. 0-4) or a comma list")
+    if "," in text or "-" not in text:
+        seeds = tuple(non_negative_int(part.strip()) for part in text.split(","))
+    else:
+        first, _, last = text.partition("-")
+        a, b = non_negative_int(first.strip()), non_negative_int(last.strip())
+        if b < a:
+            raise argparse.ArgumentTypeError(f"{text!r}: the range runs backwards ({a} > {b})")
+        seeds = tuple(range(a, b + 1))
+    if len(set(seeds)) != len(seeds):
+        raise argparse.ArgumentTypeError(f"{text!r}: a seed is listed twice")
+    return seeds
+
+
 def action_index(text: str) -> int:
     """One of the 64 actions (steadystep.sim.control.com_shifts: index 8 * fore-aft + lateral)."""
     from steadystep.sim.control.com_shifts import N_ACTIONS

@@ -1,5 +1,5 @@
-"""``steadystep eval``: fall rate, success rate and attitude statistics of a policy (or a baseline
-controller) on unseen seeds, optionally beside a baseline run on the same seeds."""
+"""``steadystep eval``: fall rate, success rate and attitude statistics of one or several policies (or a
+baseline controller) on unseen seeds, optionally beside a baseline on the same seeds, paired."""
 
 from __future__ import annotations
 
@@ -15,7 +15,7 @@ from steadystep.commands.common import (
     positive_int,
     print_json,
 )
-from steadystep.commands.walk import ENV_GROUPS, env_config_of
+from steadystep.commands.walk import ENV_GROUPS
 from steadystep.studies.seeds import EVAL_SEED
 
 
@@ -24,7 +24,11 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
         "eval", help="evaluate a policy on unseen seeds", description=__doc__.splitlines()[0]
     )
     who = p.add_mutually_exclusive_group(required=True)
-    who.add_argument("--policy", help="a policy.pt from `steadystep train`")
+    who.add_argument(
+        "--policy", nargs="+", metavar="POLICY",
+        help="policy.pt files from `steadystep train` (several: the runs of one task, e.g. "
+        "runs/paper/seed*/policy.pt)",
+    )  # fmt: skip
     who.add_argument("--controller", choices=BASELINES, help="evaluate a baseline instead of a policy")
     who.add_argument(
         "--constant-action", type=action_index, help="evaluate one of the 64 actions held for the whole walk"
@@ -34,7 +38,11 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
         "--seed", type=non_negative_int, default=EVAL_SEED, help=f"first seed (default {EVAL_SEED})"
     )
     add_env_options(p, ENV_GROUPS, base="the policy's")
-    p.add_argument("--baseline", choices=BASELINES, default=None, help="also run a baseline")
+    p.add_argument(
+        "--baseline", choices=BASELINES, default=None,
+        help="also walk a baseline on the same seeds, and compare paired (McNemar); on a policy's env "
+        "open-loop is its base: the stabilizer it was trained over, without its shifts",
+    )  # fmt: skip
     p.add_argument(
         "--sensitivity-mm",
         type=mm_pair,
@@ -49,63 +57,101 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
     return p
 
 
+def _subjects(args: argparse.Namespace):
+    """(env config, [(spec, name, policy or None)]) of what the command evaluates; several policies must
+    share their task and env."""
+    from steadystep.commands.walk import env_config_of
+    from steadystep.controllers import ControllerSpec, same_training
+
+    if args.policy:
+        policies = same_training(args.policy)
+        config, _ = env_config_of(args, policies[0])
+        return config, [(ControllerSpec("policy", path=str(p.path)), f"policy {p.path}", p) for p in policies]
+    config, _ = env_config_of(args)
+    if args.controller is not None:
+        return config, [(ControllerSpec(args.controller), args.controller, None)]
+    spec = ControllerSpec("constant", args.constant_action)
+    return config, [(spec, f"constant action {args.constant_action}", None)]
+
+
 def run(args: argparse.Namespace) -> int:
     from steadystep.controllers import ControllerSpec, check_policy_fits
-    from steadystep.evaluation.comparison import outcome_flips
-    from steadystep.evaluation.summary import summarise
-    from steadystep.evaluation.walks import evaluate_spec, run_many, shared_pool
+    from steadystep.evaluation.aggregate import study_summary
+    from steadystep.evaluation.comparison import outcome_flips, paired, pooled
+    from steadystep.evaluation.summary import per_seed, summarise
+    from steadystep.evaluation.walks import run_many, shared_pool
     from steadystep.sim.task.env import UnevenWalkEnv
 
-    config, policy = env_config_of(args)  # a policy's env with the walk's step budget, not training's
-    if policy is not None:
-        spec, name = ControllerSpec("policy", path=str(args.policy)), f"policy {args.policy}"
-    elif args.controller is not None:
-        spec, name = ControllerSpec(args.controller), args.controller
-    else:
-        spec = ControllerSpec("constant", args.constant_action)
-        name = f"constant action {args.constant_action}"
+    config, subjects = _subjects(args)
     env = UnevenWalkEnv(config)  # bad terrain values and a policy that does not fit fail here, at once
     try:
-        if policy is not None:
-            check_policy_fits(policy, env)
+        for _, _, policy in subjects:
+            if policy is not None:
+                check_policy_fits(policy, env)
     finally:
         env.close()
     seeds = list(range(args.seed, args.seed + args.episodes))
     say = sys.stderr.write if sys.stderr.isatty() else (lambda _: None)
-    say(f"{name}: {len(seeds)} episodes in {args.workers} processes\n")
+    results = []
     with shared_pool(args.workers):
-        episodes = run_many(spec, config, seeds, args.workers)
-        result = summarise(episodes).as_dict()
+        base_walks = None
         if args.baseline:
-            say(f"{args.baseline}: the same {len(seeds)} seeds\n")
-            result["baseline"] = {
-                "name": args.baseline,
-                **evaluate_spec(ControllerSpec(args.baseline), config, seeds, args.workers),
-            }
-        if args.sensitivity_mm is not None:
-            dx, dy = args.sensitivity_mm
-            say(f"{name} with the CoM target moved by ({dx:g}, {dy:g}) mm: the same {len(seeds)} seeds\n")
-            biased = config.replace(com_bias=(dx / 1000.0, dy / 1000.0))
-            perturbed = run_many(spec, biased, seeds, args.workers)
-            result["sensitivity"] = {"com_bias_mm": [dx, dy], **outcome_flips(episodes, perturbed)}
-    if args.json:
-        print_json(result)
+            say(f"{args.baseline}: {len(seeds)} seeds\n")
+            base_walks = run_many(ControllerSpec(args.baseline), config, seeds, args.workers)
+        for spec, name, _ in subjects:
+            say(f"{name}: {len(seeds)} episodes in {args.workers} processes\n")
+            walks = run_many(spec, config, seeds, args.workers)
+            result = {**summarise(walks).as_dict(), "per_seed": per_seed(walks)}
+            if base_walks is not None:
+                result["paired"] = paired(walks, base_walks)
+            if args.sensitivity_mm is not None:
+                dx, dy = args.sensitivity_mm
+                say(f"{name} with the CoM target moved by ({dx:g}, {dy:g}) mm: the same {len(seeds)} seeds\n")
+                biased = config.replace(com_bias=(dx / 1000.0, dy / 1000.0))
+                perturbed = run_many(spec, biased, seeds, args.workers)
+                result["sensitivity"] = {"com_bias_mm": [dx, dy], **outcome_flips(walks, perturbed)}
+            results.append((name, result))
+    baseline = None
+    if base_walks is not None:
+        baseline = {
+            "name": args.baseline,
+            **summarise(base_walks).as_dict(),
+            "per_seed": per_seed(base_walks),
+        }
+    if len(results) == 1:
+        out = {**results[0][1], **({"baseline": baseline} if baseline else {})}
     else:
+        runs = [{"policy": name.removeprefix("policy "), **r} for name, r in results]
+        out = {
+            "episodes": len(seeds),
+            "first_seed": args.seed,
+            "runs": runs,
+            "aggregate": study_summary(runs),
+        }
+        if baseline:
+            out["baseline"] = baseline
+            out["pooled"] = pooled([r["paired"] for r in runs])
+    if args.json:
+        print_json(out)
+    else:
+        _print(args, results, baseline, out)
+    return 0
+
+
+def _print(args: argparse.Namespace, results: list, baseline: dict | None, out: dict) -> None:
+    for name, result in results:
         lo, hi = result["fall_rate_ci95"]
         print(f"{name}: {result['episodes']} episodes from seed {args.seed}")
-        print(
-            f"  falls {result['fall_rate']:.1%} (95% CI {lo:.1%}-{hi:.1%}), "
-            f"success {result['success_rate']:.1%}"
-        )
+        falls = f"falls {result['fall_rate']:.1%} (95% CI {lo:.1%}-{hi:.1%})"
+        print(f"  {falls}, success {result['success_rate']:.1%}")
         r, p = result["roll_deg"], result["pitch_deg"]
         print(f"  |roll| mean {r['mean']:.2f} p95 {r['p95']:.2f} max {r['max']:.2f} deg")
         print(f"  |pitch| mean {p['mean']:.2f} p95 {p['p95']:.2f} max {p['max']:.2f} deg")
         print(
             f"  {result['mean_distance_m'] * 1000:.0f} mm walked in {result['mean_steps']:.1f} steps (mean)"
         )
-        if "baseline" in result:
-            b = result["baseline"]
-            print(f"  baseline {b['name']}: falls {b['fall_rate']:.1%}, success {b['success_rate']:.1%}")
+        if "paired" in result:
+            print(f"  against {args.baseline}, paired: {_paired_text(result['paired'])}")
         if "sensitivity" in result:
             s = result["sensitivity"]
             (dx, dy), (lo, hi) = s["com_bias_mm"], s["flip_rate_ci95"]
@@ -114,4 +160,26 @@ def run(args: argparse.Namespace) -> int:
                 f"success {s['success_rate']:.1%}; {s['flips']} of {s['episodes']} walks change outcome "
                 f"({s['flip_rate']:.1%}, 95% CI {lo:.1%}-{hi:.1%}), {s['fall_flips']} fall in one run only"
             )
-    return 0
+    if baseline is not None:
+        b = baseline
+        print(f"baseline {b['name']}: falls {b['fall_rate']:.1%}, success {b['success_rate']:.1%}")
+    if "aggregate" in out:
+        for figure, label in (("fall_rate", "falls"), ("success_rate", "success")):
+            a = out["aggregate"][figure]
+            lo, hi = a["iqm_ci95"]
+            print(
+                f"{a['runs']} runs, {label}: median {a['median']:.1%}, IQM {a['iqm']:.1%} "
+                f"(95% CI {lo:.1%}-{hi:.1%}), worst {a['worst']:.1%}, spread {a['spread']:.1%}"
+            )
+        if "pooled" in out:
+            print(f"all runs against {args.baseline}, paired: {_paired_text(out['pooled'])}")
+
+
+def _paired_text(comparison: dict) -> str:
+    """Seeds where only the policy / only the baseline fell (and succeeded), with McNemar's p."""
+    f, s = comparison["fell"], comparison["success"]
+    return (
+        f"fell only the policy {f['only_policy']}, only the baseline {f['only_baseline']}, both {f['both']} "
+        f"(McNemar p {f['p_two_sided']:.3g}); succeeded only the policy {s['only_policy']}, "
+        f"only the baseline {s['only_baseline']} (p {s['p_two_sided']:.3g})"
+    )

@@ -1,9 +1,10 @@
-"""``steadystep train``: train the DQN on the walking env (paper, sections 2.1-2.2 and 3.2).
+"""``steadystep train``: train a named task's DQN on the walking env (paper, sections 2.1-2.2 and 3.2).
 
-Hyper-parameters come from the defaults (the paper's Table 2), a TOML file's ``[dqn]`` table
-(``--config``), then ``--set field=value`` overrides; the environment from the file's ``[env]`` table,
-then the options below. The run directory gets config.toml, env.toml, metrics.csv, TensorBoard files,
-checkpoint.pt and policy.pt.
+The task (``--task``, steadystep.tasks) gives the env's settings, the DQN's and the episodes; a TOML
+file's ``[dqn]`` and ``[env]`` tables (``--config``), ``--dqn-preset``, ``--set field=value`` and the env
+options below override them. ``--seeds A-B`` trains one run per training seed into ``OUT/seed<S>``. Each
+run directory gets config.toml, env.toml, metrics.csv, validation.csv, TensorBoard files,
+checkpoint.pt, policy.pt (the best validated policy) and last_policy.pt.
 """
 
 from __future__ import annotations
@@ -16,35 +17,56 @@ from steadystep.commands.common import (
     EXIT_INTERRUPTED,
     add_env_options,
     env_changes,
-    integer,
+    non_negative_int,
     positive_int,
     print_json,
+    seed_list,
 )
 from steadystep.core.errors import ConfigError
 from steadystep.core.toml_io import parse_toml_value
 
-ENV_FILE = "env.toml"
 ENV_GROUPS = ("terrain", "course", "control", "policy")
-PAPER_EPISODES = 360
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
+    from steadystep.tasks import DEFAULT_TASK, TASKS  # light: settings tables only
+
     p = subparsers.add_parser("train", help="train the DQN", description=__doc__.splitlines()[0])
-    p.add_argument("--episodes", type=positive_int, default=PAPER_EPISODES, help="episodes (paper: 360)")
-    p.add_argument("--seed", type=integer, default=0, help="run seed (default 0)")
-    p.add_argument("--out", type=Path, default=None, help="run directory (default runs/seed<SEED>)")
+    p.add_argument(
+        "--task", choices=tuple(TASKS), default=DEFAULT_TASK,
+        help="the named task: its env, DQN settings and episodes (default paper: the paper's per-step DQN)",
+    )  # fmt: skip
+    p.add_argument(
+        "--episodes", type=positive_int, default=None, help="episodes per run (default: the task's)"
+    )
+    seeds = p.add_mutually_exclusive_group()
+    seeds.add_argument("--seed", type=non_negative_int, default=0, help="training seed (default 0)")
+    seeds.add_argument(
+        "--seeds", type=seed_list, default=None, metavar="A-B",
+        help="train one run per training seed (A-B inclusive, or a comma list) into OUT/seed<S>",
+    )  # fmt: skip
+    p.add_argument(
+        "--out", type=Path, default=None, help="run directory (default runs/<task>/seed<SEED>); with "
+        "--seeds the study folder (default runs/<task>)",
+    )  # fmt: skip
     p.add_argument("--config", type=Path, default=None, help="TOML file with [dqn] and [env] tables")
     p.add_argument(
-        "--dqn-preset",
-        choices=("paper", "tuned"),
-        default="tuned",
-        help="base hyper-parameters (default tuned; paper = Table 2)",
-    )
+        "--dqn-preset", choices=("paper", "tuned"), default=None,
+        help="base hyper-parameters instead of the task's (paper = Table 2, taken as it is)",
+    )  # fmt: skip
     p.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE", help="override a DQN field")
-    p.add_argument("--resume", action="store_true", help="continue the run in --out from its checkpoint")
+    p.add_argument(
+        "--validation-every", type=positive_int, default=None, metavar="N",
+        help="validate the greedy policy every N episodes (default: the task's)",
+    )  # fmt: skip
+    p.add_argument("--no-validation", action="store_true", help="no validation: policy.pt is the last policy")
+    p.add_argument(
+        "--resume", action="store_true", help="continue the run(s) in --out from their checkpoints"
+    )
     p.add_argument("--workers", type=positive_int, default=None, help="processes collecting episodes")
+    p.add_argument("--ray", action="store_true", help="train the runs of --seeds in parallel on Ray")
     p.add_argument("--paper-state", action="store_true", help="the paper's state: trunk roll and pitch only")
-    add_env_options(p, ENV_GROUPS, base="the config file's")
+    add_env_options(p, ENV_GROUPS, base="the task's")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--json", action="store_true", help="print one JSON object at the end")
     p.set_defaults(run=run)
@@ -52,77 +74,94 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
 
 
 def parse_overrides(items: list[str]) -> dict:
-    """``field=value`` strings to a dict, each value read as a TOML value (bare words as strings)."""
+    """``field=value`` strings to a dict, each value read as a TOML value (bare words as strings; ``none``
+    is None, which switches a schedule in seconds off)."""
     out = {}
     for item in items:
         if "=" not in item:
             raise ConfigError("--set", item, reason="expected FIELD=VALUE")
         key, text = item.split("=", 1)
-        out[key.strip()] = parse_toml_value(text)
+        value = parse_toml_value(text)
+        out[key.strip()] = None if value == "none" else value
     return out
 
 
-def resolve(args: argparse.Namespace):
-    """The run's DQN config, env config and directory from the arguments (and a resumed run's files)."""
-    from steadystep.rl.config import load_config
-    from steadystep.rl.presets import dqn_preset
+def resolve(args: argparse.Namespace, seed: int, out: Path):
+    """The DQN config, env config and directory of one run from the arguments (a resumed run's env from
+    its own env.toml)."""
+    from steadystep.rl.config import load_config, with_overrides
     from steadystep.sim.task.env_config import EnvConfig
+    from steadystep.studies.training import ENV_FILE
+    from steadystep.tasks import get_task
 
-    out = args.out or Path("runs") / f"seed{args.seed}"
+    task = get_task(args.task)
     if args.resume and (out / ENV_FILE).exists():
         settings = EnvConfig.load(out / ENV_FILE)
     else:
-        settings = EnvConfig.load(args.config) if args.config else EnvConfig()
-    preset = dqn_preset(args.dqn_preset)
-    config = load_config(args.config, base=preset) if args.config else preset
+        settings = task.env_config(EnvConfig.load(args.config) if args.config else None)
+    config = task.dqn_config(args.dqn_preset)
+    if args.config:
+        config = load_config(args.config, base=config)
     overrides = parse_overrides(args.set)
-    overrides["seed"] = args.seed
+    overrides["seed"] = seed
     if args.workers is not None:
         overrides["workers"] = args.workers
-    config = config.replace(**overrides)
+    if args.validation_every is not None:
+        overrides["validation_every"] = args.validation_every
+    if args.no_validation:
+        overrides["validation_every"] = 0
+    config = with_overrides(config, overrides, "the command line")
     changes = env_changes(args, ENV_GROUPS)
     if args.paper_state:
         changes["observation"] = "paper"
     return config, settings.replace("the command line", **changes), out
 
 
-def run(args: argparse.Namespace) -> int:
-    from steadystep.rl.trainer import train
-    from steadystep.sim.task.env import env_factory
+def plans(args: argparse.Namespace) -> tuple[list, Path | None]:
+    """The runs to train, and the study folder (None for a single run)."""
+    from steadystep.studies.training import RunPlan, run_directory
+    from steadystep.tasks import get_task
 
-    config, settings, out = resolve(args)
-    env_fn = env_factory(settings)
-    env_fn().close()  # bad env settings fail here, before the run directory exists
-    result = train(
-        env_fn,
-        None if args.resume else config,
-        episodes=args.episodes,
-        run_dir=out,
-        resume=args.resume,
-        progress=not args.no_progress and sys.stderr.isatty(),
-        run_files={ENV_FILE: settings.to_toml("the env of a steadystep training run")},
-        policy_metadata={"env": settings.to_dict()},
-        default_config=config,
-    )
-    falls = sum(bool(r["fell"]) for r in result.metrics)
-    last = result.metrics[-50:]
-    summary = {
-        "run_dir": str(out),
-        "policy": str(result.policy_path),
-        "episodes": result.episodes,
-        "env_steps": result.global_step,
-        "falls": falls,
-        "fall_rate_last_50": sum(bool(r["fell"]) for r in last) / len(last) if last else None,
-        "wall_s": round(result.wall_s, 2),
-        "interrupted": result.interrupted,
-    }
-    if args.json:
-        print_json(summary)
+    task = get_task(args.task)
+    episodes = args.episodes or task.episodes
+    progress = not args.no_progress and sys.stderr.isatty()
+    if args.seeds is None:
+        out = args.out or Path("runs") / task.name / f"seed{args.seed}"
+        seeds, study = [(args.seed, out)], None
     else:
-        rate = summary["fall_rate_last_50"]
-        recent = "no episode completed" if rate is None else f"last 50 episodes {rate:.0%} falls"
-        print(
-            f"trained {result.episodes} episodes ({result.global_step} steps) in {result.wall_s:.1f} s: "
-            f"{falls} falls, {recent}; policy {result.policy_path}"
-        )
-    return EXIT_INTERRUPTED if result.interrupted else 0
+        study = args.out or Path("runs") / task.name
+        seeds = [(s, run_directory(study, s)) for s in args.seeds]
+    out = []
+    for seed, run_dir in seeds:
+        config, settings, run_dir = resolve(args, seed, run_dir)
+        out.append(RunPlan(task.name, settings, config, episodes, run_dir, args.resume, progress))
+    return out, study
+
+
+def run(args: argparse.Namespace) -> int:
+    from steadystep.rl.validation import validation_line
+    from steadystep.studies.training import check_study_folder, train_study, write_study_file
+
+    if args.ray:
+        import importlib.util
+
+        if importlib.util.find_spec("ray") is None:
+            raise ConfigError("--ray", True, reason="needs Ray: pip install 'steadystep[distributed]'")
+    runs, study = plans(args)
+    if study is not None:
+        check_study_folder(study, args.task, [p.dqn.seed for p in runs], args.resume)
+        write_study_file(study, args.task, [p.dqn.seed for p in runs])
+    say = sys.stderr.write if sys.stderr.isatty() and len(runs) > 1 else None
+    results = train_study(runs, ray=args.ray, say=(lambda m: say(m + "\n")) if say else None)
+    if args.json:
+        print_json(results[0] if study is None else {"study": str(study), "task": args.task, "runs": results})
+    else:
+        for r in results:
+            rate = r["fall_rate_last_50"]
+            recent = "no episode completed" if rate is None else f"last 50 episodes {rate:.0%} falls"
+            print(
+                f"trained {r['episodes']} episodes ({r['env_steps']} steps) in {r['wall_s']:.1f} s: "
+                f"{r['falls']} falls, {recent}; policy {r['policy']}"
+            )
+            print(f"  validation: {validation_line(r['validation'])}")
+    return EXIT_INTERRUPTED if any(r["interrupted"] for r in results) else 0

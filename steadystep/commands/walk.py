@@ -56,17 +56,18 @@ def controller_spec(args: argparse.Namespace):
     return ControllerSpec("open-loop" if args.controller == "none" else args.controller)
 
 
-def env_config_of(args: argparse.Namespace):
+def env_config_of(args: argparse.Namespace, policy=None):
     """(env config, policy or None): the policy's env with the walk's step budget (or the defaults),
-    with the options given on the command line."""
+    with the options given on the command line. ``policy``: one already loaded, else ``args.policy``'s."""
     from steadystep.controllers import policy_env_config
     from steadystep.sim.task.env_config import EnvConfig
 
-    config, policy = EnvConfig(), None
-    if args.policy is not None:
+    config = EnvConfig()
+    if policy is None and isinstance(getattr(args, "policy", None), str):
         from steadystep.rl.policy import load_policy
 
         policy = load_policy(args.policy)  # a bad file fails here with its name, before any env exists
+    if policy is not None:
         config = policy_env_config(policy).for_evaluation()
     return config.replace("the command line", **env_changes(args, ENV_GROUPS)), policy
 

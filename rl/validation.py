@@ -1,0 +1,250 @@
+"""Validation during training: every ``validation_every`` episodes the greedy policy plays one episode on
+each of a fixed set of seeds that training never plays, and the best policy so far is kept
+(Stable-Baselines3's ``EvalCallback`` with its best model). What a run ships is that policy, not whatever
+the last episode left.
+
+An outcome counts three ways: it fell (``terminated``), it succeeded (``info["success"]`` at its end
+when the env reports it, else it ran to its time limit without terminating), or neither (it stopped
+short). A validation round's **score** is its success rate less its fall rate: a fall counts against it
+twice (no success, and a fall), a walk that stops short is in between. Rounds are ordered by score, then
+by mean return; the earlier round wins a tie.
+
+When the agent starts at the env's zero action (``DQNConfig.zero_action_margin > 0``), that action held
+all through, the base behaviour, is validated once on the same seeds: it is the run's **baseline**, and
+also its first candidate (the untrained network acts exactly so), so the policy kept is never one that
+did worse than the base on the validation seeds. A run *beats its baseline* when a later round scores
+higher.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import asdict, dataclass
+from typing import Any
+
+import numpy as np
+import torch
+
+from steadystep.core.errors import InvalidParameter
+from steadystep.core.validate import is_int
+from steadystep.rl.dqn import env_action
+from steadystep.rl.episode import InfoTracker
+
+Act = Callable[[np.ndarray], int]
+"""An agent action index for one observation."""
+
+
+def play_greedy(env: Any, act: Act, seed: int) -> dict[str, Any]:
+    """One episode with ``act`` from ``env.reset(seed=seed)``: ``seed``, ``fell`` (terminated),
+    ``success``, ``return``, ``steps`` and the env's walking metrics (NaN where it reports none)."""
+    obs, info = env.reset(seed=int(seed))
+    tracker = InfoTracker()
+    tracker.update(info)
+    ret, steps, terminated, truncated = 0.0, 0, False, False
+    while not (terminated or truncated):
+        obs, reward, terminated, truncated, info = env.step(env_action(env.action_space, act(obs)))
+        tracker.update(info)
+        ret += float(reward)
+        steps += 1
+    success = bool(info.get("success", not terminated))
+    return {"seed": int(seed), "fell": bool(terminated), "success": success and not terminated,
+            "return": ret, "steps": steps, **tracker.as_dict()}  # fmt: skip
+
+
+def network_act(network: torch.nn.Module, obs_dim: int) -> Act:
+    """The greedy action of ``network`` for one observation (no gradients, one reused input tensor)."""
+    x = torch.zeros((1, obs_dim), dtype=torch.float32)
+    x_np = x.numpy()
+
+    def act(obs: np.ndarray) -> int:
+        x_np[0] = obs
+        with torch.no_grad():
+            return int(network(x).argmax())
+
+    return act
+
+
+def evaluate_greedy(policy: Any, env_fn: Callable[[], Any], seeds: Sequence[int]) -> list[dict[str, Any]]:
+    """One episode per seed with a policy: a :class:`~steadystep.rl.dqn.DQNAgent` (its greedy action), an
+    object with ``act(obs) -> index`` (a :class:`~steadystep.rl.policy.GreedyPolicy`) or a function
+    ``obs -> index``; the :func:`play_greedy` outcomes in seed order, on one env made by ``env_fn``."""
+    act = getattr(policy, "greedy_action", None) or getattr(policy, "act", None) or policy
+    if not callable(act):
+        raise InvalidParameter("policy", policy, "needs a DQNAgent, an object with act(obs), or a function")
+    env = env_fn()
+    try:
+        return [play_greedy(env, act, seed) for seed in seeds]
+    finally:
+        env.close()
+
+
+def mean_return(outcomes: Sequence[dict[str, Any]]) -> float:
+    """The mean undiscounted return of :func:`play_greedy` outcomes."""
+    return float(np.mean([o["return"] for o in outcomes]))
+
+
+@dataclass(frozen=True)
+class ValidationRound:
+    """One validation: the greedy policy after ``episode`` training episodes on every validation seed."""
+
+    episode: int
+    """Training episodes before it (0: the baseline, before any)."""
+    global_step: int
+    fall_rate: float
+    success_rate: float
+    mean_return: float
+    outcomes: tuple[dict, ...]
+    """Each seed's :func:`play_greedy` result, in seed order."""
+
+    @classmethod
+    def of(cls, episode: int, global_step: int, outcomes: Sequence[dict]) -> ValidationRound:
+        n = len(outcomes)
+        if n == 0:
+            raise ValueError("a validation round needs at least one episode")
+        return cls(
+            episode=int(episode),
+            global_step=int(global_step),
+            fall_rate=sum(o["fell"] for o in outcomes) / n,
+            success_rate=sum(o["success"] for o in outcomes) / n,
+            mean_return=float(np.mean([o["return"] for o in outcomes])),
+            outcomes=tuple(dict(o) for o in outcomes),
+        )
+
+    @property
+    def score(self) -> float:
+        """Success rate less fall rate, in [-1, 1]."""
+        return self.success_rate - self.fall_rate
+
+    def key(self) -> tuple[float, float]:
+        return (self.score, self.mean_return)
+
+    def summary(self) -> dict[str, Any]:
+        """The round without its outcomes (what the log and the policy's metadata keep)."""
+        out = {k: v for k, v in asdict(self).items() if k != "outcomes"}
+        return {**out, "score": self.score, "episodes": len(self.outcomes)}
+
+
+def validation_seeds(first: int, count: int) -> tuple[int, ...]:
+    """The validation seeds ``first``, ``first + 1``, ... (``count`` of them)."""
+    if not is_int(first) or first < 0:
+        raise InvalidParameter("validation_seed", first, "must be an integer >= 0 (the first seed)")
+    return tuple(range(int(first), int(first) + int(count)))
+
+
+class Validator:
+    """The validation plan of a run (its seeds, how often, its baseline action) and what it found."""
+
+    def __init__(self, seeds: Sequence[int], every: int, baseline_action: int | None):
+        if every < 1 or not seeds:
+            raise InvalidParameter("validation_every", every, "validation needs every >= 1 and seeds")
+        self.seeds = tuple(int(s) for s in seeds)
+        self.every = int(every)
+        self.baseline_action = baseline_action
+        self.history: list[ValidationRound] = []
+        self.baseline: ValidationRound | None = None
+        self.best: ValidationRound | None = None
+        self.best_weights: dict[str, torch.Tensor] | None = None
+
+    def due(self, episodes_done: int) -> bool:
+        """Whether a validation follows the ``episodes_done``-th training episode."""
+        return episodes_done > 0 and episodes_done % self.every == 0
+
+    def set_baseline(self, outcomes: Sequence[dict], initial_weights: Mapping[str, torch.Tensor]) -> None:
+        """The baseline's round, which is also the first candidate (the untrained network's walks)."""
+        self.baseline = ValidationRound.of(0, 0, outcomes)
+        self.best, self.best_weights = self.baseline, _copy(initial_weights)
+
+    def record(self, round_: ValidationRound, weights: Mapping[str, torch.Tensor]) -> bool:
+        """Add a round; True when it is the best so far (its weights are then kept)."""
+        self.history.append(round_)
+        if self.best is None or round_.key() > self.best.key():
+            self.best, self.best_weights = round_, _copy(weights)
+            return True
+        return False
+
+    @property
+    def beats_baseline(self) -> bool | None:
+        """Whether a validated policy scored above the baseline (None without a baseline)."""
+        if self.baseline is None:
+            return None
+        return self.best is not None and self.best is not self.baseline
+
+    # -- checkpoints -------------------------------------------------------------------------------
+    def state_dict(self) -> dict[str, Any]:
+        """The rounds (primitives) and the best weights (tensors): ``weights_only``-loadable."""
+        return {
+            "history": [_row(r) for r in self.history],
+            "baseline": _row(self.baseline) if self.baseline is not None else None,
+            "best_episode": self.best.episode if self.best is not None else None,
+            "best_weights": self.best_weights,
+        }
+
+    def load_state_dict(self, state: Mapping[str, Any]) -> None:
+        self.history = [_round(r) for r in state["history"]]
+        self.baseline = _round(state["baseline"]) if state["baseline"] is not None else None
+        rounds = {r.episode: r for r in ([self.baseline] if self.baseline else []) + self.history}
+        best = state["best_episode"]
+        self.best = None if best is None else rounds[int(best)]
+        self.best_weights = state["best_weights"]
+
+
+def _row(round_: ValidationRound) -> dict[str, Any]:
+    return {**asdict(round_), "outcomes": [dict(o) for o in round_.outcomes]}
+
+
+def _round(row: Mapping[str, Any]) -> ValidationRound:
+    return ValidationRound(**{**row, "outcomes": tuple(dict(o) for o in row["outcomes"])})
+
+
+def _copy(weights: Mapping[str, torch.Tensor]) -> dict[str, torch.Tensor]:
+    return {k: v.detach().clone() for k, v in weights.items()}
+
+
+def format_round(summary: Mapping[str, Any]) -> str:
+    """``falls 4.0%, success 90.0%`` of a round's summary (:meth:`ValidationRound.summary`)."""
+    return f"falls {summary['fall_rate']:.1%}, success {summary['success_rate']:.1%}"
+
+
+def selection_metadata(validator: Validator) -> dict[str, Any]:
+    """What a best-validated policy's metadata says of its selection: the episode it was validated
+    after and :func:`validation_summary`."""
+    assert validator.best is not None
+    return {"selected_episode": validator.best.episode, "validation": validation_summary(validator)}
+
+
+def validation_summary(validator: Validator | None) -> dict[str, Any] | None:
+    """:attr:`TrainResult.validation` of a run's validator."""
+    if validator is None:
+        return None
+    return {
+        "baseline": validator.baseline.summary() if validator.baseline is not None else None,
+        "best": validator.best.summary() if validator.best is not None else None,
+        "rounds": [r.summary() for r in validator.history],
+        "beats_baseline": validator.beats_baseline,
+        "seeds": [validator.seeds[0], validator.seeds[-1]],
+    }
+
+
+def validation_line(summary: Mapping[str, Any] | None) -> str:
+    """One line on what validation chose: the best round against the baseline's, on the same seeds."""
+    if not summary or summary["best"] is None:
+        return "no validation"
+    best, base = summary["best"], summary["baseline"]
+    seeds = f"{summary['seeds'][1] - summary['seeds'][0] + 1} validation seeds"
+    if base is None:
+        return f"best on {seeds} after {best['episode']} episodes: {format_round(best)}"
+    if not summary["beats_baseline"]:
+        return f"never beat its base on {seeds} ({format_round(base)}): policy.pt walks as the base does"
+    found = f"best on {seeds} after {best['episode']} episodes: {format_round(best)}"
+    return f"{found}; its base {format_round(base)}"
+
+
+def in_process_validation(env: Any, agent: Any) -> Callable[[Any, Sequence[int], int | None], list[dict]]:
+    """Validation in this process, on the training env (each episode resets it with its own seed): the
+    agent's current greedy policy, or a constant action."""
+
+    def play(weights, seeds: Sequence[int], constant_action: int | None) -> list[dict]:
+        act = agent.greedy_action if constant_action is None else (lambda obs: constant_action)
+        return [play_greedy(env, act, seed) for seed in seeds]
+
+    return play

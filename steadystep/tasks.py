@@ -1,0 +1,124 @@
+"""Named learning tasks: each is one registered set of env settings, DQN settings and a training budget,
+loaded by name with overrides (after mujoco_playground's registry). ``steadystep train --task NAME``,
+``steadystep reproduce``, the README and the tests all take a task from here.
+
+=========  ===========================================================================================
+task       what the policy does
+=========  ===========================================================================================
+paper      the paper's per-step DQN: one of the 64 CoM shifts at the start of each walking step, from
+           the trunk's roll and pitch and the side of the coming support sole; its base is the bare
+           gait (the zero shift)
+in-step    a lateral CoM-target shift (0, +-5, +-10, +-15 mm) every 0.1 s through a 0.2 s filter, from
+           the IMU, the soles' load cells, the gait phase and its last action, on top of the CoP ankle
+           stabilizer; its base is that stabilizer alone (the zero shift)
+=========  ===========================================================================================
+
+Both start at their base (the zero action is the first greedy action everywhere), give their schedules
+in simulated seconds (the same numbers mean the same in both), and ship the best policy of their
+validation rounds (:mod:`steadystep.rl.validation`) on the validation seeds of
+:mod:`steadystep.studies.seeds`. docs/regime.md ("Reliable learning") has how the defaults were chosen.
+
+The table lives here, at the top of the package, because a task holds both an env's settings (sim) and
+a learner's (rl), and neither room may import the other.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from types import MappingProxyType
+from typing import Any
+
+from steadystep.core.errors import InvalidParameter
+from steadystep.rl.config import DQNConfig
+from steadystep.rl.presets import dqn_preset
+from steadystep.sim.task.env_config import EnvConfig
+
+
+@dataclass(frozen=True)
+class Task:
+    """A named task: the env's settings over :class:`EnvConfig`'s defaults, the DQN's over a preset,
+    and the training episodes of one run."""
+
+    name: str
+    summary: str
+    env: Mapping[str, Any]
+    dqn: Mapping[str, Any]
+    episodes: int
+    dqn_preset: str = "tuned"
+    base: str = ""
+    """What the policy's zero action walks as (what its validation and evaluation compare with)."""
+    evaluation: Mapping[str, Any] = field(default_factory=dict)
+    """The baseline controller of ``eval --baseline`` for this task, as (controller, env changes)."""
+
+    def env_config(self, base: EnvConfig | None = None, **changes: Any) -> EnvConfig:
+        """The task's env: ``base`` (default: the defaults) with the task's settings, then ``changes``."""
+        config = (base or EnvConfig()).replace(f"task {self.name}", **self.env)
+        return config.replace(f"task {self.name}", **changes) if changes else config
+
+    def dqn_config(self, preset: str | None = None, **changes: Any) -> DQNConfig:
+        """The task's DQN settings: ``preset`` (default: the task's) with the task's fields, then
+        ``changes``. A preset given explicitly is taken as it is, without the task's fields."""
+        if preset is not None:
+            return dqn_preset(preset).replace(f"task {self.name}", **changes)
+        config = dqn_preset(self.dqn_preset).replace(f"task {self.name}", **self.dqn)
+        return config.replace(f"task {self.name}", **changes) if changes else config
+
+
+SCHEDULE = {
+    "horizon_s": 13.3,  # the paper's discount 0.9 per 1.4 s walking step
+    "n_step_s": 4.2,  # three walking steps
+    "target_update_s": 140.0,  # the paper's copy every 100 steps, at 1.4 s a step
+    "learning_starts_s": 140.0,
+    "exploration_s": 1500.0,
+}
+"""The learning schedule of both tasks, in simulated seconds (a 10-step walk lasts about 15 s)."""
+
+RESIDUAL = {
+    "zero_action_margin": 1.0,
+    "warmup_epsilon": 0.1,
+    "epsilon_start": 0.1,
+    "epsilon_end": 0.01,
+    "validation_every": 30,
+    "validation_episodes": 20,
+}
+"""Start at the base, explore around it, and keep the best validated policy."""
+
+TASKS: Mapping[str, Task] = MappingProxyType(
+    {
+        "paper": Task(
+            name="paper",
+            summary="the paper's per-step DQN: a CoM shift at each step's start",
+            env={},
+            dqn={**SCHEDULE, **RESIDUAL},
+            episodes=360,
+            base="the bare gait (open loop)",
+            evaluation={"controller": "open-loop", "env": {}},
+        ),
+        "in-step": Task(
+            name="in-step",
+            summary="a lateral CoM-target shift every 0.1 s over the CoP ankle stabilizer",
+            env={
+                "decision": "tick",
+                "decision_period": 0.1,
+                "stabilizer": "cop",
+                "com_grid": "lateral7",
+                "com_response": 0.2,
+            },
+            dqn={**SCHEDULE, **RESIDUAL},
+            episodes=150,
+            base="the CoP ankle stabilizer alone",
+            evaluation={"controller": "open-loop", "env": {"stabilizer": "cop"}},
+        ),
+    }
+)
+"""The registered tasks, by name."""
+DEFAULT_TASK = "paper"
+
+
+def get_task(name: str) -> Task:
+    """The task of that name; InvalidParameter naming the known ones otherwise."""
+    try:
+        return TASKS[name]
+    except KeyError:
+        raise InvalidParameter("task", name, f"choose from {', '.join(TASKS)}") from None

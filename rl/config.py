@@ -202,7 +202,7 @@ TIMED = {
 """Each schedule in seconds and the per-step field it replaces."""
 
 
-def with_overrides(config: DQNConfig, changes: dict, source: str = "overrides") -> DQNConfig:
+def with_overrides(config: DQNConfig, changes: dict, source: str | None = None) -> DQNConfig:
     """``config`` with ``changes``; a per-step field given without its seconds twin (``gamma`` without
     ``horizon_s``, ...) switches that twin off, so that the value given is the one used."""
     changes = dict(changes)

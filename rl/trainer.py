@@ -164,7 +164,9 @@ class _Run:
         validator, agent = self.validator, self.learner.agent
         assert validator is not None and self.play_validation is not None
         weights = agent.online.state_dict()
+        t0 = time.perf_counter()
         outcomes = self.play_validation(weights, validator.seeds, None)
+        validator.wall_s += time.perf_counter() - t0
         round_ = ValidationRound.of(len(self.metrics), self.learner.global_step, outcomes)
         validator.record(round_, weights)
         if self.log is not None:
@@ -174,7 +176,9 @@ class _Run:
         """The baseline's round (the zero action held), before the first episode."""
         validator, agent = self.validator, self.learner.agent
         assert validator is not None and self.play_validation is not None
+        t0 = time.perf_counter()
         outcomes = self.play_validation(None, validator.seeds, validator.baseline_action)
+        validator.wall_s += time.perf_counter() - t0
         validator.set_baseline(outcomes, agent.online.state_dict())
         if self.log is not None:
             self.log.validation.write(validator, validator.baseline)

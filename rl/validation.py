@@ -144,6 +144,8 @@ class Validator:
         self.baseline: ValidationRound | None = None
         self.best: ValidationRound | None = None
         self.best_weights: dict[str, torch.Tensor] | None = None
+        self.wall_s = 0.0
+        """Wall-clock seconds spent validating in this process's run (not carried over a resume)."""
 
     def due(self, episodes_done: int) -> bool:
         """Whether a validation follows the ``episodes_done``-th training episode."""
@@ -222,6 +224,7 @@ def validation_summary(validator: Validator | None) -> dict[str, Any] | None:
         "rounds": [r.summary() for r in validator.history],
         "beats_baseline": validator.beats_baseline,
         "seeds": [validator.seeds[0], validator.seeds[-1]],
+        "wall_s": round(validator.wall_s, 2),
     }
 
 

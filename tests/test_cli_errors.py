@@ -75,6 +75,17 @@ def files(tmp_path_factory) -> dict[str, Path]:
     out["bad_meta.pt"] = d / "bad_meta.pt"
     torch.save({"format": "steadystep.rl.policy", "version": 1}, d / "no_weights.pt")
     out["no_weights.pt"] = d / "no_weights.pt"
+    trained = {
+        "paper.pt": ("paper", {}),
+        "in_step.pt": ("in-step", {}),
+        "paper_flat.pt": ("paper", {"terrain": "flat"}),
+    }
+    for name, (task, env) in trained.items():
+        save_policy(d / name, QNetwork(3, 64, (8,)), {"env": env, "task": task})
+        out[name] = d / name
+    (d / "study").mkdir()
+    write("study/study.toml", '[study]\ntask = "in-step"\nseeds = [0, 1]\n')
+    out["study"] = d / "study"
     return out
 
 
@@ -154,6 +165,9 @@ CLI_CASES = [
     (["eval", "--controller", "open-loop", "--sensitivity-mm", "0.3"], "is not two numbers DX,DY in mm"),
     (["eval", "--controller", "open-loop", "--sensitivity-mm", "0,x"], "'x' is not a number"),
     (["eval", "--controller", "open-loop", "--sensitivity-mm", "0,20"], "within +-15 mm"),
+    (["eval", "--policy", "@paper.pt", "@in_step.pt"], "trained on task 'in-step', "),
+    (["eval", "--policy", "@paper.pt", "@paper_flat.pt"], "trained on another env than"),
+    (["eval", "--policy", "@paper.pt", "@paper_flat.pt"], "(terrain differ): evaluate them apart"),
     # train (each fails before a run directory exists; see test_failed_train_leaves_no_run_directory)
     (["train", "--config", "missing.toml"], "missing.toml: no such config file"),
     (["train", "--config", "@not_toml.toml"], "not_toml.toml: not valid TOML"),
@@ -183,10 +197,21 @@ CLI_CASES = [
     (["train", "--set", "gamma=2"], "DQNConfig.replace: gamma=2: must be in [0, 1]"),
     (["train", "--set", "nonsense"], "--set: nonsense=None: expected FIELD=VALUE"),
     (["train", "--set", "hidden_sizes=[0]"], "hidden_sizes=[0]: every width must be >= 1"),
-    (["train", "--seed", "-1"], "seed=-1: must be in [0, 2**63)"),
+    (["train", "--seed", "-1"], "--seed: -1 must be >= 0"),
     (["train", "--episodes", "0"], "--episodes: 0 must be >= 1"),
     (["train", "--out", "@garbage.pt"], "garbage.pt: exists and is not a directory"),
     (["train", "--robot", "atlas"], "unknown robot 'atlas'"),
+    (["train", "--task", "walking"], "--task: invalid choice: 'walking'"),
+    (["train", "--seeds", ""], "--seeds: no seeds"),
+    (["train", "--seeds", "4-1"], "--seeds: '4-1': the range runs backwards (4 > 1)"),
+    (["train", "--seeds", "a-b"], "--seeds: 'a' is not an integer"),
+    (["train", "--seeds", "0,x"], "--seeds: 'x' is not an integer"),
+    (["train", "--seeds", "1,2,1"], "--seeds: '1,2,1': a seed is listed twice"),
+    (["train", "--seeds", "0-2", "--seed", "1"], "not allowed with argument"),
+    (["train", "--validation-every", "0"], "--validation-every: 0 must be >= 1"),
+    (["train", "--validation-every", "ten"], "--validation-every: 'ten' is not an integer"),
+    (["train", "--set", "validation_every=-1"], "validation_every=-1: must be >= 0"),
+    (["train", "--seeds", "0-1", "--out", "@study"], "holds a study of task 'in-step', not 'paper'"),
     (["train", "--robot", "@robot_bad_key.toml"], "robot.colour='red': unknown key"),
     # reproduce
     (["reproduce", "--workers", "0"], "--workers: 0 must be >= 1"),

@@ -110,7 +110,7 @@ def resolve(args: argparse.Namespace, seed: int, out: Path):
         overrides["validation_every"] = args.validation_every
     if args.no_validation:
         overrides["validation_every"] = 0
-    config = with_overrides(config, overrides, "the command line")
+    config = with_overrides(config, overrides)
     changes = env_changes(args, ENV_GROUPS)
     if args.paper_state:
         changes["observation"] = "paper"
@@ -163,5 +163,9 @@ def run(args: argparse.Namespace) -> int:
                 f"trained {r['episodes']} episodes ({r['env_steps']} steps) in {r['wall_s']:.1f} s: "
                 f"{r['falls']} falls, {recent}; policy {r['policy']}"
             )
-            print(f"  validation: {validation_line(r['validation'])}")
+            line = validation_line(r["validation"])
+            if r["validation"] and r["measured_wall_s"] > 0:
+                share = r["validation"]["wall_s"] / r["measured_wall_s"]
+                line += f" ({share:.0%} of the run's time validating)"
+            print(f"  validation: {line}")
     return EXIT_INTERRUPTED if any(r["interrupted"] for r in results) else 0

@@ -1,0 +1,200 @@
+"""Reliable learning in the generic DQN: the best validated policy is the one kept, a residual start's
+first greedy action is the zero action, and schedules in seconds follow the env's decision period."""
+
+from __future__ import annotations
+
+import csv
+import functools
+import math
+
+import gymnasium as gym
+import numpy as np
+import pytest
+import torch
+from gymnasium import spaces
+
+from steadystep.core.errors import InvalidParameter
+from steadystep.rl import DQNConfig, load_policy, train
+from steadystep.rl.config import with_overrides
+from steadystep.rl.dqn import DQNAgent
+from steadystep.rl.validation import ValidationRound, Validator, validation_line
+
+
+class Gate(gym.Env):
+    """Four steps along a corridor; action 0 walks on, action 1 "falls" (terminated) unless the seed is
+    even, where it is action 0 that falls at the last step; action 2 always falls. Success: the time
+    limit reached. The zero action (the base behaviour) is 0, so the base falls on even seeds. ``dt`` is
+    0.5 s a step."""
+
+    dt = 0.5
+    zero_action = 0
+
+    def __init__(self):
+        self.observation_space = spaces.Box(-1.0, 1.0, (2,), np.float32)
+        self.action_space = spaces.Discrete(3)
+
+    def reset(self, *, seed=None, options=None):
+        super().reset(seed=seed)
+        self.even = float((seed or 0) % 2 == 0)
+        self.t = 0
+        return np.array([self.even, 0.0], np.float32), {}
+
+    def step(self, action):
+        self.t += 1
+        last = self.t == 4
+        falls = action == 2 or (action == 1 and not self.even) or (action == 0 and self.even and last)
+        truncated = last and not falls
+        info = {"success": truncated} if (falls or truncated) else {}
+        obs = np.array([self.even, self.t / 4], np.float32)
+        return obs, (-10.0 if falls else 1.0), bool(falls), bool(truncated), info
+
+
+class NoClock(Gate):
+    dt = None
+
+
+CONFIG = DQNConfig(
+    zero_action_margin=1.0, validation_every=4, validation_episodes=6, learning_starts=1000,
+    epsilon_start=0.0, epsilon_end=0.0, warmup_epsilon=0.0, hidden_sizes=(8,), checkpoint_every=4,
+)  # fmt: skip
+"""A run that never learns (the warm-up outlasts it) and never explores: what its callbacks do to the
+network is what validation sees."""
+
+
+def _pick(action: int):
+    """A callback that, after the second episode, makes ``action`` the greedy one everywhere (as a bad
+    or a good update would)."""
+
+    def callback(row, agent):
+        if row["episode"] == 1:
+            with torch.no_grad():
+                agent.online.head.bias.zero_()
+                agent.online.head.bias[action] = 5.0
+
+    return callback
+
+
+def test_the_first_greedy_action_of_a_residual_start_is_the_zero_action():
+    agent = DQNAgent(4, 9, DQNConfig(zero_action_margin=0.5, hidden_sizes=(16, 16)), zero_action=3)
+    obs = np.random.default_rng(0).normal(0.0, 10.0, (200, 4)).astype(np.float32)
+    q = agent.q_values(obs)
+    assert np.all(q.argmax(axis=1) == 3)
+    assert np.allclose(q[:, 3], 0.5) and np.allclose(np.delete(q, 3, axis=1), 0.0)
+    assert torch.equal(agent.target.head.bias, agent.online.head.bias)
+    with pytest.raises(InvalidParameter, match="zero_action_margin"):
+        DQNAgent(4, 9, DQNConfig(zero_action_margin=0.5))  # no zero action given
+    assert DQNAgent(4, 9, DQNConfig()).online.head.weight.abs().sum() > 0  # a random start otherwise
+
+
+def test_a_run_whose_last_policy_is_worse_keeps_the_better_one(tmp_path):
+    # the base (action 0) falls on the three even seeds of six; after episode 2 a callback makes action 2
+    # greedy, which falls on all six, in both rounds (after 4 and 8 episodes): policy.pt walks as the base
+    res = train(Gate, CONFIG, episodes=8, run_dir=tmp_path, callbacks=[_pick(2)], progress=False,
+                validation_seed=100)  # fmt: skip
+    v = res.validation
+    assert v["baseline"]["fall_rate"] == 0.5 and v["baseline"]["success_rate"] == 0.5
+    assert [r["episode"] for r in v["rounds"]] == [4, 8]
+    assert v["beats_baseline"] is False and v["best"]["episode"] == 0
+    assert "never beat its base on 6 validation seeds" in validation_line(v)
+    assert [r["fall_rate"] for r in v["rounds"]] == [1.0, 1.0]
+    kept, last = load_policy(tmp_path / "policy.pt"), load_policy(tmp_path / "last_policy.pt")
+    assert kept.act(np.array([1.0, 0.0])) == 0 and last.act(np.array([1.0, 0.0])) == 2
+    assert kept.metadata["selected_episode"] == 0 and last.metadata["selected"] == "last"
+    rows = list(csv.DictReader((tmp_path / "validation.csv").open()))
+    assert [(r["episode"], r["best"], r["baseline"]) for r in rows] == [
+        ("0", "True", "True"), ("4", "False", "False"), ("8", "False", "False")
+    ]  # fmt: skip
+
+
+class EvenFalls(Gate):
+    """As Gate, but action 1 is safe on every seed: a policy picking it beats the base."""
+
+    def step(self, action):
+        if action == 1:
+            self.t += 1
+            done = self.t == 4
+            return (
+                np.array([self.even, self.t / 4], np.float32),
+                1.0,
+                False,
+                done,
+                {"success": True} if done else {},
+            )
+        return super().step(action)
+
+
+def test_a_round_that_beats_the_base_is_kept_and_said(tmp_path):
+    res = train(EvenFalls, CONFIG, episodes=8, run_dir=tmp_path, callbacks=[_pick(1)], progress=False,
+                validation_seed=100)  # fmt: skip
+    v = res.validation
+    assert v["beats_baseline"] is True and v["best"]["episode"] == 4 and v["best"]["fall_rate"] == 0.0
+    assert validation_line(v).startswith("best on 6 validation seeds after 4 episodes: falls 0.0%")
+    assert load_policy(tmp_path / "policy.pt").act(np.array([1.0, 0.0])) == 1
+
+
+def test_validation_in_the_workers_finds_what_it_finds_here(tmp_path):
+    here = train(EvenFalls, CONFIG, episodes=8, callbacks=[_pick(1)], progress=False, validation_seed=7)
+    there = train(
+        functools.partial(EvenFalls), CONFIG.replace(workers=2), episodes=8, callbacks=[_pick(1)],
+        progress=False, validation_seed=7,
+    )  # fmt: skip
+    here.validation.pop("wall_s"), there.validation.pop("wall_s")
+    assert here.validation == there.validation
+
+
+def test_a_resumed_run_keeps_its_validation(tmp_path):
+    first = train(EvenFalls, CONFIG, episodes=4, run_dir=tmp_path, callbacks=[_pick(1)], progress=False,
+                  validation_seed=3)  # fmt: skip
+    resumed = train(
+        EvenFalls, None, episodes=8, run_dir=tmp_path, resume=True, progress=False, validation_seed=3
+    )
+    assert resumed.validation["baseline"] == first.validation["baseline"]
+    assert [r["episode"] for r in resumed.validation["rounds"]] == [4, 8]
+    assert resumed.validation["best"]["episode"] == 4
+
+
+def test_validation_needs_its_seeds():
+    with pytest.raises(InvalidParameter, match="validation_seed"):
+        train(Gate, CONFIG, episodes=1, progress=False)
+
+
+def test_schedules_in_seconds_become_steps_of_the_env_dt():
+    timed = DQNConfig(
+        horizon_s=5.0, exploration_s=10.0, n_step_s=1.4, target_update_s=3.0, learning_starts_s=2.0
+    )
+    steps = timed.in_steps(0.5)
+    assert steps.gamma == pytest.approx(math.exp(-0.1))
+    assert (steps.epsilon_decay_steps, steps.n_step, steps.target_update_interval, steps.learning_starts) == (
+        20, 3, 6, 4,
+    )  # fmt: skip
+    # the same seconds at ten decisions a second: the same discount per second, ten times the steps
+    fine = timed.in_steps(0.05)
+    assert fine.gamma**10 == pytest.approx(steps.gamma)
+    assert (fine.epsilon_decay_steps, fine.n_step, fine.target_update_interval) == (200, 28, 60)
+    assert steps.in_steps(0.5) == steps and DQNConfig().in_steps(None) == DQNConfig()
+    with pytest.raises(InvalidParameter, match="horizon_s"):
+        timed.in_steps(None)
+    # a step field given on its own switches its twin in seconds off
+    assert with_overrides(timed, {"gamma": 0.95}).horizon_s is None
+    assert with_overrides(timed, {"gamma": 0.95}).exploration_s == 10.0
+
+
+def test_the_trainer_takes_the_env_dt(tmp_path):
+    timed = CONFIG.replace(validation_every=0, horizon_s=5.0, n_step_s=1.0)
+    res = train(Gate, timed, episodes=1, progress=False)
+    assert res.config.gamma == pytest.approx(math.exp(-0.1)) and res.config.n_step == 2
+    with pytest.raises(InvalidParameter, match="needs an env that reports dt"):
+        train(NoClock, timed, episodes=1, progress=False)
+
+
+def test_a_round_is_scored_by_success_less_falls():
+    outcomes = [
+        {"fell": f, "success": s, "return": r} for f, s, r in ((1, 0, -1.0), (0, 1, 3.0), (0, 0, 1.0))
+    ]
+    round_ = ValidationRound.of(10, 99, outcomes)
+    assert round_.score == pytest.approx(0.0) and round_.mean_return == pytest.approx(1.0)
+    v = Validator(seeds=(1, 2, 3), every=5, baseline_action=None)
+    assert [v.due(k) for k in (0, 4, 5, 10)] == [False, False, True, True]
+    assert v.record(round_, {"w": torch.zeros(1)}) and v.beats_baseline is None
+    worse = ValidationRound.of(15, 120, outcomes[:1] * 3)
+    assert not v.record(worse, {"w": torch.ones(1)}) and torch.equal(v.best_weights["w"], torch.zeros(1))

@@ -36,7 +36,14 @@ def test_reproduce_quick_writes_the_report(quick_in_one_process):
         *("open_loop", "feedback", "best_constant", "dqn", "dqn_3mm", "open_loop_3mm", "lookahead"),
         *("cop", "cop_feedback", "tick_dqn", "tick_dqn_3mm"),
     } <= set(results)
-    assert summary["training_tick"]["episodes"] == 2 and summary["training_tick"]["env"]["decision"] == "tick"
+    runs = summary["training"]["runs"]
+    assert runs["in-step"][0]["episodes"] == 2 and runs["paper"][0]["episodes"] == 4
+    assert runs["paper"][0]["validation"]["baseline"] is not None  # each task validates against its base
+    for task, base in (("paper", "open_loop"), ("in-step", "cop")):
+        learner = summary["learners"][task]
+        assert learner["base"] == base and learner["runs"][0]["seed"] == 0
+        fell = learner["runs"][0]["paired"]["fell"]
+        assert fell["only_policy"] + fell["only_baseline"] + fell["both"] + fell["neither"] == 2
     # the in-step DQN decides every 0.1 s: far more decisions per walk than the per-step one
     assert results["tick_dqn"]["actions"]["decisions"] > 5 * results["dqn"]["actions"]["decisions"]
     for r in results.values():
@@ -53,11 +60,12 @@ def test_reproduce_quick_writes_the_report(quick_in_one_process):
         image = mpimg.imread(out / name)
         assert image.shape[0] > 200 and np.std(image) > 0.01  # drawn, not blank
         assert f"({name})" in report
-    assert {"fig6a", "fig6b", "fig7a", "fig7b", "fig8", "returns"} <= set(summary["figures"])
+    assert {"fig6a", "fig6b", "fig7a", "fig7b", "fig8", "returns", "learning"} <= set(summary["figures"])
+    assert "## The learners beside their bases, on the same seeds" in report and "| in-step | 0 |" in report
     assert (out / "replay.html").stat().st_size > 100_000
     stages = re.findall(r"^\[\s*\d+\.\d s\] (\w[^\n]*)$", run.stderr, flags=re.M)  # one line per stage
-    assert stages[0].startswith("training the DQN") and stages[-1].startswith("done in"), run.stderr
-    assert any(s.startswith("evaluating dqn on 2 unseen seeds") for s in stages), stages
+    assert stages[0].startswith("training paper") and stages[-1].startswith("done in"), run.stderr
+    assert any(s.startswith("evaluating paper run seed 0 on 2 unseen seeds") for s in stages), stages
 
 
 def test_baselines_walked_in_the_background_give_the_same_figures(quick_in_one_process, tmp_path):
@@ -101,12 +109,10 @@ def test_reproduce_with_a_policy_evaluates_it_on_its_own_env(tmp_path):
 
 def test_ctrl_c_during_training_stops_the_reproduction(tmp_path, monkeypatch):
     """An interrupted training (its checkpoint saved) ends the run: no report of a half-trained DQN."""
-    from types import SimpleNamespace
-
-    from steadystep.rl import trainer
+    from steadystep.studies import training
     from steadystep.studies.reproduce import ReproduceOptions, reproduce
 
-    monkeypatch.setattr(trainer, "train", lambda *a, **k: SimpleNamespace(interrupted=True))
+    monkeypatch.setattr(training, "train_run", lambda plan: {"interrupted": True})
     with pytest.raises(KeyboardInterrupt):
         reproduce(ReproduceOptions(out=tmp_path / "out", workers=1), progress=lambda message: None)
     assert not (tmp_path / "out" / "summary.json").exists()

@@ -12,10 +12,10 @@ from steadystep.evaluation.walks import evaluate_spec
 from steadystep.rl.config import DQNConfig
 from steadystep.sim.task.env import UnevenWalkEnv
 from steadystep.sim.task.env_config import EnvConfig
-from steadystep.studies.in_step import in_step_env
 from steadystep.studies.sb3 import train_sb3_dqn, train_sb3_ppo
+from steadystep.tasks import get_task
 
-TICK = in_step_env(EnvConfig(n_steps=2, extra_steps=0))
+TICK = get_task("in-step").env_config(EnvConfig(n_steps=2, extra_steps=0))
 
 
 def test_sb3_check_env_passes_on_the_in_step_env():

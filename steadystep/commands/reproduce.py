@@ -6,7 +6,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from steadystep.commands.common import non_negative_int, positive_int
+from steadystep.commands.common import non_negative_int, positive_int, seed_list
 from steadystep.studies.seeds import EPISODES_TICK, PAPER_TERRAIN_SEEDS
 
 
@@ -32,13 +32,21 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
         help="unseen seeds for the open loop's and the DQN's statistics at the paper's 3 mm "
         f"(default {PAPER_TERRAIN_SEEDS}; 0: none)",
     )
-    p.add_argument("--seed", type=non_negative_int, default=0, help="run seed")
+    seeds = p.add_mutually_exclusive_group()
+    seeds.add_argument("--seed", type=non_negative_int, default=0, help="training seed (default 0)")
+    seeds.add_argument(
+        "--seeds", type=seed_list, default=None, metavar="A-B",
+        help="train one run of each task per training seed and show them together (default: one run)",
+    )  # fmt: skip
     p.add_argument("--workers", type=positive_int, default=2, help="processes (default 2)")
     p.add_argument("--no-sb3", action="store_true", help="skip Stable-Baselines3's DQN and PPO")
     p.add_argument(
         "--lookahead", action="store_true", help="also evaluate the privileged lookahead reference (slow)"
     )
-    p.add_argument("--dqn-preset", choices=("tuned", "paper"), default="tuned", help="hyper-parameters")
+    p.add_argument(
+        "--dqn-preset", choices=("tuned", "paper"), default=None,
+        help="hyper-parameters of both tasks instead of their own (paper: the paper's Table 2)",
+    )  # fmt: skip
     p.add_argument("--quick", action="store_true", help="a tiny budget to check the pipeline (not the paper)")
     p.set_defaults(run=run)
     return p
@@ -60,23 +68,26 @@ def options_from_args(args: argparse.Namespace):
     options = ReproduceOptions(
         out=args.out, policy=args.policy, episodes_train=args.episodes_train,
         episodes_tick=args.episodes_tick, episodes_eval=args.episodes_eval,
-        paper_terrain_seeds=args.paper_terrain_seeds, seed=args.seed, workers=args.workers,
-        sb3=not args.no_sb3,
-        lookahead=args.lookahead,
+        paper_terrain_seeds=args.paper_terrain_seeds, seeds=args.seeds or (args.seed,),
+        workers=args.workers, sb3=not args.no_sb3, lookahead=args.lookahead, dqn_preset=args.dqn_preset,
     )  # fmt: skip
-    from steadystep.rl.presets import dqn_preset
-
-    options.dqn = dqn_preset(args.dqn_preset)
     options.env = resolved_env(options)  # a bad policy file fails here, before the output folder exists
     if args.quick:
-        from steadystep.rl.config import DQNConfig
-
         options.episodes_train = min(options.episodes_train, 4)
         options.episodes_tick = min(options.episodes_tick, 2)
         options.episodes_eval = min(options.episodes_eval, 2)
         options.paper_terrain_seeds = min(options.paper_terrain_seeds, 2)
         options.constant_search_rounds = (1,)
         options.constant_candidates = (0, 3, 7)
-        options.dqn = DQNConfig(learning_starts=8, checkpoint_every=2)
+        options.dqn_changes = QUICK_DQN
         options.env = options.env.replace(n_steps=3)
     return options
+
+
+QUICK_DQN = {
+    "learning_starts_s": 10.0,
+    "checkpoint_every": 2,
+    "validation_every": 2,
+    "validation_episodes": 2,
+}
+"""``--quick``'s learners: a short warm-up, and validation rounds small enough to finish in seconds."""

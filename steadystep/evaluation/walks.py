@@ -13,7 +13,7 @@ from contextlib import contextmanager
 
 from steadystep.controllers import ControllerSpec, controller_env
 from steadystep.core.signals import spawn_context, start_worker
-from steadystep.evaluation.summary import summarise
+from steadystep.evaluation.summary import per_seed, summarise
 from steadystep.sim.task.env_config import EnvConfig
 from steadystep.sim.task.rollout import run_seeds
 
@@ -84,5 +84,7 @@ def run_many(spec: ControllerSpec, config: EnvConfig, seeds: Sequence[int], work
 
 
 def evaluate_spec(spec: ControllerSpec, config: EnvConfig, seeds: Sequence[int], workers: int = 2) -> dict:
-    """Statistics (``steadystep eval``'s JSON shape) of ``spec`` over ``seeds``."""
-    return summarise(run_many(spec, config, seeds, workers)).as_dict()
+    """Statistics (``steadystep eval``'s JSON shape) of ``spec`` over ``seeds``, with each seed's
+    outcome under ``per_seed`` (what a paired comparison takes)."""
+    walks = run_many(spec, config, seeds, workers)
+    return {**summarise(walks).as_dict(), "per_seed": per_seed(walks)}

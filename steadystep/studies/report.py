@@ -45,9 +45,41 @@ def _attitude(out: Path, scenarios: dict, key: str, names: list[str], title: str
     return _save(fig, out / filename)
 
 
-def write_figures(out: Path, scenarios: dict, metrics: list[dict]) -> dict[str, str]:
+def _learning_curves(out: Path, runs: dict[str, list[dict]]) -> str:
+    """Validation falls and success against training episodes, per task: the mean over its runs with
+    a band from the best to the worst run, and its base's figures (dashed)."""
+    fig, axes = plt.subplots(1, len(runs), figsize=(5.5 * len(runs), 4), squeeze=False)
+    for ax, (task, task_runs) in zip(axes[0], runs.items(), strict=True):
+        curves = [r["validation"] for r in task_runs if r.get("validation")]
+        if not curves:
+            continue
+        x = np.array([0] + [r["episode"] for r in curves[0]["rounds"]])
+        for key, colour, label in (
+            ("fall_rate", "tab:red", "falls"),
+            ("success_rate", "tab:green", "success"),
+        ):
+            ys = np.array([[c["baseline"][key]] + [r[key] for r in c["rounds"]] for c in curves]) * 100
+            ax.plot(x, ys.mean(axis=0), color=colour, lw=2, label=f"{label}, mean of {len(curves)} run(s)")
+            if len(curves) > 1:
+                ax.fill_between(x, ys.min(axis=0), ys.max(axis=0), color=colour, alpha=0.2)
+            ax.axhline(
+                curves[0]["baseline"][key] * 100, color=colour, ls="--", lw=1, label=f"{label}, its base"
+            )
+        seeds = curves[0]["seeds"]
+        ax.set(title=f"{task}: validation on seeds {seeds[0]}-{seeds[1]}", xlabel="training episodes",
+               ylabel="% of validation walks", ylim=(0, 100))  # fmt: skip
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7)
+    fig.tight_layout()
+    return _save(fig, out / "learning.png")
+
+
+def write_figures(
+    out: Path, scenarios: dict, metrics: list[dict], training: dict | None = None
+) -> dict[str, str]:
     """Attitude figures (Figs. 6a/6b lateral = roll, 7a/7b fore-aft = pitch) and, when trained here,
-    the loss (Fig. 8) and return curves. Returns {figure: file name}."""
+    the loss (Fig. 8), return and learning curves (``training``: the summary's, with each task's runs).
+    Returns {figure: file name}."""
     all3 = ["flat_open_loop", "uneven_open_loop", "uneven_dqn"]
     pair = ["flat_open_loop", "uneven_dqn"]
     specs = {
@@ -84,6 +116,8 @@ def write_figures(out: Path, scenarios: dict, metrics: list[dict]) -> dict[str, 
         ax.grid(alpha=0.3)
         fig.tight_layout()
         figs["returns"] = _save(fig, out / "returns.png")
+    if training and training.get("runs"):
+        figs["learning"] = _learning_curves(out, training["runs"])
     return figs
 
 
@@ -154,18 +188,65 @@ def _actions_line(ev: dict) -> list[str]:
     ]
 
 
+def _paired_cells(comparison: dict) -> str:
+    f, s = comparison["fell"], comparison["success"]
+    return (
+        f"{f['only_policy']} / {f['only_baseline']} | {f['p_two_sided']:.3g} | "
+        f"{s['only_policy']} / {s['only_baseline']} | {s['p_two_sided']:.3g} |"
+    )
+
+
+def _learner_rows(summary: dict) -> list[str]:
+    """The learners beside their bases on the same seeds, paired: each run, and the runs together."""
+    learners = summary.get("learners") or {}
+    if not learners:
+        return []
+    ev = summary["evaluation"]["results"]
+    lines = [
+        "## The learners beside their bases, on the same seeds",
+        "",
+        "Each run of each task against its base (what its zero action walks as) on the same unseen seeds. "
+        "Falls and success: the seeds where only the learner / only its base fell (or succeeded), and "
+        "McNemar's exact two-sided p on them.",
+        "",
+        "| task | training seed | falls | success | base: falls, success | fell: only learner / only base "
+        "| p | succeeded: only learner / only base | p |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    for task, result in learners.items():
+        b = ev[result["base"]]
+        base = f"{_pct(b['fall_rate'])}, {_pct(b['success_rate'])} ({result['base'].replace('_', ' ')})"
+        for run in result["runs"]:
+            r = run["stats"]
+            lines.append(
+                f"| {task} | {run['seed']} | {_pct(r['fall_rate'])} | {_pct(r['success_rate'])} | {base} | "
+                + _paired_cells(run["paired"])
+            )
+        if "pooled" in result:
+            a = result["aggregate"]["fall_rate"]
+            s = result["aggregate"]["success_rate"]
+            lines.append(
+                f"| {task}, {a['runs']} runs | all | median {_pct(a['median'])}, IQM {_pct(a['iqm'])} "
+                f"({_pct(a['iqm_ci95'][0])}-{_pct(a['iqm_ci95'][1])}), worst {_pct(a['worst'])} | "
+                f"median {_pct(s['median'])}, worst {_pct(s['worst'])} | {base} | "
+                + _paired_cells(result["pooled"])
+            )
+    return [*lines, ""]
+
+
 def _timing_line(summary: dict) -> str:
     """Where the wall time went (the stages overlap when the baselines walk in the background)."""
     timing, tr = summary.get("timing") or {}, summary.get("training") or {}
     workers = summary["options"]["workers"]
     parts = [f"Time: {summary['total_wall_s']:.0f} s in all, with {workers} worker process(es)"]
-    if "training_done_s" in timing:
+    if tr:
         beside = (
             " beside the baselines' walks, which ran at the lowest CPU priority"
             if tr.get("beside_background_baselines")
             else ""
         )
-        parts.append(f"training took {tr['measured_wall_s']:.0f} s{beside}")
+        walls = [r["measured_wall_s"] for runs in tr.get("runs", {}).values() for r in runs]
+        parts.append(f"training took {sum(walls):.0f} s{beside} ({len(walls)} run(s))")
     if "baselines_done_s" in timing:
         parts.append(f"the baselines' walks were done {timing['baselines_done_s']:.0f} s after the start")
     return "; ".join(parts) + "."
@@ -237,6 +318,7 @@ def write_report(out: Path, summary: dict) -> Path:
     until = tr.get("episodes_until_fall_rate_under_5pct")
     lines += [
         "",
+        *_learner_rows(summary),
         "Episodes until the 20-episode training fall rate drops under 5%: "
         f"{until if until else 'not reached'}.",
         "",

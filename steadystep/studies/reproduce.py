@@ -26,13 +26,13 @@ from steadystep.core.files import atomic_write_text
 from steadystep.evaluation.walks import evaluate_spec, run_many, shared_pool
 from steadystep.rl.config import DQNConfig
 from steadystep.rl.episode import episode_seed
-from steadystep.rl.presets import dqn_preset
 from steadystep.sim.control.com_shifts import action_to_shift
 from steadystep.sim.task.env_config import EnvConfig
 from steadystep.sim.walk.session import EpisodeConfig
 from steadystep.studies.constant_search import CONSTANT_SEARCH_ROUNDS, best_constant_action
-from steadystep.studies.in_step import HAND_MADE, IN_STEP, hand_made_stats, in_step_env
+from steadystep.studies.hand_made import HAND_MADE, hand_made_stats
 from steadystep.studies.seeds import EPISODES_TICK, EVAL_SEED, PAPER_TERRAIN_SEEDS, SCENARIO_SEED_OFFSET
+from steadystep.tasks import get_task
 
 PAPER_OBSTACLE_HEIGHT = 0.003  # m: scenario 2 and 3 of the paper (its obstacles are 3-4 mm)
 
@@ -47,12 +47,13 @@ class ReproduceOptions:
     episodes_train: int = 360
     """Training episodes (paper: 360)."""
     episodes_tick: int = EPISODES_TICK
-    """Training episodes of the in-step DQN (:mod:`steadystep.studies.in_step`; 0: none)."""
+    """Training episodes of the in-step DQN (:mod:`steadystep.studies.hand_made`; 0: none)."""
     episodes_eval: int = 100
     """Unseen seeds per controller for the statistics."""
     paper_terrain_seeds: int = PAPER_TERRAIN_SEEDS
     """Unseen seeds for the open loop's and the DQN's statistics at the paper's 3 mm (0: none)."""
-    seed: int = 0
+    seeds: tuple[int, ...] = (0,)
+    """Training seeds: one run of each task per seed (the first also seeds the scenario course)."""
     workers: int = 2
     """Processes for training collection and evaluation."""
     constant_search_rounds: tuple[int, ...] = CONSTANT_SEARCH_ROUNDS
@@ -62,13 +63,26 @@ class ReproduceOptions:
     env: EnvConfig | None = None
     """The training env; None: the defaults (the "phase" observation and the shaped reward, measured
     best) or, with ``policy``, the policy's own (:func:`resolved_env`)."""
-    dqn: DQNConfig = field(default_factory=lambda: dqn_preset("tuned"))
-    """The "tuned" preset (rl/presets.py); ``--dqn-preset paper`` gives the paper's Table 2."""
+    dqn_preset: str | None = None
+    """None: each task's own DQN settings (steadystep.tasks); "paper": the paper's Table 2 for both."""
+    dqn_changes: dict = field(default_factory=dict)
+    """DQN fields changed in both tasks (``--quick``'s tiny budget)."""
     sb3: bool = True
     """Also train Stable-Baselines3's DQN (per step) and PPO (in the step) when it is installed."""
     lookahead: bool = False
     """Also evaluate the privileged lookahead reference (:mod:`steadystep.sim.walk.lookahead`), the
     ceiling of a per-step CoM shift; about 15 times the cost of another controller's evaluation."""
+
+    @property
+    def seed(self) -> int:
+        """The first training seed: the scenario course's and the constant search's."""
+        return self.seeds[0]
+
+    def dqn_of(self, task: str) -> DQNConfig:
+        """A task's DQN settings in this reproduction."""
+        from steadystep.rl.config import with_overrides
+
+        return with_overrides(get_task(task).dqn_config(self.dqn_preset), self.dqn_changes)
 
 
 class Progress:
@@ -130,42 +144,19 @@ def reproduce(options: ReproduceOptions, progress: Callable[[str], None] | None 
                 LowPriorityJob(baseline_walks, options, t_start, verbose, name="steadystep-baselines")
             )
 
-        # --- 1. the DQN ----------------------------------------------------------------------------
+        # --- 1. the learners ------------------------------------------------------------------------
+        learners: dict[str, list[dict]] = {}
         metrics: list[dict] = []
-        tick_path = None
         if options.policy is None:
-            say(f"training the DQN for {options.episodes_train} episodes ({options.workers} workers)")
-            result, measured = _train_dqn(options, options.env, options.episodes_train, out / "run")
-            policy_path = result.policy_path
-            metrics = result.metrics
-            summary["training"] = {
-                "episodes": result.episodes,
-                "env_steps": result.global_step,
-                "wall_s": round(result.wall_s, 1),
-                "measured_wall_s": measured,
-                "episodes_until_fall_rate_under_5pct": episodes_until(metrics, 0.05),
-                "beside_background_baselines": baselines is not None,
-            }
-            timing["training_done_s"] = round(time.perf_counter() - t_start, 1)
-            if options.episodes_tick:
-                say(f"training the in-step DQN for {options.episodes_tick} episodes")
-                tick = in_step_env(options.env)
-                result, measured = _train_dqn(options, tick, options.episodes_tick, out / "run_tick")
-                tick_path = result.policy_path
-                summary["training_tick"] = {
-                    "episodes": result.episodes,
-                    "decisions": result.global_step,
-                    "wall_s": round(result.wall_s, 1),
-                    "measured_wall_s": measured,
-                    "env": {k: tick.to_dict()[k] for k in IN_STEP},
-                }
-                timing["tick_training_done_s"] = round(time.perf_counter() - t_start, 1)
+            learners = _train_learners(options, out, say, summary, timing, t_start, baselines is not None)
+            metrics = _metrics(Path(learners["paper"][0]["run_dir"]))
         else:
-            policy_path = Path(options.policy)
+            task = load_policy_task(options.policy)
+            learners = {task: [{"policy": str(options.policy), "seed": None, "validation": None}]}
             summary["training"] = None
 
         with shared_pool(options.workers):
-            _evaluate(options, summary, metrics, (policy_path, tick_path), say, baselines, timing, t_start)
+            _evaluate(options, summary, metrics, learners, say, baselines, timing, t_start)
     summary["total_wall_s"] = round(time.perf_counter() - t_start, 1)
     summary["timing"] = timing
     _write_json(out / "summary.json", summary)
@@ -174,29 +165,74 @@ def reproduce(options: ReproduceOptions, progress: Callable[[str], None] | None 
     return summary
 
 
-def _train_dqn(options: ReproduceOptions, env: EnvConfig, episodes: int, run_dir: Path):
-    """Train ``options.dqn`` on ``env`` for ``episodes`` into ``run_dir`` (resumed when it holds a
-    checkpoint); (the trainer's result, measured wall time in s). Ctrl-C raises KeyboardInterrupt after
-    the checkpoint is saved: the same command resumes it."""
-    from steadystep.rl.trainer import train
-    from steadystep.sim.task.env import env_factory
+def _train_learners(
+    options: ReproduceOptions, out: Path, say, summary: dict, timing: dict, t_start: float, beside: bool
+) -> dict[str, list[dict]]:
+    """Train each task's runs (one per training seed; the in-step task unless ``episodes_tick`` is 0)
+    into ``out/runs/<task>/seed<S>``, resumed when they hold a checkpoint; {task: run summaries}. Ctrl-C
+    raises KeyboardInterrupt after the checkpoint is saved: the same command resumes."""
+    from steadystep.studies.training import RunPlan, run_directory, train_study
 
-    config = options.dqn.replace(seed=options.seed, workers=options.workers)
-    t0 = time.perf_counter()
-    result = train(
-        env_factory(env), config, episodes=episodes, run_dir=run_dir, resume=True,
-        progress=sys.stderr.isatty(), policy_metadata={"env": env.to_dict()},
-    )  # fmt: skip
-    if result.interrupted:
-        raise KeyboardInterrupt
-    return result, round(time.perf_counter() - t0, 1)
+    budgets = {"paper": options.episodes_train, "in-step": options.episodes_tick}
+    learners = {}
+    for name, episodes in budgets.items():
+        if not episodes:
+            continue
+        task = get_task(name)
+        env = options.env if name == "paper" else task.env_config(options.env)
+        plans = [
+            RunPlan(name, env, options.dqn_of(name).replace(seed=s, workers=options.workers), episodes,
+                    run_directory(out / "runs" / name, s), resume=True, progress=sys.stderr.isatty())
+            for s in options.seeds
+        ]  # fmt: skip
+        say(f"training {name} for {episodes} episodes, {len(plans)} run(s) ({options.workers} workers)")
+        runs = train_study(plans)
+        if any(r["interrupted"] for r in runs):
+            raise KeyboardInterrupt
+        learners[name] = runs
+        timing[f"training_{name}_done_s"] = round(time.perf_counter() - t_start, 1)
+    first = learners["paper"][0]
+    summary["training"] = {
+        "episodes": first["episodes"],
+        "env_steps": first["env_steps"],
+        "wall_s": round(first["wall_s"], 1),
+        "measured_wall_s": first["measured_wall_s"],
+        "episodes_until_fall_rate_under_5pct": episodes_until(_metrics(Path(first["run_dir"])), 0.05),
+        "beside_background_baselines": beside,
+        "runs": {name: [_run_summary(r) for r in runs] for name, runs in learners.items()},
+    }
+    return learners
+
+
+def _run_summary(run: dict) -> dict:
+    """What the summary keeps of a training run."""
+    keys = ("seed", "run_dir", "episodes", "env_steps", "falls", "wall_s", "measured_wall_s", "validation")
+    return {k: run[k] for k in keys}
+
+
+def _metrics(run_dir: Path) -> list[dict]:
+    """A run's metrics.csv rows (the figures' training curves)."""
+    import csv
+
+    with (run_dir / "metrics.csv").open(encoding="utf-8") as fh:
+        return [
+            {k: (v == "True" if v in ("True", "False") else float(v)) for k, v in row.items()}
+            for row in csv.DictReader(fh)
+        ]
+
+
+def load_policy_task(path: Path) -> str:
+    """The task a policy file was trained on ("paper" for files that do not say)."""
+    from steadystep.rl.policy import load_policy
+
+    return str(load_policy(path).metadata.get("task") or "paper")
 
 
 def baseline_walks(options: ReproduceOptions, t0: float | None = None, verbose: bool = True) -> dict:
     """Everything that does not depend on the DQN: scenarios 1 and 2 (open loop, flat and 3 mm, on the
     scenario course), the best constant action's search on training seeds and the statistics of the
     open loop, the feedback law, the hand-made in-step controllers
-    (:data:`~steadystep.studies.in_step.HAND_MADE`) and that constant on the unseen seeds (and the
+    (:data:`~steadystep.studies.hand_made.HAND_MADE`) and that constant on the unseen seeds (and the
     open loop's at 3 mm).
 
     Runs in its own pool of ``options.workers`` processes; ``t0`` and ``verbose`` are for its progress
@@ -262,26 +298,31 @@ def _scenario_course(options: ReproduceOptions, env: EnvConfig) -> tuple[int, En
     return options.seed + SCENARIO_SEED_OFFSET, uneven3, env.replace(terrain="flat")
 
 
+BASE_ROWS = {"paper": "open_loop", "in-step": "cop"}
+"""Each task's base among the hand-made rows: what its zero action walks as."""
+LEARNER_ROWS = {"paper": "dqn", "in-step": "tick_dqn"}
+"""The statistics row of each task's first run (the report's table and the paper's figures)."""
+
+
 def _evaluate(
-    options: ReproduceOptions, summary: dict, metrics: list[dict], policies: tuple[Path, Path | None], say,
+    options: ReproduceOptions, summary: dict, metrics: list[dict], learners: dict[str, list[dict]], say,
     baselines, timing: dict, t_start: float,
 ) -> None:  # fmt: skip
-    """The DQN's scenario and statistics (``policies``: the per-step DQN's policy.pt and the in-step one's
-    or None), the baselines' (from the background job ``baselines``, or
-    walked here when it is None), the optional extras, figures and replay, into ``summary``."""
+    """The learners' scenario and statistics (each run's, paired with its task's base), the baselines'
+    (from the background job ``baselines``, or walked here when it is None), the optional extras,
+    figures and replay, into ``summary``."""
     from steadystep.studies.report import write_figures
 
     out = Path(options.out)
     env = options.env.for_evaluation()  # the walk's step budget, not training's
-    policy_path, tick_path = policies
-    dqn = ControllerSpec("policy", path=str(policy_path))
+    first_task = next(iter(learners))
+    dqn = ControllerSpec("policy", path=str(learners[first_task][0]["policy"]))
     summary["dqn_observation"] = options.env.observation
     course, uneven3, _ = _scenario_course(options, env)
     seeds = evaluation_seeds(options)
 
     say("scenario 3 (the DQN) on the seeded course")
     uneven_dqn = run_many(dqn, uneven3, [course], 1)[0]
-    dqn_stats = _policy_stats("dqn", dqn, (env, uneven3), options, say)
     if baselines is None:
         walked = baseline_walks(options, t_start, say.enabled if isinstance(say, Progress) else True)
     else:
@@ -295,13 +336,19 @@ def _evaluate(
     summary["scenarios"]["obstacle_height_m"] = PAPER_OBSTACLE_HEIGHT
     summary["best_constant_action"] = walked["best_constant_action"]
     stats = {name: base[name] for name in ("open_loop", "feedback", "best_constant", *HAND_MADE)}
-    stats["dqn"] = dqn_stats["dqn"]
+    summary["learners"] = {}
+    for task, runs in learners.items():
+        summary["learners"][task] = _learner_stats(task, runs, base[BASE_ROWS[task]], options, say)
+        first = runs[0]["policy"]
+        key = LEARNER_ROWS[task]
+        stats[key] = summary["learners"][task]["runs"][0]["stats"]
+        if options.paper_terrain_seeds:
+            policy_env = _policy_env(first)
+            at_3mm = policy_env.replace(obstacle_height=PAPER_OBSTACLE_HEIGHT)
+            spec = ControllerSpec("policy", path=str(first))
+            stats[f"{key}_3mm"] = evaluate_spec(spec, at_3mm, paper_terrain_seeds(options), options.workers)
     if options.paper_terrain_seeds:
-        stats["dqn_3mm"], stats["open_loop_3mm"] = dqn_stats["dqn_3mm"], base["open_loop_3mm"]
-    if tick_path is not None:
-        tick_dqn = ControllerSpec("policy", path=str(tick_path))
-        tick_envs = (in_step_env(env), in_step_env(uneven3))
-        stats.update(_policy_stats("tick_dqn", tick_dqn, tick_envs, options, say))
+        stats["open_loop_3mm"] = base["open_loop_3mm"]
     if options.sb3:
         stats["sb3_dqn"] = _sb3_baseline(options, env, seeds, say)
         if options.episodes_tick:
@@ -323,22 +370,37 @@ def _evaluate(
 
     # --- figures and replay ---------------------------------------------------------------------------
     say("figures and report")
-    summary["figures"] = write_figures(out, scenarios, metrics)
+    summary["figures"] = write_figures(out, scenarios, metrics, summary.get("training"))
     summary["replay"] = _replay(out, dqn, uneven3, course)
 
 
-def _policy_stats(label: str, spec: ControllerSpec, envs: tuple, options: ReproduceOptions, say) -> dict:
-    """``spec``'s statistics on the unseen seeds of ``envs[0]`` (key ``label``) and, when the run asks
-    for them, on the paper's 3 mm terrain ``envs[1]`` (key ``label``_3mm)."""
-    stats = {}
-    for key, config, on in (
-        (label, envs[0], evaluation_seeds(options)),
-        (f"{label}_3mm", envs[1], paper_terrain_seeds(options)),
-    ):
-        if on:
-            say(f"evaluating {key} on {len(on)} unseen seeds")
-            stats[key] = evaluate_spec(spec, config, on, options.workers)
-    return stats
+def _policy_env(path) -> EnvConfig:
+    """The env a policy file was trained on, with the walk's step budget."""
+    from steadystep.rl.policy import load_policy
+
+    return policy_env_config(load_policy(path)).for_evaluation()
+
+
+def _learner_stats(task: str, runs: list[dict], base: dict, options: ReproduceOptions, say) -> dict:
+    """Each run of a task on the unseen seeds, paired with its base (``base``: its statistics with
+    per-seed outcomes on the same seeds), and the runs together."""
+    from steadystep.evaluation.aggregate import study_summary
+    from steadystep.evaluation.comparison import paired, pooled
+
+    seeds = evaluation_seeds(options)
+    out = []
+    for run in runs:
+        say(f"evaluating {task} run seed {run['seed']} on {len(seeds)} unseen seeds")
+        spec = ControllerSpec("policy", path=str(run["policy"]))
+        stats = evaluate_spec(spec, _policy_env(run["policy"]), seeds, options.workers)
+        out.append(
+            {"seed": run["seed"], "stats": stats, "paired": paired(stats["per_seed"], base["per_seed"])}
+        )
+    result = {"base": BASE_ROWS[task], "runs": out}
+    if len(out) > 1:
+        result["aggregate"] = study_summary([r["stats"] for r in out])
+        result["pooled"] = pooled([r["paired"] for r in out])
+    return result
 
 
 PAPER_RESULTS = {
@@ -402,7 +464,8 @@ def _sb3_baseline(
 
     out = options.out / "sb3"
     if algorithm == "ppo":
-        trained_on, evaluated_on = in_step_env(options.env), in_step_env(env)
+        in_step = get_task("in-step")
+        trained_on, evaluated_on = in_step.env_config(options.env), in_step.env_config(env)
         say(f"training Stable-Baselines3's PPO in the step for {options.episodes_tick} episodes")
         path, wall = train_sb3_ppo(trained_on, options.episodes_tick, options.seed, out)
     else:
@@ -410,7 +473,8 @@ def _sb3_baseline(
         say(
             f"training Stable-Baselines3's DQN for {options.episodes_train} episodes (paper hyper-parameters)"
         )
-        path, wall = train_sb3_dqn(trained_on, options.dqn, options.episodes_train, options.seed, out)
+        dqn = options.dqn_of("paper")
+        path, wall = train_sb3_dqn(trained_on, dqn, options.episodes_train, options.seed, out)
     say(f"evaluating sb3_{algorithm} on {len(seeds)} unseen seeds")
     spec = ControllerSpec("sb3", path=str(path), observation=trained_on.observation, algorithm=algorithm)
     result = evaluate_spec(spec, evaluated_on, seeds, options.workers)

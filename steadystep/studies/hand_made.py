@@ -1,0 +1,26 @@
+"""The hand-made controllers with in-step feedback that the in-step learner is judged against
+(docs/regime.md, "What holds now"): the CoP ankle stabilizer, its zero residual, and the stabilizer
+with the per-step feedback law on top, the strongest hand-made controller.
+"""
+
+from __future__ import annotations
+
+from steadystep.controllers import ControllerSpec
+from steadystep.evaluation.walks import evaluate_spec
+from steadystep.sim.task.env_config import EnvConfig
+
+HAND_MADE = {
+    "cop": ("open-loop", {"stabilizer": "cop"}),
+    "cop_feedback": ("feedback", {"stabilizer": "cop"}),
+}
+"""The hand-made controllers with in-step feedback: the CoP ankle stabilizer alone (the in-step DQN's
+zero residual), and with the per-step feedback law on top (the strongest hand-made controller)."""
+
+
+def hand_made_stats(env: EnvConfig, seeds: list[int], workers: int, say) -> dict:
+    """{name: statistics} of the :data:`HAND_MADE` controllers on ``env`` (per-step decisions)."""
+    stats = {}
+    for name, (kind, changes) in HAND_MADE.items():
+        say(f"evaluating {name} on {len(seeds)} unseen seeds")
+        stats[name] = evaluate_spec(ControllerSpec(kind), env.replace(**changes), seeds, workers)
+    return stats

@@ -72,10 +72,24 @@ def exit_with_parent(signum: int | None = None, poll_s: float = 1.0) -> None:
     threading.Thread(target=watch, name="exit-with-parent", daemon=True).start()
 
 
+READY_VARIABLE = "STEADYSTEP_SAY_READY"
+"""Set to 1 (tests only), :func:`say_ready` writes a line on stderr: the tests of Ctrl-C
+(``tests/test_cli_ctrl_c.py``) send their SIGINT when it appears, at a known point of a process's start,
+instead of after a guessed sleep."""
+
+
+def say_ready(what: str) -> None:
+    """Write ``steadystep ready: <what>`` on stderr when :data:`READY_VARIABLE` is 1; nothing otherwise."""
+    if os.environ.get(READY_VARIABLE) == "1":
+        os.write(2, f"steadystep ready: {what}\n".encode())  # unbuffered, one write: lines never interleave
+
+
 def start_worker() -> None:
-    """A pool worker's first call: ignore SIGINT (:func:`ignore_sigint`) and end with the parent."""
+    """A pool worker's first call: ignore SIGINT (:func:`ignore_sigint`) and end with the parent. Then
+    the worker imports what its first task needs (the physics, the gait, torch)."""
     ignore_sigint()
     exit_with_parent()
+    say_ready("worker ignores SIGINT")
 
 
 class _SpawnProcessSigintHeld(context.SpawnProcess):

@@ -77,6 +77,9 @@ def _load() -> tuple[argparse.ArgumentParser, type[Exception]]:
     previous = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
     try:
         from steadystep.core.errors import SteadystepError
+        from steadystep.core.signals import say_ready
+
+        say_ready("the command line imports, SIGINT held")
 
         return build_parser(), SteadystepError
     finally:

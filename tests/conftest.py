@@ -1,8 +1,39 @@
-"""Shared fixtures: the loaded robots (loading is cheap, but the tests share one Biped each)."""
+"""Shared fixtures: the loaded robots (loading is cheap, but the tests share one Biped each), and what
+an optional part of the stack missing means: a skip on a developer's machine, a failure in CI.
+
+``.ci/run`` exports ``STEADYSTEP_CI=1``: there every optional extra (Stable-Baselines3, Ray) and the
+headless Chromium are installed, so a test that would skip for want of one fails instead.
+"""
+
+from __future__ import annotations
+
+import importlib
+import os
+from types import ModuleType
+from typing import NoReturn
 
 import pytest
 
 from steadystep.kinematics import load_biped
+
+IN_CI = os.environ.get("STEADYSTEP_CI") == "1"
+"""True under ``.ci/run``: nothing a test needs may be missing there."""
+
+
+def missing(reason: str) -> NoReturn:
+    """Skip the test (or the module, at its top level) with ``reason``; under ``STEADYSTEP_CI=1`` fail
+    it instead, because CI installs everything."""
+    if IN_CI:
+        pytest.fail(f"STEADYSTEP_CI=1 and {reason}", pytrace=False)
+    pytest.skip(reason, allow_module_level=True)
+
+
+def require(module: str, install: str) -> ModuleType:
+    """The imported ``module``; when it is not installed, :func:`missing` with the ``install`` hint."""
+    try:
+        return importlib.import_module(module)
+    except ModuleNotFoundError:  # installed but broken is an error everywhere
+        missing(f"{module} is not installed ({install})")
 
 
 @pytest.fixture(scope="session")

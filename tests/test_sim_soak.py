@@ -17,9 +17,8 @@ import os
 import time
 
 import numpy as np
+import psutil
 import pytest
-
-psutil = pytest.importorskip("psutil")
 
 WARMUP = 50
 """Episodes before the reference measurement (allocator pools, caches, lazy imports)."""

@@ -24,38 +24,54 @@ def _call_name(func: ast.expr) -> str:
     return getattr(func, "id", "")
 
 
-def test_every_writer_in_the_package_is_atomic():
-    """Static check: output files are written to a temporary and moved with os.replace. A module that
-    writes (savez, savefig, write_text, open(..., "w"), torch.save) must also call os.replace or use one
-    of the atomic helpers (rl.serialization, sim.viewer._atomic_output)."""
+ATOMIC_HELPERS = {"atomic_write", "atomic_write_bytes", "atomic_path", "atomic_torch_save"}
+"""The functions that write through a temporary and os.replace (core.files, rl.serialization)."""
+
+
+def _sources() -> list[Path]:
+    return [path for package in PACKAGES for path in sorted((ROOT / package).rglob("*.py"))]
+
+
+def _defined_functions() -> set[str]:
+    """The name of every function defined in the package's sources."""
+    return {
+        fn.name
+        for path in _sources()
+        for fn in ast.walk(ast.parse(path.read_text(encoding="utf-8")))
+        if isinstance(fn, (ast.FunctionDef, ast.AsyncFunctionDef))
+    }
+
+
+def _non_atomic_writers(path: Path) -> list[str]:
+    """``file:line function`` of each function of ``path`` that writes a file (savez, savefig,
+    write_text, open(..., "w"), torch.save) without calling os.replace or an atomic helper."""
     writes = ("savez", "savez_compressed", "savefig", "write_text", "write_bytes", "save")
-    atomic = {"os.replace", "atomic_write", "atomic_write_bytes", "atomic_torch_save", "_atomic_output",
-              "atomic_path"}  # fmt: skip
+    atomic = {"os.replace", *ATOMIC_HELPERS}
     offenders = []
-    for package in PACKAGES:
-        for path in sorted((ROOT / package).rglob("*.py")):
-            if path.name == "generate_biped.py":  # a developer script regenerating urdf/ (not run by users)
-                continue
-            tree = ast.parse(path.read_text(encoding="utf-8"))
-            for fn in ast.walk(tree):
-                if not isinstance(fn, (ast.FunctionDef, ast.AsyncFunctionDef)):
-                    continue
-                calls = {_call_name(n.func) for n in ast.walk(fn) if isinstance(n, ast.Call)}
-                opens_for_write = any(
-                    isinstance(n, ast.Call)
-                    and _call_name(n.func) == "open"
-                    and any(
-                        isinstance(a, ast.Constant) and str(a.value).startswith(("w", "a")) for a in n.args
-                    )
-                    for n in ast.walk(fn)
-                )
-                if (calls & set(writes) or opens_for_write) and not calls & atomic:
-                    offenders.append(f"{path.relative_to(ROOT)}:{fn.lineno} {fn.name}")
-    # reviewed exceptions: the atomic helpers' own bodies write the temporary; the training log appends
-    # one flushed row per episode to metrics.csv (rewritten atomically from the checkpoint on resume)
-    allowed = {"atomic_torch_save", "_atomic_output", "save_record", "export_static_html", "__init__"}
-    offenders = [o for o in offenders if o.rsplit(" ", 1)[1] not in allowed]
-    assert offenders == []
+    for fn in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+        if not isinstance(fn, (ast.FunctionDef, ast.AsyncFunctionDef)):
+            continue
+        calls = {_call_name(n.func) for n in ast.walk(fn) if isinstance(n, ast.Call)}
+        opens_for_write = any(
+            isinstance(n, ast.Call)
+            and _call_name(n.func) == "open"
+            and any(isinstance(a, ast.Constant) and str(a.value).startswith(("w", "a")) for a in n.args)
+            for n in ast.walk(fn)
+        )
+        if (calls & set(writes) or opens_for_write) and not calls & atomic:
+            offenders.append(f"{path.relative_to(ROOT)}:{fn.lineno} {fn.name}")
+    return offenders
+
+
+def test_every_writer_in_the_package_is_atomic():
+    """Static check: output files are written to a temporary and moved with os.replace: a function
+    that writes must also call os.replace or one of the atomic helpers."""
+    assert [o for path in _sources() for o in _non_atomic_writers(path)] == []
+
+
+def test_the_atomic_helpers_the_check_trusts_exist():
+    """A helper that no longer exists would let a new function of that name through unreviewed."""
+    assert sorted(ATOMIC_HELPERS - _defined_functions()) == []
 
 
 # --- security: no code from files, no paths from configs ---------------------------------------------------
@@ -98,10 +114,6 @@ def test_no_config_field_is_a_path():
 
 MAX_MODULE_LINES = 500
 MAX_FUNCTION_LINES = 80
-LONG_ON_PURPOSE = {
-    "urdf/generate_biped.py:leg_links",  # a table of the leg's links, one row each
-}
-"""Functions that read better as one (a table), reviewed."""
 
 
 def test_modules_and_functions_stay_short():
@@ -116,6 +128,40 @@ def test_modules_and_functions_stay_short():
             for fn in ast.walk(ast.parse(text)):
                 if isinstance(fn, (ast.FunctionDef, ast.AsyncFunctionDef)):
                     length = fn.end_lineno - fn.lineno + 1
-                    if length > MAX_FUNCTION_LINES and f"{where}:{fn.name}" not in LONG_ON_PURPOSE:
+                    if length > MAX_FUNCTION_LINES:
                         long_functions.append(f"{where}:{fn.name}: {length} lines")
     assert long_modules == [] and long_functions == []
+
+
+# --- what a missing optional part means -----------------------------------------------------------------
+
+
+def test_a_missing_extra_skips_on_a_developer_machine_and_fails_in_ci(monkeypatch):
+    import conftest
+
+    assert conftest.require("json", "the standard library").dumps([]) == "[]"
+    monkeypatch.setattr(conftest, "IN_CI", False)
+    with pytest.raises(pytest.skip.Exception, match="no_such_module is not installed"):
+        conftest.require("no_such_module", "pip install it")
+    monkeypatch.setattr(conftest, "IN_CI", True)
+    with pytest.raises(pytest.fail.Exception, match="STEADYSTEP_CI=1 and no_such_module is not installed"):
+        conftest.require("no_such_module", "pip install it")
+
+
+def test_no_test_skips_for_a_missing_module_but_through_conftest():
+    """``pytest.importorskip`` and ``pytest.skip`` would skip in CI too: tests use conftest's
+    ``require`` and ``missing``, which fail there (``STEADYSTEP_CI=1``)."""
+    offenders = []
+    for path in sorted((ROOT / "tests").glob("*.py")):
+        if path.name == "conftest.py":
+            continue
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            func = node.func if isinstance(node, ast.Call) else None
+            if (
+                isinstance(func, ast.Attribute)
+                and isinstance(func.value, ast.Name)
+                and func.value.id == "pytest"
+                and func.attr in ("importorskip", "skip")
+            ):
+                offenders.append(f"{path.name}:{node.lineno} pytest.{func.attr}")
+    assert offenders == []

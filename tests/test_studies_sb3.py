@@ -2,10 +2,7 @@
 and their saved models walk through the evaluation like any controller."""
 
 import pytest
-
-pytest.importorskip("stable_baselines3", reason="the baselines extra: pip install '.[baselines]'")
-
-from stable_baselines3.common.env_checker import check_env
+from conftest import require
 
 from steadystep.controllers import ControllerSpec
 from steadystep.evaluation import evaluate_spec
@@ -15,6 +12,9 @@ from steadystep.sim.task.env_config import EnvConfig
 from steadystep.studies.in_step import in_step_env
 from steadystep.studies.sb3 import train_sb3_dqn, train_sb3_ppo
 
+check_env = require(
+    "stable_baselines3.common.env_checker", "the baselines extra: pip install '.[baselines]'"
+).check_env
 TICK = in_step_env(EnvConfig(n_steps=2, extra_steps=0))
 
 

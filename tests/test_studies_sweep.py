@@ -5,6 +5,7 @@ import subprocess
 import sys
 
 import pytest
+from conftest import require
 
 from steadystep.core.errors import ConfigError
 from steadystep.studies.sweep import load_sweep
@@ -52,7 +53,7 @@ def test_bad_sweep_files_name_the_field(tmp_path, change, field):
 
 @pytest.mark.slow
 def test_tiny_sweep_on_local_ray(tmp_path):
-    pytest.importorskip("ray", reason="Ray is an optional extra: pip install '.[distributed]'")
+    require("ray", "the distributed extra: pip install '.[distributed]'")
     path = tmp_path / "s.toml"
     path.write_text(TINY)
     out = subprocess.run([sys.executable, "-m", "steadystep", "sweep", "--config", str(path), "--json"],

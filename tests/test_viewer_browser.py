@@ -1,13 +1,15 @@
 """The static HTML replay really draws the robot: headless Chromium renders it (WebGL on SwiftShader).
 
-Skipped only when no Chromium is installed (``.ci/run`` installs Debian's ``chromium``). The flags that
-make WebGL work headless are in ``steadystep.viewer.browser.CHROMIUM_FLAGS``.
+Skipped when no Chromium is installed, except in CI (``STEADYSTEP_CI=1``: ``.ci/run`` installs Debian's
+``chromium``), where that fails. The flags that make WebGL work headless are in
+``steadystep.viewer.browser.CHROMIUM_FLAGS``.
 """
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
+from conftest import missing
 from PIL import Image
 
 from steadystep.viewer import export_static_html, synthetic_record
@@ -22,7 +24,7 @@ SIZE = (800, 600)
 def chromium():
     path = find_chromium()
     if path is None:
-        pytest.skip("no chromium or chromium-browser on PATH (install it: apt-get install -y chromium)")
+        missing("no chromium or chromium-browser on PATH (install it: apt-get install -y chromium)")
     return path
 
 

@@ -12,8 +12,10 @@ A settings class derives from :class:`Settings` and declares each field with :fu
 
 The field's type comes from its annotation: ``bool``, ``int``, ``float`` (an int is accepted and made a
 float), ``str``, ``tuple[int, ...]``, ``tuple[float, float]`` (a list is accepted and made a tuple),
-each optionally ``| None``. Every way of building one (the constructor, :meth:`Settings.replace`,
-:meth:`Settings.from_dict`, :meth:`Settings.load`) checks every value and raises
+another settings class (a nested table: an instance, or a mapping of its fields), or another frozen
+dataclass (an instance, or a mapping of its constructor's arguments), each optionally ``| None``.
+Every way of building one (the constructor, :meth:`Settings.replace`, :meth:`Settings.from_dict`,
+:meth:`Settings.load`) checks every value and raises
 :class:`~steadystep.core.errors.ConfigError` naming the source, the field and the value.
 """
 
@@ -91,7 +93,8 @@ class Settings:
     TABLE: ClassVar[str] = ""
 
     def __post_init__(self) -> None:
-        for name, value in _normalised(type(self), dataclasses.asdict(self), type(self).__name__).items():
+        values = {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}  # nested ones as they are
+        for name, value in _normalised(type(self), values, type(self).__name__).items():
             object.__setattr__(self, name, value)
         self.check()
 
@@ -100,7 +103,8 @@ class Settings:
 
     def replace(self, source: str | None = None, **changes: Any):
         """A copy with ``changes``, validated (unknown fields raise ConfigError naming ``source``)."""
-        return type(self).from_dict({**self.to_dict(), **changes}, source or f"{type(self).__name__}.replace")
+        values = {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
+        return type(self).from_dict({**values, **changes}, source or f"{type(self).__name__}.replace")
 
     @classmethod
     def from_dict(cls, values: Mapping[str, Any], source: str | PathLike[str] | None = None):
@@ -122,8 +126,9 @@ class Settings:
         return cls.from_dict(table, f"{path} [{cls.TABLE}]")
 
     def to_dict(self) -> dict[str, Any]:
-        """``{field: value}`` with lists for tuples: TOML-, JSON- and ``torch.save``-friendly."""
-        return {k: list(v) if isinstance(v, tuple) else v for k, v in dataclasses.asdict(self).items()}
+        """``{field: value}`` with lists for tuples and dicts for nested tables: TOML-, JSON- and
+        ``torch.save``-friendly."""
+        return {f.name: _plain(getattr(self, f.name)) for f in dataclasses.fields(self)}
 
     def changed(self) -> dict[str, Any]:
         """The fields whose value differs from the default, as :meth:`to_dict` gives them."""
@@ -135,8 +140,26 @@ class Settings:
         return toml_table(self.TABLE, self.to_dict(), comment)
 
 
+def _plain(value: Any) -> Any:
+    """A field's value as TOML and JSON take it: lists for tuples, dicts for nested settings and
+    dataclasses."""
+    if isinstance(value, Settings):
+        return value.to_dict()
+    if isinstance(value, tuple):
+        return [_plain(v) for v in value]
+    if dataclasses.is_dataclass(value) and not isinstance(value, type):
+        return {f.name: _plain(getattr(value, f.name)) for f in dataclasses.fields(value)}
+    return value
+
+
+_SPECS: dict[type, dict[str, tuple[FieldSpec, Any, Any]]] = {}
+
+
 def specs(cls: type) -> dict[str, tuple[FieldSpec, Any, Any]]:
     """Each field of a settings class: (its :class:`FieldSpec`, its type, its default)."""
+    known = _SPECS.get(cls)
+    if known is not None:  # every construction validates: read the annotations once per class
+        return known
     hints = typing.get_type_hints(cls)
     out = {}
     for f in dataclasses.fields(cls):
@@ -144,6 +167,7 @@ def specs(cls: type) -> dict[str, tuple[FieldSpec, Any, Any]]:
         if spec is None:
             raise TypeError(f"{cls.__name__}.{f.name} is not declared with setting()")
         out[f.name] = (spec, hints[f.name], f.default)
+    _SPECS[cls] = out
     return out
 
 
@@ -167,6 +191,8 @@ def _check_value(source: str, name: str, value: Any, spec: FieldSpec, hint: Any)
     kind, optional = _kind(hint)
     if value is None and optional:
         return None
+    if kind == "nested":
+        return _nested(source, name, value, _without_none(hint))
     ok, norm = _coerce(kind, value)
     if not ok:
         raise ConfigError(source, name, value, f"must be {_KIND_NAMES[kind]}, not {type(value).__name__}")
@@ -200,6 +226,31 @@ def _range_problem(spec: FieldSpec, value: Any) -> str:
     return ""
 
 
+def _nested(source: str, name: str, value: Any, cls: type) -> Any:
+    """A nested table's value: an instance of ``cls``, or one built from a mapping of its fields; a bad
+    field of it is reported as ``name.field`` of ``source``."""
+    if isinstance(value, cls):
+        return value
+    if not isinstance(value, Mapping):
+        raise ConfigError(source, name, value, f"must be a {cls.__name__} or a table of its fields")
+    if issubclass(cls, Settings):
+        try:
+            return cls.from_dict(value, source)
+        except ConfigError as exc:
+            raise ConfigError(source, f"{name}.{exc.field}", exc.value, exc.reason) from None
+    try:
+        return cls(**value)
+    except TypeError as exc:
+        raise ConfigError(source, name, dict(value), f"not the fields of {cls.__name__} ({exc})") from None
+
+
+def _without_none(hint: Any) -> Any:
+    """``X`` of ``X | None`` (``hint`` itself otherwise)."""
+    if typing.get_origin(hint) in (typing.Union, types.UnionType):
+        return next(a for a in typing.get_args(hint) if a is not type(None))
+    return hint
+
+
 def _kind(hint: Any) -> tuple[str, bool]:
     """(kind name, whether None is allowed) of a field annotation."""
     args = typing.get_args(hint)
@@ -208,6 +259,8 @@ def _kind(hint: Any) -> tuple[str, bool]:
         return _kind(rest[0])[0], True
     if hint in (bool, int, float, str):
         return hint.__name__, False
+    if isinstance(hint, type) and dataclasses.is_dataclass(hint):
+        return "nested", False
     if typing.get_origin(hint) is tuple:
         if len(args) == 2 and args[1] is Ellipsis and args[0] is int:
             return "int_tuple", False
@@ -300,6 +353,8 @@ _METAVARS = {"float": "X", "int": "N", "bool": "true|false"}
 
 
 def _shown(value: Any) -> str:
+    if dataclasses.is_dataclass(value) and not isinstance(value, type):
+        return f"{type(value).__name__}()" if value == type(value)() else repr(value)
     return f"{value:g}" if isinstance(value, float) else str(value)
 
 

@@ -63,8 +63,14 @@ def toml_value(value: object) -> str:
 
 
 def toml_table(name: str, values: dict[str, Any], comment: str = "") -> str:
-    """A TOML document with one table ``[name]`` holding ``values`` (None values are left out)."""
+    """A TOML document with one table ``[name]`` holding ``values`` (None values are left out); a dict
+    value is a sub-table ``[name.key]``."""
     lines = [f"# {comment}"] if comment else []
     lines.append(f"[{name}]")
-    lines += [f"{key} = {toml_value(value)}" for key, value in values.items() if value is not None]
-    return "\n".join(lines) + "\n"
+    plain = {k: v for k, v in values.items() if v is not None and not isinstance(v, dict)}
+    lines += [f"{key} = {toml_value(value)}" for key, value in plain.items()]
+    text = "\n".join(lines) + "\n"
+    for key, value in values.items():
+        if isinstance(value, dict):
+            text += toml_table(f"{name}.{key}", value)
+    return text

@@ -148,7 +148,7 @@ class GaitGenerator:
         robot: RobotDescription | None = None,
         ik_iterations: int = 2,
     ):
-        self.params = (params or GaitParams()).validated()
+        self.params = params or GaitParams()
         self.robot = robot if robot is not None else describe_robot()
         self.plan = GaitPlan(self.params, self.robot.sole_size)
         self.dt = 1.0 / self.params.control_rate

@@ -5,16 +5,15 @@ Units are SI: metres, seconds, radians, hertz. The CLI converts from the paper's
 
 from __future__ import annotations
 
-import dataclasses
 from collections.abc import Mapping
 from dataclasses import dataclass
 
 from steadystep.core.errors import ConfigError, InvalidParameter
-from steadystep.core.validate import is_finite_number
+from steadystep.core.settings import Settings, setting
 
 
 @dataclass(frozen=True)
-class GaitParams:
+class GaitParams(Settings):
     """A quasi-static walking pattern (paper, section 1 and Table 1).
 
     One *step* is a double-support phase, in which the CoM transfers onto the next support foot along a
@@ -22,60 +21,74 @@ class GaitParams:
     polynomials while the CoM stays over the support foot. Two steps make one walking cycle.
     """
 
-    step_length: float = 0.030
-    """Distance between successive footprints along x (m). Paper: 30 mm."""
+    TABLE = "gait"
 
-    step_height: float = 0.008
-    """Peak height of the swing sole above the ground (m). Paper: 8 mm."""
+    step_length: float = setting(
+        0.030, "distance between successive footprints along x (paper: 30 mm)", unit="m", minimum=0.0
+    )
+    step_height: float = setting(
+        0.008, "peak height of the swing sole above the ground: the foot must lift (paper: 8 mm)", unit="m",
+        above=0.0,
+    )  # fmt: skip
+    swing_rise: float = setting(
+        0.5, "share of the swing time over which the sole rises to step_height", above=0.0, maximum=0.5
+    )
+    """Mirrored, the sole comes down over the same share before touch-down; 0.5 peaks at mid-swing with
+    no hold at the top."""
+    swing_move_delay: float = setting(
+        0.0, "share of the swing time at each end with no horizontal sole motion", minimum=0.0,
+        check=lambda v: v < 0.5, demand="must be within [0, 0.5)",
+    )  # fmt: skip
+    """The sole lifts before it moves forward and lands vertically. With 0.25 and ``swing_rise`` 0.3 the
+    sole is 7.4 mm up before it moves, so its toe clears a 4 mm box in front of it; on boxes that did not
+    lower the falls (docs/regime.md), so the default 0 keeps the swing moving from lift-off."""
+    single_support: float = setting(
+        0.6, "duration of each single-support phase (paper: 0.6 s)", unit="s", above=0.0
+    )
+    double_support: float = setting(
+        0.8, "duration of each double-support phase, i.e. of each CoM transfer (paper: 0.4 s)", unit="s",
+        above=0.0,
+    )  # fmt: skip
+    """Our default is 0.8 s because an 80 mm lateral transfer in 0.4 s at this robot's CoM height pushes
+    the ZMP out of the sole (see docs/gait.md for the computation and measurement)."""
+    n_steps: int = setting(
+        10, "walking steps; the last one brings the swing foot beside the other", minimum=1
+    )
+    stance_width: float = setting(0.080, "lateral distance between the two sole centres", unit="m", above=0.0)
+    com_height: float = setting(
+        0.155, "height of the CoM above the ground, constant during the walk", unit="m", above=0.0
+    )
+    com_lateral_ratio: float = setting(
+        0.75, "lateral place of the single-support CoM, as a share of the support sole's offset",
+        minimum=0.0, maximum=1.5,
+    )  # fmt: skip
+    """1.0 puts the CoM projection at the sole centre, as in the paper; the default 0.75 holds it 10 mm
+    inside the centre (20 mm from the inner edge, 40 mm from the outer one). On a sole tilted by a box the
+    robot topples outwards; with 1.0 a single box under a sole fells the gait and a per-step policy's best
+    move is just to re-tune this ratio (docs/regime.md, "Mechanism of the falls")."""
+    support_adjust: float = setting(
+        0.2, "duration of the CoM move a support offset makes at the start of single support", unit="s",
+        above=0.0,
+    )  # fmt: skip
+    trunk_pitch: float = setting(
+        0.0, "trunk pitch held by the IK (positive leans forward)", unit="rad", minimum=-0.5, maximum=0.5
+    )
+    control_rate: float = setting(
+        100.0, "rate of the joint-target samples: the IK runs once per sample", unit="Hz", above=0.0
+    )
+    start_settle: float = setting(0.3, "standing still before the first CoM transfer", unit="s", minimum=0.0)
+    end_settle: float = setting(
+        0.5, "standing still after the final CoM transfer back to the centre", unit="s", minimum=0.0
+    )
 
-    swing_rise: float = 0.5
-    """Share of the swing time over which the sole rises to ``step_height`` (and, mirrored, comes down
-    before touch-down), in (0, 0.5]; 0.5 peaks at mid-swing with no hold at the top."""
-
-    swing_move_delay: float = 0.0
-    """Share of the swing time at each end with no horizontal sole motion, in [0, 0.5): the sole lifts
-    before it moves forward and lands vertically. With 0.25 and ``swing_rise`` 0.3 the sole is 7.4 mm up
-    before it moves, so its toe clears a 4 mm box in front of it; on boxes that did not lower the falls
-    (docs/regime.md), so the default 0 keeps the swing moving from lift-off."""
-
-    single_support: float = 0.6
-    """Duration of each single-support phase (s). Paper: 0.6 s."""
-
-    double_support: float = 0.8
-    """Duration of each double-support phase, i.e. of each CoM transfer (s). Paper: 0.4 s; our default
-    is 0.8 s because an 80 mm lateral transfer in 0.4 s at this robot's CoM height pushes the ZMP out of
-    the sole (see docs/gait.md for the computation and measurement)."""
-
-    n_steps: int = 10
-    """Walking steps; the last one brings the swing foot beside the other, so the robot ends standing."""
-
-    stance_width: float = 0.080
-    """Lateral distance between the two sole centres (m)."""
-
-    com_height: float = 0.155
-    """Height of the CoM above the ground (m), constant during the walk."""
-
-    com_lateral_ratio: float = 0.75
-    """Where the CoM sits laterally in single support, as a fraction of the support sole's offset from
-    the centre line: 1.0 puts the CoM projection at the sole centre, as in the paper; the default 0.75
-    holds it 10 mm inside the centre (20 mm from the inner edge, 40 mm from the outer one). On a sole
-    tilted by a box the robot topples outwards; with 1.0 a single box under a sole fells the gait and a
-    per-step policy's best move is just to re-tune this ratio (docs/regime.md, "Mechanism of the falls")."""
-
-    support_adjust: float = 0.2
-    """Duration of the CoM move made by a support offset at the start of single support (s)."""
-
-    trunk_pitch: float = 0.0
-    """Trunk pitch held by the IK (rad, positive leans forward)."""
-
-    control_rate: float = 100.0
-    """Rate of the joint-target samples (Hz): the IK runs once per sample."""
-
-    start_settle: float = 0.3
-    """Standing still before the first CoM transfer (s)."""
-
-    end_settle: float = 0.5
-    """Standing still after the final CoM transfer back to the centre (s)."""
+    def check(self) -> None:
+        name = type(self).__name__
+        if self.support_adjust > self.single_support:
+            raise ConfigError(name, "support_adjust", self.support_adjust, "must not exceed single_support")
+        if self.control_rate * min(self.single_support, self.double_support) < 4:
+            raise ConfigError(
+                name, "control_rate", self.control_rate, "too low: fewer than 4 samples per support phase"
+            )
 
     @property
     def step_duration(self) -> float:
@@ -92,60 +105,6 @@ class GaitParams:
     def cycle(self) -> float:
         """Walking cycle: two steps (s). Paper: T = 2 s."""
         return 2 * self.step_duration
-
-    def replace(self, **changes) -> GaitParams:
-        """A copy with some fields changed, validated."""
-        unknown = set(changes) - {f.name for f in dataclasses.fields(self)}
-        if unknown:
-            raise InvalidParameter(sorted(unknown)[0], changes[sorted(unknown)[0]], "no such gait parameter")
-        return dataclasses.replace(self, **changes).validated()
-
-    def validated(self) -> GaitParams:
-        """Return self after checking each field's type and range; raise InvalidParameter otherwise."""
-        for f in dataclasses.fields(self):
-            value = getattr(self, f.name)
-            if f.name == "n_steps":
-                if isinstance(value, bool) or not isinstance(value, int):
-                    raise InvalidParameter(f.name, value, "must be an integer")
-                continue
-            if not is_finite_number(value):
-                raise InvalidParameter(f.name, value, "must be a finite number")
-        positive = (
-            "single_support",
-            "double_support",
-            "stance_width",
-            "com_height",
-            "control_rate",
-            "support_adjust",
-        )
-        for name in positive:
-            if getattr(self, name) <= 0:
-                raise InvalidParameter(name, getattr(self, name), "must be > 0")
-        if self.step_length < 0:
-            raise InvalidParameter("step_length", self.step_length, "must be >= 0")
-        if self.step_height <= 0:
-            raise InvalidParameter("step_height", self.step_height, "must be > 0 (the swing foot must lift)")
-        if self.n_steps < 1:
-            raise InvalidParameter("n_steps", self.n_steps, "must be >= 1")
-        if self.start_settle < 0 or self.end_settle < 0:
-            raise InvalidParameter(
-                "start_settle/end_settle", (self.start_settle, self.end_settle), "must be >= 0"
-            )
-        if not 0.0 <= self.com_lateral_ratio <= 1.5:
-            raise InvalidParameter("com_lateral_ratio", self.com_lateral_ratio, "must be within [0, 1.5]")
-        if not 0.0 < self.swing_rise <= 0.5:
-            raise InvalidParameter("swing_rise", self.swing_rise, "must be within (0, 0.5]")
-        if not 0.0 <= self.swing_move_delay < 0.5:
-            raise InvalidParameter("swing_move_delay", self.swing_move_delay, "must be within [0, 0.5)")
-        if abs(self.trunk_pitch) > 0.5:
-            raise InvalidParameter("trunk_pitch", self.trunk_pitch, "must be within +-0.5 rad")
-        if self.support_adjust > self.single_support:
-            raise InvalidParameter("support_adjust", self.support_adjust, "must not exceed single_support")
-        if self.control_rate * min(self.single_support, self.double_support) < 4:
-            raise InvalidParameter(
-                "control_rate", self.control_rate, "too low: fewer than 4 samples per support phase"
-            )
-        return self
 
 
 PRESETS: dict[str, GaitParams] = {
@@ -176,11 +135,11 @@ def robot_gait(robot_gait_table: Mapping | None, name: str = "default", source: 
     if not robot_gait_table:
         return base
     try:
-        params = GaitParams().replace(**robot_gait_table)
-    except InvalidParameter as exc:
-        if not source or isinstance(exc, ConfigError):
+        params = GaitParams.from_dict(robot_gait_table, source or "GaitParams")
+    except ConfigError as exc:
+        if not source:
             raise
-        raise ConfigError(source, f"gait.{exc.name}", exc.value, exc.reason) from None
+        raise ConfigError(source, f"gait.{exc.field}", exc.value, exc.reason) from None
     if name == "paper":
         return params.replace(double_support=params.single_support * 2 / 3, com_lateral_ratio=1.0)
     return params

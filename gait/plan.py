@@ -79,7 +79,7 @@ class GaitPlan:
     """
 
     def __init__(self, params: GaitParams, foot_size: tuple[float, float], com_offsets=None):
-        self.params = params.validated()
+        self.params = params
         self.foot_size = (float(foot_size[0]), float(foot_size[1]))
         if self.params.stance_width < self.foot_size[1] + 0.005:
             raise GaitError(

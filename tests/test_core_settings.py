@@ -122,3 +122,49 @@ def test_validators():
     ):
         with pytest.raises(InvalidParameter, match=needle):
             call()
+
+
+@dataclass(frozen=True)
+class Plain:
+    """A frozen dataclass that is not a settings table (like the physics settings of the world)."""
+
+    rate: float = 500.0
+
+
+@dataclass(frozen=True)
+class Crate(Settings):
+    TABLE = "crate"
+    box: Box = setting(Box(), "the box inside")
+    spare: Box | None = setting(None, "a second box, or none")
+    plain: Plain = setting(Plain(), "a record that is not a settings table")
+    label: str = setting("c", "label")
+
+
+def test_nested_tables_take_an_instance_or_a_table_and_name_the_nested_field(tmp_path):
+    crate = Crate(box={"count": 4}, spare=Box(colour="blue"), plain={"rate": 100.0})
+    assert crate.box == Box(count=4) and crate.spare.colour == "blue" and crate.plain == Plain(100.0)
+    assert Crate().box is Crate().box  # a frozen default: shared, as safe as a number
+    for changes, needle in (
+        ({"box": {"count": 0}}, r"^Crate: box.count=0: must be >= 1$"),
+        ({"spare": {"colour": "green"}}, r"^Crate: spare.colour='green': must be one of red, blue$"),
+        ({"box": {"size": 1}}, r"^Crate: box.size=1: unknown field"),
+        ({"box": 3}, r"^Crate: box=3: must be a Box or a table of its fields$"),
+        ({"plain": {"speed": 1}}, r"^Crate: plain=\{'speed': 1\}: not the fields of Plain"),
+        ({"plain": Box()}, r"must be a Plain or a table of its fields"),
+    ):
+        with pytest.raises(ConfigError, match=needle):
+            Crate(**changes)
+    with pytest.raises(ConfigError, match=r"^c.toml \[crate\]: box.height=0.5: must be in"):
+        Crate.from_dict({"box": {"height": 0.5}}, "c.toml [crate]")
+    assert crate.replace(label="d").box is crate.box  # a copy keeps its nested tables as they are
+
+
+def test_nested_tables_go_to_toml_and_back(tmp_path):
+    crate = Crate(box=Box(count=4, shift=(0.5, 0.0)), spare=Box(), plain=Plain(250.0))
+    text = crate.to_toml("a crate")
+    assert "[crate.box]\n" in text and "[crate.spare]\n" in text and "[crate.plain]\nrate = 250.0\n" in text
+    path = tmp_path / "c.toml"
+    path.write_text(text)
+    assert Crate.load(path) == crate
+    assert Crate().to_dict()["box"] == Box().to_dict() and Crate().to_dict()["spare"] is None
+    assert Crate(box={"count": 2}).changed() == {"box": Box(count=2).to_dict()}

@@ -6,7 +6,6 @@ small (planning costs ~10 ms per step), so each run samples a few dozen cases.
 
 from __future__ import annotations
 
-import dataclasses
 import math
 
 import numpy as np
@@ -74,7 +73,7 @@ def _assert_clear(exc: BaseException, meant: tuple[type, ...]) -> None:
 @given(gait_changes())
 def test_any_gait_parameters_plan_or_raise_a_clear_error(changes):
     try:
-        params = dataclasses.replace(GaitParams(), **changes).validated()
+        params = GaitParams().replace(**changes)
         traj = plan_gait(params)
     except Exception as exc:
         _assert_clear(exc, GAIT_ERRORS)
@@ -105,7 +104,7 @@ def test_any_gait_parameters_plan_or_raise_a_clear_error(changes):
 def test_task_space_plan_with_offsets_is_finite_or_a_clear_error(changes, offsets, times):
     """GaitPlan alone (no IK): any CoM offsets, sampled anywhere in time."""
     try:
-        params = dataclasses.replace(GaitParams(), **changes).validated()
+        params = GaitParams().replace(**changes)
         plan = GaitPlan(params, FOOT, offsets if len(offsets) == params.n_steps else None)
         for k, offset in enumerate(offsets[: params.n_steps]):
             plan.set_com_offset(k, offset)
@@ -137,19 +136,20 @@ TERRAIN_FIELDS = {
 
 
 @st.composite
-def terrain_configs(draw) -> TerrainConfig:
+def terrain_changes(draw) -> dict:
     names = draw(st.sets(st.sampled_from(sorted(TERRAIN_FIELDS)), max_size=3))
-    return dataclasses.replace(TerrainConfig(), **{n: draw(TERRAIN_FIELDS[n]) for n in names})
+    return {n: draw(TERRAIN_FIELDS[n]) for n in names}
 
 
 @settings(max_examples=30, deadline=None)
 @given(
-    terrain_configs(),
+    terrain_changes(),
     _mostly(st.floats(0.05, 3.0), st.sampled_from([-1.0, 0.0, math.nan, math.inf, "1", None])),
     st.integers(0, 2**32 - 1),
 )
-def test_any_terrain_parameters_give_boxes_on_the_path_or_a_clear_error(config, length, seed):
+def test_any_terrain_parameters_give_boxes_on_the_path_or_a_clear_error(changes, length, seed):
     try:
+        config = TerrainConfig(**changes)
         boxes = generate_obstacles(config, length, np.random.default_rng(seed))
     except Exception as exc:
         _assert_clear(exc, TERRAIN_ERRORS)

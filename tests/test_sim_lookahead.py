@@ -123,7 +123,7 @@ def test_lookahead_needs_its_env_with_one_decision_per_step():
 )
 def test_lookahead_config_names_the_bad_field(field, bad):
     with pytest.raises(InvalidParameter, match=field):
-        LookaheadConfig(**{field: bad}).validated()
+        LookaheadConfig(**{field: bad})
 
 
 def test_default_candidates_are_the_seven_lateral_shifts():

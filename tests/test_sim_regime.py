@@ -105,7 +105,7 @@ def test_without_extra_steps_a_walk_short_of_the_goal_fails():
 )
 def test_episode_config_names_a_bad_budget_or_goal(field, bad):
     with pytest.raises(InvalidParameter, match=field):
-        EpisodeConfig(**{field: bad}).validated()
+        EpisodeConfig(**{field: bad})
 
 
 def test_terrain_reproducible_per_seed():

@@ -43,7 +43,7 @@ def test_flips_refuse_runs_that_do_not_pair_up():
 @pytest.mark.parametrize("bias", [(0.0,), (0.0, 0.02), (math.nan, 0.0), "0,0", (0.0, False)])
 def test_bad_bias_names_the_field(bias):
     with pytest.raises(InvalidParameter, match="com_bias"):
-        EpisodeConfig(com_bias=bias).validated()
+        EpisodeConfig(com_bias=bias)
 
 
 def test_the_bias_moves_every_steps_com_target_and_zero_changes_nothing():

@@ -26,7 +26,7 @@ def test_offset_is_proportional_plus_rate_and_limited():
 )
 def test_bad_gains_name_the_field(field, bad):
     with pytest.raises(InvalidParameter, match=field):
-        EpisodeConfig(stabilizer=AnkleStabilizer(**{field: bad})).validated()
+        EpisodeConfig(stabilizer=AnkleStabilizer(**{field: bad}))
 
 
 def test_only_the_ankle_roll_targets_move_and_both_alike():

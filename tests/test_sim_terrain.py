@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import dataclasses
-
 import numpy as np
 import pytest
 
@@ -14,7 +12,7 @@ from steadystep.sim.physics.terrain import TerrainConfig, generate_obstacles
 @pytest.mark.parametrize(
     ("changes", "needle"),
     [
-        ({"kind": "ice"}, "terrain='ice'"),
+        ({"kind": "ice"}, "kind='ice': must be one of flat, uneven"),
         ({"obstacle_height": -0.001}, "obstacle_height=-0.001"),
         ({"obstacle_height": 0.0}, "obstacle_height=0.0: must be > 0 on uneven terrain"),
         ({"obstacle_density": float("nan")}, "obstacle_density=nan: must be a finite number"),
@@ -25,9 +23,11 @@ from steadystep.sim.physics.terrain import TerrainConfig, generate_obstacles
     ],
 )
 def test_terrain_parameters_raise_invalid_parameter(changes, needle):
-    config = dataclasses.replace(TerrainConfig(), **changes)
     with pytest.raises(InvalidParameter) as info:
-        generate_obstacles(config, 0.3, np.random.default_rng(0))
+        TerrainConfig(**changes)
+    assert needle in str(info.value) and "\n" not in str(info.value)
+    with pytest.raises(InvalidParameter) as info:
+        TerrainConfig().replace(**changes)  # every way of building one checks it
     assert needle in str(info.value)
 
 

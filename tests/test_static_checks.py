@@ -165,3 +165,15 @@ def test_no_test_skips_for_a_missing_module_but_through_conftest():
             ):
                 offenders.append(f"{path.name}:{node.lineno} pytest.{func.attr}")
     assert offenders == []
+
+
+def test_settings_are_declared_through_the_settings_mechanism():
+    """No hand-written ``validated()`` checks: a settings object derives from
+    ``steadystep.core.settings.Settings`` and declares its fields with ``setting(...)``."""
+    offenders = [
+        f"{path.relative_to(ROOT)}:{fn.lineno}"
+        for path in _sources()
+        for fn in ast.walk(ast.parse(path.read_text(encoding="utf-8")))
+        if isinstance(fn, (ast.FunctionDef, ast.AsyncFunctionDef)) and fn.name == "validated"
+    ]
+    assert offenders == []

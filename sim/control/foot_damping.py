@@ -18,36 +18,34 @@ tuning is in docs/regime.md ("Foot damping").
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
 
+from steadystep.core.settings import Settings, setting
 from steadystep.core.validate import check_number
 from steadystep.sim.physics.sensors import centre_of_pressure
 
 
 @dataclass(frozen=True)
-class FootDamping:
+class FootDamping(Settings):
     """The gains of the CoP-based ankle admittance (see the module docstring)."""
 
-    roll_gain: float = 10.0
-    """Ankle-roll offset rate per metre of lateral CoP offset (rad/s per m)."""
-    pitch_gain: float = 0.0
-    """Ankle-pitch offset rate per metre of fore-aft CoP offset (rad/s per m)."""
-    leak: float = 0.3
-    """Time constant (s) with which the offsets return to zero."""
-    min_force: float = 1.0
-    """Below this normal force (N) a sole is in the air: only the leak acts."""
-    max_offset: float = 0.2
-    """Limit of each offset (rad)."""
+    TABLE = "foot_damping"
 
-    def validated(self) -> FootDamping:
-        check_number("roll_gain", self.roll_gain, 0.0, 1000.0)
-        check_number("pitch_gain", self.pitch_gain, 0.0, 1000.0)
-        check_number("leak", self.leak, positive=True)
-        check_number("min_force", self.min_force, 0.0)
-        check_number("max_offset", self.max_offset, 0.0, 0.5)
-        return self
+    roll_gain: float = setting(
+        10.0, "ankle-roll offset rate per metre of lateral CoP offset", unit="rad/s/m", minimum=0.0,
+        maximum=1000.0,
+    )  # fmt: skip
+    pitch_gain: float = setting(
+        0.0, "ankle-pitch offset rate per metre of fore-aft CoP offset", unit="rad/s/m", minimum=0.0,
+        maximum=1000.0,
+    )  # fmt: skip
+    leak: float = setting(0.3, "time constant with which the offsets return to zero", unit="s", above=0.0)
+    min_force: float = setting(
+        1.0, "below this normal force a sole is in the air: only the leak acts", unit="N", minimum=0.0
+    )
+    max_offset: float = setting(0.2, "limit of each offset", unit="rad", minimum=0.0, maximum=0.5)
 
     def scaled(self, scale: float) -> FootDamping:
         """The same damping for a robot whose soles are ``scale`` times as long: the gains per metre of
@@ -56,8 +54,7 @@ class FootDamping:
         check_number("scale", scale, positive=True)
         if scale == 1.0:
             return self
-        return replace(
-            self,
+        return self.replace(
             roll_gain=self.roll_gain / scale,
             pitch_gain=self.pitch_gain / scale,
             min_force=self.min_force * scale**3,

@@ -18,28 +18,25 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from steadystep.core.errors import InvalidParameter
-from steadystep.core.validate import is_finite_number
+from steadystep.core.settings import Settings, setting
 
 
 @dataclass(frozen=True)
-class AnkleStabilizer:
+class AnkleStabilizer(Settings):
     """Gains of the trunk-roll feedback on the ankle-roll targets (see the module docstring)."""
 
-    roll_gain: float = 1.0
-    """Ankle-roll target offset per unit of trunk roll (rad/rad)."""
-    roll_rate_gain: float = 0.05
-    """Ankle-roll target offset per unit of trunk roll rate (rad per rad/s, i.e. seconds); the rate is
-    the roll's change over one control tick."""
-    max_offset: float = 0.35
-    """Limit of the offset (rad, about 20 deg): a falling trunk must not wrench the feet around."""
+    TABLE = "stabilizer"
 
-    def validated(self) -> AnkleStabilizer:
-        for name in ("roll_gain", "roll_rate_gain", "max_offset"):
-            value = getattr(self, name)
-            if not is_finite_number(value) or value < 0:
-                raise InvalidParameter(name, value, "must be a finite number >= 0")
-        return self
+    roll_gain: float = setting(
+        1.0, "ankle-roll target offset per unit of trunk roll", unit="rad/rad", minimum=0.0
+    )
+    roll_rate_gain: float = setting(
+        0.05, "ankle-roll target offset per unit of trunk roll rate (the roll's change over one tick)",
+        unit="s", minimum=0.0,
+    )  # fmt: skip
+    max_offset: float = setting(
+        0.35, "limit of the offset: a falling trunk must not wrench the feet around", unit="rad", minimum=0.0
+    )
 
     def offset(self, roll: float, previous_roll: float, tick: float) -> float:
         """The ankle-roll target offset (rad) from the trunk roll now and one ``tick`` (s) ago (rad)."""

@@ -11,11 +11,7 @@ Corner order, per sole: front left, front right, rear left, rear right.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
-
-from steadystep.core.validate import check_number
 
 CORNERS = ("front_left", "front_right", "rear_left", "rear_right")
 CORNER_SIGNS = np.array([[1.0, 1.0], [1.0, -1.0], [-1.0, 1.0], [-1.0, -1.0]])
@@ -44,31 +40,3 @@ def centre_of_pressure(corners: np.ndarray, sole_size: tuple[float, float]) -> t
         return 0.0, np.zeros(2)
     half = np.array(sole_size, dtype=float) / 2
     return total, (c @ CORNER_SIGNS) * half / total
-
-
-@dataclass(frozen=True)
-class SensorNoise:
-    """Gaussian noise on the readings (standard deviations), and a latency; zero: ideal sensors."""
-
-    attitude: float = 0.0
-    """On roll and pitch (rad)."""
-    rate: float = 0.0
-    """On the roll and pitch rates (rad/s)."""
-    force: float = 0.0
-    """On each corner load cell (N)."""
-    latency_ticks: int = 0
-    """Control ticks between a measurement and the policy seeing it (0 or 1)."""
-
-    def validated(self) -> SensorNoise:
-        check_number("attitude noise", self.attitude, 0.0, 0.1)
-        check_number("rate noise", self.rate, 0.0, 2.0)
-        check_number("force noise", self.force, 0.0, 10.0)
-        if self.latency_ticks not in (0, 1):
-            from steadystep.core.errors import InvalidParameter
-
-            raise InvalidParameter("latency_ticks", self.latency_ticks, "must be 0 or 1")
-        return self
-
-    @property
-    def ideal(self) -> bool:
-        return self.attitude == self.rate == self.force == 0.0

@@ -13,68 +13,56 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from steadystep.core.errors import InvalidParameter
-from steadystep.core.validate import is_finite_number
+from steadystep.core.errors import ConfigError, InvalidParameter
+from steadystep.core.settings import Settings, setting
 
 TERRAIN_KINDS = ("flat", "uneven")
 
 
 @dataclass(frozen=True)
-class TerrainConfig:
-    """Where and how many obstacles lie on the path."""
+class TerrainConfig(Settings):
+    """Where and how many obstacles lie on the path (m, world frame)."""
 
-    kind: str = "uneven"
-    """"flat" (no obstacles) or "uneven"."""
+    TABLE = "terrain"
 
-    obstacle_height: float = 0.004
-    """Thickness of every box (m). Paper: 3-4 mm."""
+    kind: str = setting("uneven", "flat (no obstacles) or uneven", choices=TERRAIN_KINDS)
+    obstacle_height: float = setting(
+        0.004, "thickness of every box (paper: 3-4 mm)", unit="m", minimum=0.0, maximum=0.05
+    )
+    obstacle_density: float = setting(
+        30.0, "boxes per metre of path, over the whole path width (both feet's lanes)", unit="1/m",
+        minimum=0.0, maximum=500.0,
+    )  # fmt: skip
+    """The default (30/m, about ten boxes on the 0.27 m course) is calibrated to fell the open-loop gait
+    often: the fall rates are in docs/regime.md."""
+    obstacle_size: float = setting(
+        0.010, "side of the square boxes (paper: 10 mm)", unit="m", minimum=1e-3, maximum=0.1
+    )
+    random_yaw: bool = setting(True, "turn each box by a uniform random yaw, else align all with the path")
+    path_half_width: float = setting(
+        0.070, "boxes lie over |y| <= this: both soles' lanes (0.04 +- 0.03 m)", unit="m", minimum=0.0,
+        maximum=1.0,
+    )  # fmt: skip
+    clear_start: float = setting(
+        0.060, "no box nearer the start than this x: the standing soles end at x = 0.05 m", unit="m",
+        minimum=0.0, maximum=10.0,
+    )  # fmt: skip
+    friction: float = setting(
+        1.0, "Coulomb friction coefficient of ground, boxes and soles", minimum=0.05, maximum=5.0
+    )
 
-    obstacle_density: float = 30.0
-    """Boxes per metre of path, counted over the whole path width (both feet's lanes). The default (30/m,
-    about ten boxes on the 0.27 m course) is calibrated to fell the open-loop gait often: the fall rates
-    are in docs/regime.md."""
-
-    obstacle_size: float = 0.010
-    """Side of the square boxes (m). Paper: 10 mm."""
-
-    random_yaw: bool = True
-    """Turn each box by a uniform random yaw; otherwise all are aligned with the path."""
-
-    path_half_width: float = 0.070
-    """Boxes are scattered over |y| <= this (m): both soles' lanes (0.04 +- 0.03 m)."""
-
-    clear_start: float = 0.060
-    """No box nearer the start than this x (m): the standing soles end at x = 0.05 m."""
-
-    friction: float = 1.0
-    """Coulomb friction coefficient of ground, boxes and soles."""
-
-    def validated(self) -> TerrainConfig:
-        if self.kind not in TERRAIN_KINDS:
-            raise InvalidParameter(
-                "terrain", self.kind, f"unknown terrain; choose from {', '.join(TERRAIN_KINDS)}"
-            )
-        checks = {
-            "obstacle_height": (self.obstacle_height, 0.0, 0.05),
-            "obstacle_density": (self.obstacle_density, 0.0, 500.0),
-            "obstacle_size": (self.obstacle_size, 1e-3, 0.1),
-            "path_half_width": (self.path_half_width, 0.0, 1.0),
-            "clear_start": (self.clear_start, 0.0, 10.0),
-            "friction": (self.friction, 0.05, 5.0),
-        }
-        for name, (value, lo, hi) in checks.items():
-            if not is_finite_number(value):
-                raise InvalidParameter(name, value, "must be a finite number")
-            if not lo <= value <= hi:
-                raise InvalidParameter(name, value, f"must be within [{lo:g}, {hi:g}]")
+    def check(self) -> None:
+        name = type(self).__name__
         if self.kind == "uneven" and self.obstacle_height <= 0:
-            raise InvalidParameter("obstacle_height", self.obstacle_height, "must be > 0 on uneven terrain")
+            raise ConfigError(name, "obstacle_height", self.obstacle_height, "must be > 0 on uneven terrain")
         radius = self.obstacle_size / math.sqrt(2)  # a box turned by any yaw fits in this half-width
         if self.kind == "uneven" and self.obstacle_density > 0 and self.path_half_width < radius:
-            raise InvalidParameter(
-                "path_half_width", self.path_half_width, f"must be >= {radius:.4g} m to hold a whole box"
+            raise ConfigError(
+                name,
+                "path_half_width",
+                self.path_half_width,
+                f"must be >= {radius:.4g} m to hold a whole box",
             )
-        return self
 
 
 def generate_obstacles(config: TerrainConfig, course_length: float, rng: np.random.Generator) -> np.ndarray:
@@ -83,7 +71,8 @@ def generate_obstacles(config: TerrainConfig, course_length: float, rng: np.rand
     Returns an (M, 6) array: centre x, centre y, yaw, size x, size y, height (m, rad); boxes rest on
     z = 0. The count is ``round(density * length)`` and every box lies wholly in the path area.
     """
-    config = config.validated()
+    if not isinstance(config, TerrainConfig):
+        raise InvalidParameter("config", config, "must be a TerrainConfig")
     if isinstance(course_length, bool) or not isinstance(course_length, (int, float, np.floating)):
         raise InvalidParameter("course_length", course_length, "must be a number (m)")
     if not math.isfinite(course_length):

@@ -271,7 +271,7 @@ def scaled_terrain(cfg: EnvConfig, robot: RobotDescription, gait: GaitParams, sc
         return TerrainConfig(
             kind=cfg.terrain, obstacle_height=cfg.obstacle_height, obstacle_density=cfg.obstacle_density,
             friction=cfg.friction,
-        ).validated()  # fmt: skip
+        )  # fmt: skip
     reference = TerrainConfig()
     half_width = gait.stance_width / 2 + robot.sole_size[1] / 2
     density = cfg.obstacle_density * (half_width / reference.path_half_width) / scale**2
@@ -283,7 +283,7 @@ def scaled_terrain(cfg: EnvConfig, robot: RobotDescription, gait: GaitParams, sc
         path_half_width=half_width,
         clear_start=robot.sole_size[0] / 2 + reference.clear_start - REFERENCE_SOLE[0] / 2,
         friction=cfg.friction,
-    ).validated()
+    )
 
 
 def env_factory(config: EnvConfig) -> functools.partial:

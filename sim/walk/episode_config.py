@@ -4,12 +4,11 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
-from steadystep.core.errors import InvalidParameter
-from steadystep.core.validate import is_finite_number
+from steadystep.core.settings import Settings, setting
 from steadystep.gait.generator import GeneratorState
 from steadystep.gait.params import GaitParams
 from steadystep.sim.control.com_shifts import MAX_COM_BIAS
@@ -23,67 +22,59 @@ FALL_TILT = math.radians(60.0)  # the paper's rule: |roll| or |pitch| >= 60 deg 
 
 
 @dataclass(frozen=True)
-class EpisodeConfig:
-    """Everything that defines an episode except the seed and the controller."""
+class EpisodeConfig(Settings):
+    """Everything that defines an episode except the seed and the controller: the gait, the ground, the
+    physics, the fall rules, the step budget and the in-step laws (SI units, world frame).
 
-    gait: GaitParams = field(default_factory=GaitParams)
-    terrain: TerrainConfig = field(default_factory=TerrainConfig)
-    physics: PhysicsConfig = field(default_factory=PhysicsConfig)
-    fall_tilt: float = FALL_TILT
-    """Trunk |roll| or |pitch| (rad) at which the robot has fallen (paper: 60 deg)."""
-    min_trunk_height: float = 0.12
-    """Trunk origin height (m) under which the robot has fallen (it stands at about 0.25 m)."""
-    max_speed: float = 50.0
-    """Trunk speed (m/s) above which the physics has diverged."""
-    extra_steps: int = 5
-    """Steps the walk may take beyond the gait's ``n_steps`` to reach the goal line when slips and
-    scuffs have lost ground; the walk ends at the first step that leaves the trunk past the goal line.
-    0: exactly the planned walk (the last step then brings the feet together)."""
-    goal_margin: float = 0.01
-    """The goal line lies half a step length plus this (m) short of the course's end."""
-    stabilizer: AnkleStabilizer | None = None
-    """In-step trunk-roll feedback on the ankle-roll targets (:mod:`steadystep.sim.control.stabilizer`); None:
-    the joint targets are the gait's alone."""
-    foot_damping: FootDamping | None = None
-    """In-step CoP-based ankle admittance on each sole's ankle roll and pitch
-    (:mod:`steadystep.sim.control.foot_damping`); None: none."""
-    com_bias: tuple[float, float] = (0.0, 0.0)
-    """A constant (dx, dy) in m (world) added to every step's CoM offset: a perturbation probe, far
-    below what the action grid resolves when it is a fraction of a millimetre (see
-    ``steadystep eval --sensitivity-mm``); (0, 0) leaves the walk as it is."""
-    goal_hold: float = 0.5
-    """Seconds the robot must stand, holding its last joint targets, after the step that crosses the
-    goal line; a fall then is a fall. Without it a walk toppling over the line would count as
-    reaching the end (the lookahead reference of :mod:`steadystep.sim.walk.lookahead` found such walks)."""
+    Its nested tables hold the settings of their own modules: ``gait``
+    (:class:`~steadystep.gait.params.GaitParams`), ``terrain``
+    (:class:`~steadystep.sim.physics.terrain.TerrainConfig`), ``physics``
+    (:class:`~steadystep.sim.physics.world.PhysicsConfig`), ``stabilizer``
+    (:class:`~steadystep.sim.control.stabilizer.AnkleStabilizer`) and ``foot_damping``
+    (:class:`~steadystep.sim.control.foot_damping.FootDamping`), each an instance or a table of its fields.
+    """
 
-    def validated(self) -> EpisodeConfig:
-        if (
-            isinstance(self.extra_steps, bool)
-            or not isinstance(self.extra_steps, int)
-            or self.extra_steps < 0
-        ):
-            raise InvalidParameter("extra_steps", self.extra_steps, "must be an integer >= 0")
-        if not isinstance(self.goal_margin, (int, float)) or not math.isfinite(self.goal_margin):
-            raise InvalidParameter("goal_margin", self.goal_margin, "must be a finite number (m)")
-        hold = self.goal_hold
-        if isinstance(hold, bool) or not isinstance(hold, (int, float)) or not 0 <= hold <= 10:
-            raise InvalidParameter("goal_hold", hold, "must be a number of seconds in [0, 10]")
-        bias = self.com_bias
-        if (
-            not isinstance(bias, (tuple, list))
-            or len(bias) != 2
-            or not all(is_finite_number(v) and abs(v) <= MAX_COM_BIAS for v in bias)
-        ):
-            raise InvalidParameter(
-                "com_bias", bias, f"must be two numbers (dx, dy) in m, each within +-{MAX_COM_BIAS:g}"
-            )
-        self.gait.validated()
-        self.terrain.validated()
-        if self.stabilizer is not None:
-            self.stabilizer.validated()
-        if self.foot_damping is not None:
-            self.foot_damping.validated()
-        return self
+    TABLE = "episode"
+
+    gait: GaitParams = setting(GaitParams(), "the offline gait (its n_steps is the course)")
+    terrain: TerrainConfig = setting(TerrainConfig(), "the ground")
+    physics: PhysicsConfig = setting(PhysicsConfig(), "PyBullet's rates, solver and servo gains")
+    fall_tilt: float = setting(
+        FALL_TILT, "trunk |roll| or |pitch| at which the robot has fallen (paper: 60 deg)", unit="rad",
+        above=0.0, maximum=math.pi,
+    )  # fmt: skip
+    min_trunk_height: float = setting(
+        0.12, "trunk origin height under which the robot has fallen (it stands at about 0.25 m)", unit="m"
+    )
+    max_speed: float = setting(
+        50.0, "trunk speed above which the physics has diverged", unit="m/s", above=0.0
+    )
+    extra_steps: int = setting(
+        5, "steps the walk may take beyond the gait's n_steps to reach the goal line", minimum=0
+    )
+    """When slips and scuffs have lost ground; the walk ends at the first step that leaves the trunk
+    past the goal line. 0: exactly the planned walk (the last step then brings the feet together)."""
+    goal_margin: float = setting(
+        0.01, "the goal line lies half a step length plus this short of the course's end", unit="m"
+    )
+    stabilizer: AnkleStabilizer | None = setting(
+        None, "in-step trunk-roll feedback on the ankle-roll targets (none: the gait's targets alone)"
+    )
+    foot_damping: FootDamping | None = setting(
+        None, "in-step CoP-based ankle admittance on each sole's ankle roll and pitch (none: none)"
+    )
+    com_bias: tuple[float, float] = setting(
+        (0.0, 0.0), "a constant (dx, dy) added to every step's CoM offset: a perturbation probe", unit="m",
+        minimum=-MAX_COM_BIAS, maximum=MAX_COM_BIAS,
+    )  # fmt: skip
+    """Far below what the action grid resolves when it is a fraction of a millimetre (see ``steadystep
+    eval --sensitivity-mm``); (0, 0) leaves the walk as it is."""
+    goal_hold: float = setting(
+        0.5, "seconds the robot must stand, holding its last targets, after crossing the goal line",
+        unit="s", minimum=0.0, maximum=10.0,
+    )  # fmt: skip
+    """A fall then is a fall. Without it a walk toppling over the line would count as reaching the end
+    (the lookahead reference of :mod:`steadystep.sim.walk.lookahead` found such walks)."""
 
 
 @dataclass

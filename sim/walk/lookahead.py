@@ -24,7 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from steadystep.core.errors import InvalidParameter
-from steadystep.core.validate import is_finite_number
+from steadystep.core.settings import Settings, setting
 from steadystep.sim.control.com_shifts import N_ACTIONS, action_to_shift, shift_to_action
 from steadystep.sim.walk.session import WalkSession
 
@@ -39,34 +39,30 @@ LATERAL_CANDIDATES = tuple(
 
 
 @dataclass(frozen=True)
-class LookaheadConfig:
+class LookaheadConfig(Settings):
     """What :class:`LookaheadController` tries and how it scores."""
 
-    candidates: tuple[int, ...] = LATERAL_CANDIDATES
-    """Action indices tried at each decision, in order of preference on ties."""
-    horizon: int = 1
-    """Steps simulated after the candidate's own step, each with ``follow_action``."""
-    follow_action: int = 0
-    """Action of the steps after the candidate's (0: the open-loop gait)."""
-    progress_weight: float = 100.0
-    """Score per metre of forward trunk travel over the rollout."""
-    tilt_weight: float = 10.0
-    """Score penalty per radian of the rollout's peak |roll| + |pitch|."""
+    TABLE = "lookahead"
 
-    def validated(self) -> LookaheadConfig:
-        if not self.candidates:
-            raise InvalidParameter("candidates", self.candidates, "needs at least one action")
-        for name, actions in (("candidates", self.candidates), ("follow_action", (self.follow_action,))):
-            for a in actions:
-                if isinstance(a, bool) or not isinstance(a, int) or not 0 <= a < N_ACTIONS:
-                    raise InvalidParameter(name, a, f"must be action indices in [0, {N_ACTIONS})")
-        if isinstance(self.horizon, bool) or not isinstance(self.horizon, int) or self.horizon < 0:
-            raise InvalidParameter("horizon", self.horizon, "must be an integer >= 0")
-        for name in ("progress_weight", "tilt_weight"):
-            value = getattr(self, name)
-            if not is_finite_number(value):
-                raise InvalidParameter(name, value, "must be a finite number")
-        return self
+    candidates: tuple[int, ...] = setting(
+        LATERAL_CANDIDATES, "action indices tried at each decision, in order of preference on ties",
+        minimum=0, maximum=N_ACTIONS - 1, check=bool, demand="needs at least one action",
+    )  # fmt: skip
+    horizon: int = setting(
+        1, "steps simulated after the candidate's own step, each with follow_action", minimum=0
+    )
+    follow_action: int = setting(
+        0,
+        "action of the steps after the candidate's (0: the open-loop gait)",
+        minimum=0,
+        maximum=N_ACTIONS - 1,
+    )
+    progress_weight: float = setting(
+        100.0, "score per metre of forward trunk travel over the rollout", unit="1/m"
+    )
+    tilt_weight: float = setting(
+        10.0, "score penalty per radian of the rollout's peak |roll| + |pitch|", unit="1/rad"
+    )
 
 
 class LookaheadController:
@@ -81,7 +77,7 @@ class LookaheadController:
     observation = "paper"
 
     def __init__(self, config: LookaheadConfig | None = None):
-        self.config = (config or LookaheadConfig()).validated()
+        self.config = config or LookaheadConfig()
         self.session: WalkSession | None = None
         self.last_scores: dict[int, float] = {}
         """Each candidate's score at the last decision."""

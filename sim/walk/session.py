@@ -49,7 +49,7 @@ class WalkSession:
     """
 
     def __init__(self, config: EpisodeConfig | None = None, robot: RobotDescription | None = None):
-        self.config = (config or EpisodeConfig()).validated()
+        self.config = config or EpisodeConfig()
         self.robot = robot if robot is not None else describe_robot()
         self.urdf_path = Path(self.robot.urdf_path)
         gait = self.config.gait
@@ -113,7 +113,7 @@ class WalkSession:
         self.seed = seed
         self.episode += 1
         rng = np.random.default_rng(seed)
-        ground = (terrain or self.config.terrain).validated()
+        ground = terrain or self.config.terrain
         boxes = generate_obstacles(ground, self.course_length + 0.05, rng)
         bias = self.config.com_bias if com_bias is None else com_bias
         self.com_bias = np.asarray(bias, dtype=float)

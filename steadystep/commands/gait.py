@@ -64,7 +64,7 @@ def params_from_args(args: argparse.Namespace, robot=None):
         changes["single_support"] = args.single_support_s
     if args.double_support_s is not None:
         changes["double_support"] = args.double_support_s
-    return params.replace(**changes) if changes else params.validated()
+    return params.replace(**changes) if changes else params
 
 
 def run(args: argparse.Namespace) -> int:

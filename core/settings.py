@@ -311,12 +311,20 @@ def _coerce(kind: str, value: Any) -> tuple[bool, Any]:
 # --- the command line ----------------------------------------------------------------------------------
 
 
-def add_options(parser: argparse.ArgumentParser, cls: type, groups: tuple[str, ...], base: str = "") -> None:
+def add_options(
+    parser: argparse.ArgumentParser,
+    cls: type,
+    groups: tuple[str, ...],
+    base: str = "",
+    skip: tuple[str, ...] = (),
+) -> None:
     """An option for every field of ``cls`` in one of ``groups`` that has a ``cli`` name. The options
     default to None (not given), so a caller's base settings stand; their help shows the field's default
-    (after ``base``, when given: where the value comes from first, e.g. "the policy's")."""
+    (after ``base``, when given: where the value comes from first, e.g. "the policy's"). The fields in
+    ``skip`` get none here: the caller declares their option (with ``dest`` the field's name), and
+    :func:`options_given` reads it as any other."""
     for name, (spec, hint, default) in specs(cls).items():
-        if spec.cli is None or spec.group not in groups:
+        if spec.cli is None or spec.group not in groups or name in skip:
             continue
         kind, _ = _kind(hint)
         unit = spec.cli_unit if spec.cli_unit is not None else spec.unit

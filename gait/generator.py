@@ -21,7 +21,8 @@ from steadystep.core.files import atomic_path
 from steadystep.gait.params import GaitParams
 from steadystep.gait.plan import GaitPlan
 from steadystep.gait.whole_body_ik import WholeBodyIK
-from steadystep.kinematics.robot_description import RobotDescription, describe_robot
+from steadystep.kinematics.biped import describe_robot
+from steadystep.kinematics.robot_description import RobotDescription
 
 SUPPORT_CODES = {"both": 0, "left": 1, "right": 2}
 FOOT_TOLERANCE = 1e-3  # m: a sole farther than this from its target means the pose is out of reach

@@ -18,7 +18,7 @@ _EXPORTS = {
     "RobotSpec": "robots",
     "SIDES": "robots",
     "convex_hull": "support",
-    "describe_robot": "robot_description",
+    "describe_robot": "biped",
     "dh_forward": "dh",
     "dh_table": "dh",
     "foot_corners_world": "support",

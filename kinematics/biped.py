@@ -12,6 +12,7 @@ root link's frame; each ``<side>_foot`` frame sits at the centre of the sole, z 
 
 from __future__ import annotations
 
+import functools
 import math
 import os
 from collections.abc import Mapping, Sequence
@@ -58,6 +59,8 @@ class Biped(StandingPoses):
     Attributes:
         name: the URDF's robot name.
         urdf_path: the URDF file.
+        key: what named the robot to :func:`load_biped` (a known name, a file path; "" for the
+            project biped).
         model, data: Pinocchio model (free-flyer root) and its data.
         spec: the :class:`RobotSpec` that maps frame and joint names.
         joint_names: actuated joint names in model (configuration) order.
@@ -90,6 +93,7 @@ class Biped(StandingPoses):
         "hip_offset_y",
         "hip_offset_z",
         "joint_names",
+        "key",
         "leg_length",
         "link_masses",
         "mass",
@@ -113,8 +117,10 @@ class Biped(StandingPoses):
         foot_center: tuple[float, float] = (0.0, 0.0),
         package_dirs: Sequence[Path] = (),
         foot_links: Mapping[str, str] | None = None,
+        key: str = "",
     ):
         self.name = name
+        self.key = key
         self.urdf_path = Path(urdf_path)
         self.model = model
         self.data = model.createData()
@@ -172,6 +178,7 @@ class Biped(StandingPoses):
             physics=dict(self.spec.physics),
             gait=dict(self.spec.gait),
             source=str(self.spec.source or ""),
+            key=self.key,
         )
 
     # -- names ------------------------------------------------------------------------------------------
@@ -474,6 +481,18 @@ def load_biped(source: str | os.PathLike | None = None) -> Biped:
         length, width = spec.sole_size
     children = {j.get("name"): j.find("child") for j in root.findall("joint")}
     foot_links = {s: children[spec.leg_joints[s][-1]].get("link", "") for s in SIDES}
+    key = "" if source is None else os.fspath(source)
     return Biped(
-        robot_name, path, model, spec, link_masses, (length, width), (cx, cy), package_dirs, foot_links
+        robot_name, path, model, spec, link_masses, (length, width), (cx, cy), package_dirs, foot_links, key
     )
+
+
+@functools.lru_cache(maxsize=16)
+def _describe(key: str | None) -> RobotDescription:
+    return load_biped(key).description()
+
+
+def describe_robot(source: str | os.PathLike | None = None) -> RobotDescription:
+    """The :class:`RobotDescription` of the robot ``source`` names, as :func:`load_biped` takes it (None:
+    the project's biped); loaded once per process and source."""
+    return _describe(None if source is None else os.fspath(source))

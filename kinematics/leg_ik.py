@@ -24,11 +24,11 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from steadystep.core.errors import InvalidParameter, UnreachablePose, UnsupportedLegGeometry
+from steadystep.kinematics.robots import LEG_JOINTS
 
 if TYPE_CHECKING:
     from steadystep.kinematics.biped import Biped
 
-LEG_JOINTS = ("hip_yaw", "hip_roll", "hip_pitch", "knee", "ankle_pitch", "ankle_roll")
 _AXES = ("JointModelRZ", "JointModelRX", "JointModelRY", "JointModelRY", "JointModelRY", "JointModelRX")
 _INF = float("inf")
 
@@ -303,4 +303,4 @@ def legs_inverse_world(
     return out[0], out[1]
 
 
-__all__ = ["LEG_JOINTS", "LegGeometry", "leg_forward", "leg_inverse", "legs_inverse_world"]
+__all__ = ["LegGeometry", "leg_forward", "leg_inverse", "legs_inverse_world"]

@@ -1,7 +1,8 @@
 """What the gait, the physics and the viewer need to know of a robot, in one record.
 
 :class:`RobotDescription` is measured once from a loaded :class:`~steadystep.kinematics.biped.Biped`
-(``Biped.description()``, or :func:`describe_robot` by name or path) and passed down: the gait's IK
+(``Biped.description()``, or :func:`~steadystep.kinematics.biped.describe_robot` by name or path: the
+loader, :func:`~steadystep.kinematics.biped.load_biped`, is its one producer) and passed down: the gait's IK
 tasks name its frames and leg joints, the plan's support polygon uses its sole size, the PyBullet world
 finds its feet by its link names. It holds no Pinocchio object, so it pickles to worker processes.
 Lengths in metres, masses in kilograms; sole frames are at the centre of the sole, z up, x forward.
@@ -9,9 +10,6 @@ Lengths in metres, masses in kilograms; sole frames are at the centre of the sol
 
 from __future__ import annotations
 
-import dataclasses
-import functools
-import os
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -60,8 +58,8 @@ class RobotDescription:
     source: str = ""
     """The robot description file (TOML) it was read from, or "" (errors in its tables name it)."""
     key: str = ""
-    """What names the robot to :func:`describe_robot`: a known name, a file path, or "" for the project
-    biped."""
+    """What names the robot to :func:`~steadystep.kinematics.biped.load_biped`: a known name, a file
+    path, or "" for the project biped (a recorded episode names its robot by it)."""
 
     @property
     def joint_names(self) -> list[str]:
@@ -72,16 +70,3 @@ class RobotDescription:
     def joints_of(self, role: str) -> list[str]:
         """The (left, right) joints of a role, e.g. "ankle_roll"."""
         return [self.joint_roles[side][role] for side in SIDES]
-
-
-@functools.lru_cache(maxsize=16)
-def _describe(key: str | None) -> RobotDescription:
-    from steadystep.kinematics.biped import load_biped
-
-    return dataclasses.replace(load_biped(key).description(), key=key or "")
-
-
-def describe_robot(source: str | os.PathLike | None = None) -> RobotDescription:
-    """The description of the robot ``source`` names, as :func:`~steadystep.kinematics.biped.load_biped`
-    takes it (None: the project's biped); computed once per process and source."""
-    return _describe(None if source is None else os.fspath(source))

@@ -28,6 +28,8 @@ from steadystep.urdf import BIPED_URDF, URDF_DIR
 
 SIDES = ("left", "right")
 LEG_JOINTS = ("hip_yaw", "hip_roll", "hip_pitch", "knee", "ankle_pitch", "ankle_roll")
+"""The six joint roles of a leg, hip to ankle, as the project biped orders them (its joints are named
+``<side>_<role>``; the closed-form leg IK takes its angles in this order)."""
 ROBOTS_DIR = URDF_DIR / "robots"
 """The built-in robots' descriptions."""
 ERD_PREFIX = "example-robot-data:"

@@ -39,13 +39,16 @@ class ControllerSpec:
             return f"constant action {self.action}"
         return self.kind
 
-    def build(self):
-        """(act callable or None, observation mode)."""
+    def build(self, policy=None):
+        """(act callable or None, observation mode). ``policy``: the policy file of a "policy" spec,
+        already loaded from ``path`` (:func:`steadystep.rl.policy.load_policy`); None loads it here."""
         if self.kind == "open-loop":
             return None, "paper"
         if self.kind == "constant":
-            action = int(self.action)
-            return (lambda obs, info: action), "paper"
+            from steadystep.sim.control.feedback import ConstantController
+
+            constant = ConstantController(self.action)
+            return constant.act, constant.observation
         if self.kind == "feedback":
             from steadystep.sim.control.feedback import FeedbackController
 
@@ -56,9 +59,10 @@ class ControllerSpec:
 
             return LookaheadController(), "paper"  # bound to the env by controller_env
         if self.kind == "policy":
-            from steadystep.rl.policy import load_policy
+            if policy is None:
+                from steadystep.rl.policy import load_policy
 
-            policy = load_policy(self.path)
+                policy = load_policy(self.path)
             observation = policy_env_config(policy).observation if "env" in policy.metadata else "paper"
             return (lambda obs, info: policy.act(obs)), observation
         if self.kind == "sb3":
@@ -69,15 +73,16 @@ class ControllerSpec:
         raise ValueError(f"unknown controller kind {self.kind!r}")
 
 
-def controller_env(spec: ControllerSpec, config: EnvConfig, **env_options) -> tuple:
+def controller_env(spec: ControllerSpec, config: EnvConfig, *, policy=None, **env_options) -> tuple:
     """(controller, env): ``spec``'s controller and an :class:`~steadystep.sim.task.env.UnevenWalkEnv` of
     ``config`` with the observation the controller needs; a controller that plays the env's own
-    simulation (the lookahead) comes bound to it. ``env_options`` go to the env too (e.g. ``gui``).
+    simulation (the lookahead) comes bound to it. ``policy``: a "policy" spec's file, already loaded
+    (:meth:`ControllerSpec.build`). ``env_options`` go to the env too (e.g. ``gui``).
 
     A baseline walks on the policy's terrain and robot, the ankle stabilizer included (low-level control,
     like the servo gains), but without its ``base_controller``: the open loop is then the gait alone and
     a constant action a constant shift, not a residual over the feedback law."""
-    controller, observation = spec.build()
+    controller, observation = spec.build(policy)
     changes = {"observation": observation}
     if spec.kind not in LEARNED_KINDS:
         changes["base_controller"] = "none"  # a residual policy's base law is part of it, not of the robot

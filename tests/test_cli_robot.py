@@ -86,3 +86,37 @@ def test_malformed_file_is_one_line(tmp_path):
     assert result.returncode == 2
     assert len(result.stderr.strip().splitlines()) == 1, result.stderr
     assert "bad.urdf" in result.stderr
+
+
+ROBOT_COMMANDS = ("robot", "gait", "walk", "train", "eval", "view", "bench")
+"""The commands that take a robot."""
+
+
+def test_every_command_takes_the_robot_through_one_option():
+    """``--robot`` is declared once (steadystep.commands.common.add_robot_option): the same name,
+    metavar, destination and accepted sources everywhere; ``robot`` keeps ``--urdf`` as its other name
+    and takes a URDF file, ``bench`` takes the option several times."""
+    import argparse
+    import ast
+
+    from steadystep.cli import build_parser
+
+    parser = build_parser()
+    (commands,) = [a for a in parser._actions if isinstance(a, argparse._SubParsersAction)]
+    for name in ROBOT_COMMANDS:
+        (option,) = [a for a in commands.choices[name]._actions if "--robot" in a.option_strings]
+        assert (option.dest, option.metavar, option.default) == ("robot", "NAME|PATH", None), name
+        assert "a known robot (biped, talos, g1)" in option.help and "(.toml, docs/robots.md)" in option.help
+        assert option.option_strings == (["--robot", "--urdf"] if name == "robot" else ["--robot"]), name
+        assert isinstance(option, argparse._AppendAction) == (name == "bench"), name
+        assert ("URDF file" in option.help) == (name == "robot"), name
+    assert parser.parse_args(["bench", "--robot", "g1", "--robot", "talos"]).robot == ["g1", "talos"]
+    assert parser.parse_args(["robot", "--urdf", "talos"]).robot == "talos"
+    commands_dir = Path(__file__).resolve().parents[1] / "steadystep" / "commands"
+    declared = sorted(
+        path.name
+        for path in commands_dir.glob("*.py")
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8")))
+        if isinstance(node, ast.Constant) and node.value == "--robot"
+    )
+    assert declared == ["common.py"]

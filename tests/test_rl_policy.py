@@ -201,6 +201,24 @@ def test_walk_cli_takes_the_policys_stabilizer(tmp_path, capsys):
     assert walk("--policy", str(paths["none"]))["max_abs_roll_deg"] != steadied["max_abs_roll_deg"]
 
 
+def test_walk_cli_reads_the_policy_file_once(tmp_path, capsys, monkeypatch):
+    """``walk --policy`` takes the env from the file and walks its network: one read of the file."""
+    from steadystep.cli import main
+    from steadystep.rl import policy as policy_module
+
+    path = save_policy(tmp_path / "p.pt", QNetwork(3, 64, (8,)), {"env": {"observation": "phase"}})
+    reads = []
+
+    def counted(where):
+        reads.append(where)
+        return load_policy(where)
+
+    monkeypatch.setattr(policy_module, "load_policy", counted)
+    assert main(["walk", "--steps", "2", "--terrain", "flat", "--json", "--policy", str(path)]) == 0
+    assert json.loads(capsys.readouterr().out)["steps_completed"] >= 1
+    assert reads == [str(path)]
+
+
 def test_a_policy_trained_with_two_decisions_per_step_is_walked_with_two(tmp_path):
     """``[env] decisions_per_step = 2`` travels in the policy file: eval and walk decide at lift-off too."""
     from steadystep.controllers import ControllerSpec, controller_env, policy_env_config

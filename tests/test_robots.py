@@ -175,3 +175,20 @@ def test_a_bad_gait_value_names_the_description(tmp_path):
     robot = describe_robot(path)
     with pytest.raises(ConfigError, match=re.escape(f"{path}: gait.step_length=-0.01")):
         robot_gait(robot.gait, source=robot.source)
+
+
+def test_the_description_comes_from_the_loader_alone(talos):
+    """``load_biped`` is the one producer of a RobotDescription; the record's module does not call back
+    into it (it imports no loader), and the description names its robot as the loader was given it."""
+    import ast
+
+    source = (ROOT / "kinematics" / "robot_description.py").read_text(encoding="utf-8")
+    imported = {
+        node.module
+        for node in ast.walk(ast.parse(source))
+        if isinstance(node, ast.ImportFrom) and node.module
+    }
+    assert not any(module.endswith(("biped", "prepared_urdf")) for module in imported), imported
+    assert talos.description().key == "talos" and load_biped().description().key == ""
+    assert describe_robot("talos") == talos.description()
+    assert describe_robot("talos") is describe_robot("talos")  # loaded once per source

@@ -44,7 +44,8 @@ from gymnasium import spaces
 
 from steadystep.core.errors import InvalidParameter
 from steadystep.gait.params import GaitParams, robot_gait
-from steadystep.kinematics.robot_description import RobotDescription, describe_robot
+from steadystep.kinematics.biped import describe_robot
+from steadystep.kinematics.robot_description import RobotDescription
 from steadystep.sim.control.com_shifts import MAX_SHIFT, N_ACTIONS, action_to_shift
 from steadystep.sim.control.foot_damping import FootDamping
 from steadystep.sim.control.stabilizer import FOOT_DAMPING, STABILIZERS

@@ -17,7 +17,8 @@ import numpy as np
 
 from steadystep.gait.generator import GaitGenerator, JointTrajectory
 from steadystep.kinematics.attitude import roll_pitch_from_quaternion_xyzw as roll_pitch
-from steadystep.kinematics.robot_description import RobotDescription, describe_robot
+from steadystep.kinematics.biped import describe_robot
+from steadystep.kinematics.robot_description import RobotDescription
 from steadystep.sim.control.foot_damping import FootDamping
 from steadystep.sim.physics.record import Recorder, save_record
 from steadystep.sim.physics.terrain import TerrainConfig, generate_obstacles

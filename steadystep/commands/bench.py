@@ -5,18 +5,17 @@ from __future__ import annotations
 import argparse
 import sys
 
-from steadystep.commands.common import positive_int, print_json
+from steadystep.commands.common import add_robot_option, positive_int, print_json
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     p = subparsers.add_parser("bench", help="measure the stack's speed", description=__doc__.splitlines()[0])
     p.add_argument("--repeats", type=positive_int, default=3, help="rounds per measurement (median)")
-    p.add_argument(
-        "--robot",
-        action="append",
-        metavar="NAME|PATH",
-        help="measure this robot's physics instead (repeat for several; the project biped is measured "
-        "beside them as the reference)",
+    add_robot_option(
+        p,
+        role="measure this robot's physics instead",
+        default="the whole stack, on the project biped, which is measured beside any robot as the reference",
+        repeat=True,
     )
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(run=run)

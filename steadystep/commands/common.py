@@ -96,13 +96,49 @@ def print_json(obj) -> None:
     sys.stdout.write("\n")
 
 
+ROBOT_OPTION = "--robot"
+"""The option that names the robot, in every command that takes one (:func:`add_robot_option`)."""
+
+
+def add_robot_option(
+    parser: argparse.ArgumentParser,
+    *,
+    role: str = "the robot",
+    default: str = "biped",
+    urdf: bool = False,
+    repeat: bool = False,
+) -> None:
+    """The ``--robot NAME|PATH`` option (into ``args.robot``; None when left out): a known robot's name
+    (biped, talos, g1) or a robot description file (docs/robots.md). ``role`` says what the command does
+    with it, ``default`` what stands when it is left out; ``urdf`` takes a bare URDF file too, and
+    ``--urdf`` as the option's other name; ``repeat`` collects every one given into a list."""
+    what = "a known robot (biped, talos, g1)" + (
+        ", a robot description (.toml, docs/robots.md) or a URDF file"
+        if urdf
+        else " or a robot description (.toml, docs/robots.md)"
+    )
+    several = "; repeat the option for several" if repeat else ""
+    parser.add_argument(
+        *((ROBOT_OPTION, "--urdf") if urdf else (ROBOT_OPTION,)),
+        dest="robot",
+        metavar="NAME|PATH",
+        default=None,
+        action="append" if repeat else "store",
+        help=f"{role}: {what}{several} (default: {default})",
+    )
+
+
 def add_env_options(parser: argparse.ArgumentParser, groups: tuple[str, ...], base: str = "") -> None:
     """The :class:`~steadystep.sim.task.env_config.EnvConfig` fields of ``groups`` as options (lengths in mm
-    where the paper gives them). ``base`` says where an option left out comes from, e.g. "the policy's"."""
-    from steadystep.core.settings import add_options
+    where the paper gives them). ``base`` says where an option left out comes from, e.g. "the policy's".
+    The field ``robot`` is :func:`add_robot_option`'s."""
+    from steadystep.core.settings import add_options, specs
     from steadystep.sim.task.env_config import EnvConfig
 
-    add_options(parser, EnvConfig, groups, base)
+    add_options(parser, EnvConfig, groups, base, skip=("robot",))
+    spec, _, default = specs(EnvConfig)["robot"]
+    if spec.group in groups:
+        add_robot_option(parser, default=f"{base}, else {default}" if base else default)
 
 
 def env_changes(args: argparse.Namespace, groups: tuple[str, ...]) -> dict:

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import argparse
 
-from steadystep.commands.common import number, output_path, positive_int, print_json
+from steadystep.commands.common import add_robot_option, number, output_path, positive_int, print_json
 from steadystep.gait.params import PRESETS
 
 
@@ -17,12 +17,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
         help="plan the offline gait; check, export and plot it",
         description="Plan the quasi-static offline gait (paper, section 1) and report its checks.",
     )
-    p.add_argument(
-        "--robot",
-        metavar="NAME|PATH",
-        default=None,
-        help="the robot: biped (default), talos, g1, or a robot description file (docs/robots.md)",
-    )
+    add_robot_option(p)
     p.add_argument(
         "--preset", default="default", choices=sorted(PRESETS), help="gait preset (default: the robot's)"
     )

@@ -16,6 +16,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from steadystep import kinematics  # its names load Pinocchio on first use, not at --help
+from steadystep.commands.common import add_robot_option
 from steadystep.core.errors import InvalidParameter
 
 if TYPE_CHECKING:
@@ -28,15 +29,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
         help="describe the robot model: dimensions, masses, joints",
         description="Describe a biped model: dimensions, masses, joints, CoM height at the standing pose.",
     )
-    parser.add_argument(
-        "--robot",
-        "--urdf",
-        dest="urdf",
-        metavar="NAME|PATH",
-        default=None,
-        help="a known robot (biped, talos, g1), a robot description (.toml) or a URDF file; default: "
-        "the project biped",
-    )
+    add_robot_option(parser, urdf=True)
     parser.add_argument("--json", action="store_true", help="print one JSON object instead of text")
     parser.add_argument("--links", action="store_true", help="also print every link's mass (Markdown)")
     parser.add_argument("--dh", action="store_true", help="also print both legs' D-H tables (Markdown)")
@@ -126,7 +119,7 @@ def run(args: argparse.Namespace) -> int:
             raise InvalidParameter("--render", args.render, f"folder {out.parent} does not exist")
         if out.suffix.lower() != ".png":
             raise InvalidParameter("--render", args.render, "expected a .png file")
-    biped = kinematics.load_biped(args.urdf)
+    biped = kinematics.load_biped(args.robot)
     summary = robot_summary(biped)
     if args.json:
         print(json.dumps(summary))

@@ -20,7 +20,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from steadystep.commands.common import non_negative_int
+from steadystep.commands.common import add_robot_option, non_negative_int
 from steadystep.core.errors import InvalidParameter, SteadystepError
 
 
@@ -44,12 +44,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
         "--seed", type=non_negative_int, default=None, help="terrain seed for --terrain (default 0)"
     )
     parser.add_argument("--policy", metavar="POLICY.pt", help="DQN policy for --terrain (default: no shift)")
-    parser.add_argument(
-        "--robot",
-        metavar="NAME|PATH",
-        default=None,
-        help="the robot of --gait and --terrain (default: biped)",
-    )
+    add_robot_option(parser, role="the robot of --gait and --terrain")
     parser.add_argument("--speed", type=float, default=1.0, help="replay speed factor (default 1: real time)")
     parser.add_argument("--fps", type=float, default=30.0, help="frames per second drawn (default 30)")
     parser.add_argument(

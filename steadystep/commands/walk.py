@@ -77,7 +77,7 @@ def run(args: argparse.Namespace) -> int:
 
     config, policy = env_config_of(args)
     options = {"gui": True} if args.gui else {}
-    controller, env = controller_env(controller_spec(args), config, **options)
+    controller, env = controller_env(controller_spec(args), config, policy=policy, **options)
     try:
         if policy is not None:
             check_policy_fits(policy, env)

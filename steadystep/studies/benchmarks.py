@@ -15,7 +15,7 @@ import numpy as np
 
 from steadystep.gait.params import GaitParams, robot_gait
 from steadystep.kinematics import LegGeometry, leg_forward, leg_inverse, load_biped
-from steadystep.kinematics.robot_description import describe_robot
+from steadystep.kinematics.biped import describe_robot
 from steadystep.rl.cartpole_speed import collection_rate, update_cost
 from steadystep.rl.config import DQNConfig
 from steadystep.rl.q_network import QNetwork

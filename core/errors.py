@@ -13,7 +13,7 @@ RobotFileNotFound          no such URDF file, or an unknown robot name (lists th
 MalformedURDF              not XML, not a URDF, or a link with a non-physical mass or inertia
 FrameNotFound              named frames or joints are missing (lists what exists)
 NotABiped                  no two legs of six revolute joints, or a sole frame not below its ankle
-UnsupportedLegGeometry     a leg the closed-form IK cannot solve
+UnsupportedLegGeometry     a leg the leg IK cannot solve (or the closed form, when asked for)
 UnreachablePose            an IK target outside the leg's workspace or joint limits
 GaitError                  a gait cannot be planned as asked (reach, offsets off the sole, IK)
 SimulationError            the simulation cannot be set up (URDF for PyBullet, no display)
@@ -109,8 +109,9 @@ class UnreachablePose(SteadystepError, ValueError):
 
 
 class UnsupportedLegGeometry(RobotModelError):
-    """A leg is a 6-DoF chain but not the hip-yaw/roll/pitch, knee, ankle-pitch/roll layout with
-    intersecting hip and ankle axes that the closed-form inverse kinematics needs."""
+    """A leg's joints are not six revolute joints of one angle each (no leg IK), or, when the closed
+    form is asked for, not the hip-yaw/roll/pitch, knee, ankle-pitch/roll layout with intersecting hip
+    and ankle axes that it needs."""
 
 
 class GaitError(SteadystepError, ValueError):

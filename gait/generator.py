@@ -18,7 +18,7 @@ import numpy as np
 
 from steadystep.core.errors import GaitError
 from steadystep.core.files import atomic_path
-from steadystep.gait.params import GaitParams
+from steadystep.gait.params import GaitParams, robot_gait
 from steadystep.gait.plan import GaitPlan
 from steadystep.gait.whole_body_ik import WholeBodyIK
 from steadystep.kinematics.biped import describe_robot
@@ -135,22 +135,31 @@ class GeneratorState:
     """(offset, target, rate) of the in-step CoM offset."""
 
 
+RobotLike = RobotDescription | str | os.PathLike | None
+"""A robot as the library takes it: its description, a known robot's name (biped, talos, g1), a robot
+description file, or None for the project biped."""
+
+
+def robot_and_gait(params: GaitParams | None, robot: RobotLike) -> tuple[GaitParams, RobotDescription]:
+    """(the gait, the robot's description) of ``params`` for ``robot`` (see :data:`RobotLike`): without
+    ``params``, the robot's own default gait (its description's ``[gait]``; the project biped's
+    ``GaitParams()``), as the command line plans it."""
+    described = robot if isinstance(robot, RobotDescription) else describe_robot(robot)
+    if params is None:
+        params = robot_gait(described.gait, source=described.source)
+    return params, described
+
+
 class GaitGenerator:
     """Steps a gait plan forward in time through the whole-body IK.
 
-    ``robot`` is the biped (default: the project's, :func:`~steadystep.kinematics.describe_robot`): its
-    frames and leg joints are the IK's, its sole size the plan's. ``ik_iterations`` solver iterations
-    run per control tick (2 track to a micrometre).
+    ``robot`` is the biped (:data:`RobotLike`; default: the project's): its frames and leg joints are
+    the IK's, its sole size the plan's; ``params`` its gait (default: the robot's own). ``ik_iterations``
+    solver iterations run per control tick (2 track to a micrometre).
     """
 
-    def __init__(
-        self,
-        params: GaitParams | None = None,
-        robot: RobotDescription | None = None,
-        ik_iterations: int = 2,
-    ):
-        self.params = params or GaitParams()
-        self.robot = robot if robot is not None else describe_robot()
+    def __init__(self, params: GaitParams | None = None, robot: RobotLike = None, ik_iterations: int = 2):
+        self.params, self.robot = robot_and_gait(params, robot)
         self.plan = GaitPlan(self.params, self.robot.sole_size)
         self.dt = 1.0 / self.params.control_rate
         self.ik = WholeBodyIK(self.robot, self.dt)
@@ -394,15 +403,20 @@ class GaitGenerator:
 def plan_gait(
     params: GaitParams | None = None,
     com_offsets=None,
-    robot: RobotDescription | None = None,
+    robot: RobotLike = None,
+    **changes,
 ) -> JointTrajectory:
     """Plan a whole walk offline: joint targets at ``params.control_rate`` from standing to standing.
 
-    ``com_offsets`` is an optional (n_steps, 2) array of per-step CoM shifts (dx, dy) in metres;
-    ``robot`` the biped (default: the project's). Raises GaitError if the plan cannot be followed
-    (offsets off the sole, targets out of reach).
+    ``robot`` is the biped (:data:`RobotLike`: a description, a known name or a description file;
+    default: the project's) and ``params`` its gait, by default the robot's own; ``changes`` are fields
+    of GaitParams changed from it (``plan_gait(robot="talos", n_steps=4)``). ``com_offsets`` is an
+    optional (n_steps, 2) array of per-step CoM shifts (dx, dy) in metres (world). Raises GaitError if
+    the plan cannot be followed (offsets off the sole, targets out of reach), ConfigError for a bad
+    field in ``changes``.
     """
-    gen = GaitGenerator(params, robot)
+    params, described = robot_and_gait(params, robot)
+    gen = GaitGenerator(params.replace("plan_gait", **changes) if changes else params, described)
     if com_offsets is not None:
         offsets = np.asarray(com_offsets, dtype=float)
         if offsets.shape != (gen.params.n_steps, 2):

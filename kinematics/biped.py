@@ -340,8 +340,8 @@ class Biped(StandingPoses):
         return q
 
     def leg_geometry(self, side: str) -> LegGeometry:
-        """The closed-form IK geometry of one leg (built once; UnsupportedLegGeometry if the leg does
-        not have the layout :mod:`steadystep.kinematics.leg_ik` solves)."""
+        """The IK geometry of one leg (built once): the closed form where its layout allows it, else
+        the chain :func:`~steadystep.kinematics.leg_ik.leg_inverse` solves numerically."""
         geom = self._leg_geoms.get(_side(side))
         if geom is None:
             geom = self._leg_geoms[side] = LegGeometry.from_biped(self, side)

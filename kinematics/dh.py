@@ -179,7 +179,9 @@ def dh_from_axes(
     return rows, base, tool
 
 
-def _joint_axis(joint) -> np.ndarray:
+def joint_axis(joint) -> np.ndarray:
+    """The unit axis, in its own frame, of a Pinocchio revolute joint model (UnsupportedLegGeometry
+    for any other kind)."""
     kind = joint.shortname()
     for suffix, axis in (("X", (1.0, 0.0, 0.0)), ("Y", (0.0, 1.0, 0.0)), ("Z", (0.0, 0.0, 1.0))):
         if kind in (f"JointModelR{suffix}", f"JointModelRUB{suffix}"):
@@ -211,7 +213,7 @@ def dh_table(biped: Biped, side: str) -> DHTable:
         jid = model.getJointId(name)
         M = to_hip * data.oMi[jid]
         points.append(M.translation.copy())
-        directions.append(M.rotation @ _joint_axis(model.joints[jid]))
+        directions.append(M.rotation @ joint_axis(model.joints[jid]))
     T_hip_sole = (to_hip * data.oMf[biped.frame_id(biped.foot_frame(side))]).homogeneous
     rows, base, tool = dh_from_axes(np.array(points), np.array(directions), T_hip_sole, names)
     return DHTable(rows, base, tool, hip, side)
@@ -256,4 +258,13 @@ def format_dh_table(table: Sequence[DHRow]) -> str:
     return "\n".join(lines)
 
 
-__all__ = ["DHRow", "DHTable", "dh_forward", "dh_from_axes", "dh_matrix", "dh_table", "format_dh_table"]
+__all__ = [
+    "DHRow",
+    "DHTable",
+    "dh_forward",
+    "dh_from_axes",
+    "dh_matrix",
+    "dh_table",
+    "format_dh_table",
+    "joint_axis",
+]

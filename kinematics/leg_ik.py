@@ -1,17 +1,25 @@
-"""Closed-form inverse kinematics of one 6-DoF leg.
+"""Inverse kinematics of one 6-DoF leg: in closed form where the joint axes allow, numerically otherwise.
 
-The leg (see ``urdf/generate_biped.py``): hip yaw (z), hip roll (x) and hip pitch (y) axes meet at the
-hip centre; the knee (y) is ``thigh`` below it; ankle pitch (y) and ankle roll (x) meet at the ankle
-centre, ``shin`` below the knee; the sole frame is ``ankle_height`` below the ankle centre. At zero angles
-the leg is straight down and every joint frame is parallel to the trunk frame. Positive pitch about y
-turns +x towards -z, so a positive knee angle folds the shin backwards.
+:meth:`LegGeometry.from_biped` reads a leg from a loaded model. A leg laid out as the project biped's
+(below) gets the closed form; any other chain of six revolute joints (Unitree G1's hip is pitch, roll,
+yaw, and its axes do not meet) is kept as a :class:`LegChain`, and :func:`leg_forward` and
+:func:`leg_inverse` answer for it through the same calls, the inverse by damped Newton steps
+(:func:`steadystep.kinematics.numerical_ik.solve_chain_ik`). Angles are in the leg's joint order, hip to
+ankle (``LegGeometry.joint_names``); poses are the sole frame's in the trunk frame (4x4, m).
+
+The closed-form leg (see ``urdf/generate_biped.py``): hip yaw (z), hip roll (x) and hip pitch (y) axes
+meet at the hip centre; the knee (y) is ``thigh`` below it; ankle pitch (y) and ankle roll (x) meet at
+the ankle centre, ``shin`` below the knee; the sole frame is ``ankle_height`` below the ankle centre. At
+zero angles the leg is straight down and every joint frame is parallel to the trunk frame. Positive pitch
+about y turns +x towards -z, so a positive knee angle folds the shin backwards.
 
 Forward: ``T_trunk_sole = Trans(hip) Rz(q0) Rx(q1) Ry(q2) Trans(0, 0, -thigh) Ry(q3)
 Trans(0, 0, -shin) Ry(q4) Rx(q5) Trans(0, 0, -ankle_height)``.
 
 Inverse, in the sole frame: the hip centre seen from the ankle centre fixes the knee (law of cosines),
 then ankle roll and pitch; the remaining hip rotation ``Rz Rx Ry`` is read off the rotation matrix.
-Everything runs on Python floats (no small numpy temporaries): a solve takes a few microseconds.
+Everything runs on Python floats (no small numpy temporaries) and in one pass, where a numerical solve
+iterates.
 """
 
 from __future__ import annotations
@@ -31,10 +39,98 @@ if TYPE_CHECKING:
 
 _AXES = ("JointModelRZ", "JointModelRX", "JointModelRY", "JointModelRY", "JointModelRY", "JointModelRX")
 _INF = float("inf")
+_BENT = {"hip_pitch": -0.3, "knee": 0.6, "ankle_pitch": -0.3}
+"""Where the numerical solve starts, by joint role (rad): a bent knee (a straight leg is singular)."""
 
 #: Slack (m, rad) granted to targets that are out of reach or of limits by rounding only.
 REACH_TOLERANCE = 1e-9
 LIMIT_TOLERANCE = 1e-9
+
+
+@dataclass(frozen=True)
+class LegChain:
+    """A leg as a chain of six revolute joints, for any layout of their axes.
+
+    Attributes:
+        placements: per joint, its frame in the previous joint's frame (the first one's in the trunk
+            frame) at zero angle: a 4x4 transform (m), row by row.
+        axes: per joint, its unit axis in its own frame.
+        tip: the sole frame in the last joint's frame (4x4, row by row).
+        start: the angles (rad) the numerical inverse starts from: a bent knee, within the limits.
+    """
+
+    placements: tuple[tuple[float, ...], ...]
+    axes: tuple[tuple[float, float, float], ...]
+    tip: tuple[float, ...]
+    start: tuple[float, ...]
+    _rows: tuple = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        if len(self.placements) != 6 or len(self.axes) != 6 or len(self.tip) != 16:
+            raise InvalidParameter("chain", len(self.placements), "a leg chain has six joints and a tip")
+        rows = [_rows3(M) for M in self.placements]
+        object.__setattr__(self, "_rows", (rows, [tuple(map(float, a)) for a in self.axes], _rows3(self.tip)))
+
+    def frames(self, q6: Sequence[float] | np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(sole pose 4x4, joint axes (6, 3), joint origins (6, 3)), all in the trunk frame (m), at
+        the angles ``q6`` (rad)."""
+        angles = _angles(q6)
+        moves, axes, tip = self._rows
+        R, p = (1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0), (0.0, 0.0, 0.0)
+        world_axes, origins = [], []
+        for k in range(6):
+            M, t = moves[k]
+            p = _add(p, _apply(R, t))
+            R = _compose(R, M)
+            world_axes.append(_apply(R, axes[k]))
+            origins.append(p)
+            R = _compose(R, _axis_rotation(axes[k], angles[k]))
+        M, t = tip
+        T = np.eye(4)
+        T[:3, :3] = np.reshape(_compose(R, M), (3, 3))
+        T[:3, 3] = _add(p, _apply(R, t))
+        return T, np.array(world_axes), np.array(origins)
+
+
+Rows3 = tuple[float, float, float, float, float, float, float, float, float]
+
+
+def _rows3(M: Sequence[float]) -> tuple[Rows3, tuple[float, float, float]]:
+    """(rotation row by row, translation) of a 4x4 transform given row by row."""
+    m = [float(v) for v in M]
+    return (m[0], m[1], m[2], m[4], m[5], m[6], m[8], m[9], m[10]), (m[3], m[7], m[11])
+
+
+def _compose(A: Rows3, B: Rows3) -> Rows3:
+    """The 3x3 product A B, row by row."""
+    a0, a1, a2, a3, a4, a5, a6, a7, a8 = A
+    b0, b1, b2, b3, b4, b5, b6, b7, b8 = B
+    return (
+        a0 * b0 + a1 * b3 + a2 * b6, a0 * b1 + a1 * b4 + a2 * b7, a0 * b2 + a1 * b5 + a2 * b8,
+        a3 * b0 + a4 * b3 + a5 * b6, a3 * b1 + a4 * b4 + a5 * b7, a3 * b2 + a4 * b5 + a5 * b8,
+        a6 * b0 + a7 * b3 + a8 * b6, a6 * b1 + a7 * b4 + a8 * b7, a6 * b2 + a7 * b5 + a8 * b8,
+    )  # fmt: skip
+
+
+def _apply(R: Rows3, v: Sequence[float]) -> tuple[float, float, float]:
+    x, y, z = v
+    return (R[0] * x + R[1] * y + R[2] * z, R[3] * x + R[4] * y + R[5] * z, R[6] * x + R[7] * y + R[8] * z)
+
+
+def _add(a: Sequence[float], b: Sequence[float]) -> tuple[float, float, float]:
+    return (a[0] + b[0], a[1] + b[1], a[2] + b[2])
+
+
+def _axis_rotation(axis: Sequence[float], angle: float) -> Rows3:
+    """The rotation by ``angle`` (rad) about the unit ``axis`` (Rodrigues), row by row."""
+    x, y, z = axis
+    c, s = math.cos(angle), math.sin(angle)
+    v = 1.0 - c
+    return (
+        c + x * x * v, x * y * v - z * s, x * z * v + y * s,
+        y * x * v + z * s, c + y * y * v, y * z * v - x * s,
+        z * x * v - y * s, z * y * v + x * s, c + z * z * v,
+    )  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -46,9 +142,11 @@ class LegGeometry:
         thigh: hip centre to knee axis.
         shin: knee axis to ankle centre.
         ankle_height: ankle centre to sole.
-        lower, upper: joint limits in the order hip yaw, hip roll, hip pitch, knee, ankle pitch,
-            ankle roll (infinite: no limit).
-        joint_names: names used in error messages.
+        lower, upper: joint limits in the leg's joint order (infinite: no limit).
+        joint_names: the leg's joints, hip to ankle; for the closed form hip yaw, hip roll, hip pitch,
+            knee, ankle pitch, ankle roll.
+        chain: None for the closed form; else the leg as a :class:`LegChain`, solved numerically (its
+            lengths above are then those of the straight leg, for messages and the reach).
     """
 
     hip_offset: tuple[float, float, float]
@@ -58,6 +156,7 @@ class LegGeometry:
     lower: tuple[float, ...] = (-_INF,) * 6
     upper: tuple[float, ...] = (_INF,) * 6
     joint_names: tuple[str, ...] = LEG_JOINTS
+    chain: LegChain | None = None
     _l1l2: float = field(init=False, repr=False, compare=False)
     _l1sq_l2sq: float = field(init=False, repr=False, compare=False)
 
@@ -79,13 +178,32 @@ class LegGeometry:
         """Largest hip-centre to ankle-centre distance (straight knee), m."""
         return self.thigh + self.shin
 
+    @property
+    def closed_form(self) -> bool:
+        """Whether :func:`leg_inverse` solves this leg in closed form (else numerically)."""
+        return self.chain is None
+
     @classmethod
-    def from_biped(cls, biped: Biped, side: str) -> LegGeometry:
+    def from_biped(cls, biped: Biped, side: str, numerical: bool | None = None) -> LegGeometry:
         """Read one leg's geometry and limits from a loaded model's joint placements.
 
-        Raises UnsupportedLegGeometry if the leg is not the layout this solver assumes (axes z, x, y,
-        y, y, x; hip and ankle axes intersecting; segments straight down at zero; frames unrotated).
+        ``numerical``: None gives the closed form where the leg's layout allows it (axes z, x, y, y, y,
+        x; hip and ankle axes intersecting; segments straight down at zero; frames unrotated) and the
+        numerical chain otherwise; False the closed form or UnsupportedLegGeometry saying why not; True
+        the numerical chain whatever the layout. UnsupportedLegGeometry as well for a joint that is not
+        a revolute one with one angle.
         """
+        if numerical:
+            return cls._chain_of(biped, side)
+        try:
+            return cls._closed_form_of(biped, side)
+        except UnsupportedLegGeometry:
+            if numerical is False:
+                raise
+            return cls._chain_of(biped, side)
+
+    @classmethod
+    def _closed_form_of(cls, biped: Biped, side: str) -> LegGeometry:
         model = biped.model
         names = biped.leg_joint_names(side)
         ids = [model.getJointId(n) for n in names]
@@ -116,13 +234,52 @@ class LegGeometry:
                 raise fail(f"placement {k} ({(*names, 'sole')[k]!r}) is not straight below the previous one")
         idx_q = [model.joints[j].idx_q for j in ids]
         return cls(
-            hip_offset=tuple(placements[0].translation.tolist()),
+            hip_offset=tuple(placements[0].translation.tolist()),  # hip joints meet there
             thigh=float(-placements[3].translation[2]),
             shin=float(-placements[4].translation[2]),
             ankle_height=float(-placements[6].translation[2]),
             lower=tuple(model.lowerPositionLimit[idx_q].tolist()),
             upper=tuple(model.upperPositionLimit[idx_q].tolist()),
             joint_names=tuple(names),
+        )
+
+    @classmethod
+    def _chain_of(cls, biped: Biped, side: str) -> LegGeometry:
+        from steadystep.kinematics.dh import joint_axis
+
+        model = biped.model
+        names = biped.leg_joint_names(side)
+        ids = [model.getJointId(n) for n in names]
+        for name, jid in zip(names, ids, strict=True):
+            if model.joints[jid].nq != 1:
+                raise UnsupportedLegGeometry(f"{biped.name}: {side} leg: joint {name!r} has not one angle")
+        trunk = model.frames[biped.frame_id(biped.trunk_frame)]
+        sole = model.frames[biped.frame_id(biped.foot_frame(side))]
+        placements = [trunk.placement.inverse() * model.jointPlacements[ids[0]]]
+        placements += [model.jointPlacements[j] for j in ids[1:]]
+        axes = [tuple(float(v) for v in joint_axis(model.joints[j])) for j in ids]
+        idx_q = [model.joints[j].idx_q for j in ids]
+        lower, upper = model.lowerPositionLimit[idx_q], model.upperPositionLimit[idx_q]
+        roles = {name: role for role, name in biped.joint_roles(side).items()}
+        bent = [_BENT.get(roles[name], 0.0) for name in names]
+        start = np.clip(bent, lower, upper)
+        chain = LegChain(
+            placements=tuple(tuple(M.homogeneous.reshape(-1).tolist()) for M in placements),
+            axes=tuple(axes),  # type: ignore[arg-type]
+            tip=tuple(sole.placement.homogeneous.reshape(-1).tolist()),
+            start=tuple(start.tolist()),
+        )
+        tip, _, origins = chain.frames(np.zeros(6))  # the straight leg: hip roll, knee, ankle pitch, sole
+        hip, knee, ankle = origins[1], origins[3], origins[4]
+        return cls(
+            hip_offset=tuple(hip.tolist()),
+            thigh=float(np.linalg.norm(knee - hip)),
+            shin=float(np.linalg.norm(ankle - knee)),
+            ankle_height=float(np.linalg.norm(tip[:3, 3] - ankle)),
+            lower=tuple(lower.tolist()),
+            upper=tuple(upper.tolist()),
+            joint_names=tuple(names),
+            chain=chain,
         )
 
 
@@ -134,8 +291,10 @@ def _angles(q6: Sequence[float] | np.ndarray) -> list[float]:
 
 
 def leg_forward(geom: LegGeometry, q6: Sequence[float] | np.ndarray) -> np.ndarray:
-    """Sole pose in the trunk frame (4x4 homogeneous, m) for the joint angles ``q6`` (rad) in the order
-    hip yaw, hip roll, hip pitch, knee, ankle pitch, ankle roll."""
+    """Sole pose in the trunk frame (4x4 homogeneous, m) for the joint angles ``q6`` (rad) in the leg's
+    joint order (for the closed form: hip yaw, hip roll, hip pitch, knee, ankle pitch, ankle roll)."""
+    if geom.chain is not None:
+        return geom.chain.frames(q6)[0]
     a, b, c, d, e, f = _angles(q6)
     ca, sa, cb, sb = math.cos(a), math.sin(a), math.cos(b), math.sin(b)
     # Thigh rotation Rz(a) Rx(b) Ry(c).
@@ -211,19 +370,33 @@ def _first_violation(geom: LegGeometry, q: Sequence[float]) -> str | None:
     return None
 
 
-def leg_inverse(geom: LegGeometry, T_trunk_sole: np.ndarray) -> np.ndarray:
+def leg_inverse(
+    geom: LegGeometry, T_trunk_sole: np.ndarray, start: Sequence[float] | np.ndarray | None = None
+) -> np.ndarray:
     """Joint angles (rad) that put the sole at ``T_trunk_sole`` (4x4, sole pose in the trunk frame).
 
-    Returns the six angles hip yaw, hip roll, hip pitch, knee, ankle pitch, ankle roll, with the knee
-    >= 0 (folding the shin backwards) and the hip roll in [-pi/2, pi/2]. Of the two ankle solutions the
-    one with the hip above the ankle in the sole frame is tried first, the other if the first breaks a
-    joint limit; angles within ``LIMIT_TOLERANCE`` of a limit are clipped onto it.
+    In closed form (``geom.closed_form``): the six angles hip yaw, hip roll, hip pitch, knee, ankle
+    pitch, ankle roll, with the knee >= 0 (folding the shin backwards) and the hip roll in
+    [-pi/2, pi/2]. Of the two ankle solutions the one with the hip above the ankle in the sole frame is
+    tried first, the other if the first breaks a joint limit; angles within ``LIMIT_TOLERANCE`` of a
+    limit are clipped onto it. ``start`` is not used.
+
+    Numerically (any other leg): angles in the leg's joint order, within its limits, found by damped
+    Newton steps from ``start`` (rad; e.g. the previous solution of a trajectory) and then from the
+    chain's bent-knee start and a few others; the sole then lies within 1e-10 (m and rad) of the target.
 
     Raises:
         UnreachablePose: the ankle centre is farther from (or closer to) the hip centre than the leg
             can reach (the message gives both distances), or no solution respects the joint limits
-            (the message names the joint and its limits).
+            (the message names the joint and its limits); numerically, no start converged (the message
+            gives the closest one's remaining error).
     """
+    if geom.chain is not None:
+        from steadystep.kinematics.numerical_ik import solve_chain_ik
+
+        T = np.asarray(getattr(T_trunk_sole, "homogeneous", T_trunk_sole), dtype=float)
+        _matrix_rows(T)  # a 4x4 of finite numbers, or InvalidParameter
+        return solve_chain_ik(geom.chain, T, geom.lower, geom.upper, start)
     rows = _matrix_rows(T_trunk_sole)
     (r00, r01, r02, px), (r10, r11, r12, py), (r20, r21, r22, pz) = rows
     h = geom.ankle_height
@@ -303,4 +476,4 @@ def legs_inverse_world(
     return out[0], out[1]
 
 
-__all__ = ["LegGeometry", "leg_forward", "leg_inverse", "legs_inverse_world"]
+__all__ = ["LegChain", "LegGeometry", "leg_forward", "leg_inverse", "legs_inverse_world"]

@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pinocchio as pin
 
-from steadystep.core.errors import FrameNotFound, InvalidParameter, UnreachablePose, UnsupportedLegGeometry
+from steadystep.core.errors import FrameNotFound, InvalidParameter, UnreachablePose
 from steadystep.kinematics.leg_ik import leg_inverse
 from steadystep.kinematics.robots import SIDES
 
@@ -48,9 +48,8 @@ class StandingPoses:
         q = self.held_q()
         q[2] = hip_height - self.hip_offset_z
         for side in SIDES:
-            try:
-                geom = self.leg_geometry(side)
-            except UnsupportedLegGeometry:  # hip axes that do not meet: solve it numerically
+            geom = self.leg_geometry(side)
+            if not geom.closed_form:  # hip axes that do not meet: solve the whole model numerically
                 q = self._stance_numerical(q, side)
                 continue
             target = np.eye(4)

@@ -46,3 +46,9 @@ def biped():
 def talos():
     """TALOS from example-robot-data (32 joints), for the code paths that must not assume our robot."""
     return load_biped("talos")
+
+
+@pytest.fixture(scope="session")
+def g1():
+    """Unitree G1 from example-robot-data: a leg the closed-form IK cannot solve (pitch-roll-yaw hip)."""
+    return load_biped("g1")

@@ -226,3 +226,24 @@ def test_unreachable_gaits_raise_gait_error_not_a_solver_error(changes, needle):
     with pytest.raises(GaitError) as info:
         plan_gait(GaitParams(n_steps=1, **changes))
     assert needle in str(info.value) and "\n" not in str(info.value)
+
+
+def test_a_robot_given_by_name_plans_its_own_gait_as_the_command_line_does():
+    """``plan_gait(robot="talos", n_steps=2)`` is TALOS's own gait with two steps (the biped's stance
+    would put TALOS's soles on each other); given parameters are planned as given."""
+    from steadystep.core.errors import ConfigError
+    from steadystep.gait.params import robot_gait
+    from steadystep.kinematics import describe_robot
+    from steadystep.kinematics.robots import ROBOTS_DIR
+
+    talos = describe_robot("talos")
+    expected = plan_gait(robot_gait(talos.gait, source=talos.source).replace(n_steps=2), robot=talos)
+    for robot in ("talos", talos, ROBOTS_DIR / "talos.toml"):
+        traj = plan_gait(robot=robot, n_steps=2)
+        assert traj.joint_names == expected.joint_names
+        np.testing.assert_array_equal(traj.q, expected.q)
+    with pytest.raises(GaitError, match="would touch"):
+        plan_gait(GaitParams(n_steps=2), robot=talos)  # the biped's stance width, as asked
+    with pytest.raises(ConfigError, match="plan_gait: n_step=2: unknown field"):
+        plan_gait(robot="talos", n_step=2)
+    assert GaitGenerator(robot="talos").params == robot_gait(talos.gait, source=talos.source)

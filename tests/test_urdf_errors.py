@@ -176,15 +176,16 @@ def test_a_five_joint_leg_is_not_a_leg(tmp_path):
         load_biped(variant(tmp_path, fix_right_ankle_roll))
 
 
-def test_a_leg_the_closed_form_cannot_solve_is_named(tmp_path):
+def test_a_leg_the_closed_form_cannot_solve_is_named_and_solved_numerically(tmp_path):
     def tilt_knee_axis(root):
         joint = next(el for el in root.findall("joint") if el.get("name") == "right_knee")
         joint.find("axis").set("xyz", "1 0 0")
 
     biped = load_biped(variant(tmp_path, tilt_knee_axis))  # still a biped: 2 legs of 6 revolute joints
     with pytest.raises(UnsupportedLegGeometry, match=r"right leg: joint 'right_knee' is RX, expected RY"):
-        LegGeometry.from_biped(biped, "right")
-    LegGeometry.from_biped(biped, "left")
+        LegGeometry.from_biped(biped, "right", numerical=False)
+    assert LegGeometry.from_biped(biped, "left").closed_form
+    assert not biped.leg_geometry("right").closed_form  # the same call answers, numerically
     q = biped.standing_q()  # the standing pose falls back on the numerical IK: the sole flat, under the hip
     sole = biped.frame_pose(q, "right_foot")
     assert abs(sole.translation[2]) < 1e-9 and np.allclose(sole.rotation, np.eye(3), atol=1e-9)

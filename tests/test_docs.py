@@ -39,6 +39,36 @@ def test_the_architecture_doc_lists_the_env_settings_the_code_declares():
     assert markdown_table(EnvConfig) in text, "run `python tests/test_docs.py` to write the table anew"
 
 
+def _packages() -> set[str]:
+    """The import name of every package in the sources: a room's folder with an ``__init__.py``
+    (``sim/physics`` is ``steadystep.sim.physics``; ``steadystep/`` is ``steadystep``)."""
+    out = set()
+    for room in (folder for folder in ROOT.iterdir() if (folder / "__init__.py").is_file()):
+        for init in room.rglob("__init__.py"):
+            parts = init.parent.relative_to(ROOT).parts
+            out.add(".".join(parts if parts[0] == "steadystep" else ("steadystep", *parts)))
+    return out
+
+
+def _rooms_table(text: str) -> list[str]:
+    """The first column of the rooms table of docs/architecture.md, as import names."""
+    start = text.index("| room | may import | what it owns |")
+    rows = text[start:].split("\n\n", 1)[0].splitlines()[2:]
+    names = [row.split("|")[1].strip().strip("`") for row in rows]
+    return [name if name.startswith("steadystep") else f"steadystep.{name}" for name in names]
+
+
+def test_the_architecture_doc_draws_and_tables_the_packages_that_exist():
+    """Every package has its row in the rooms table and its name in the drawing, and nothing else."""
+    text = (ROOT / "docs" / "architecture.md").read_text(encoding="utf-8")
+    packages = _packages()
+    assert {"steadystep", "steadystep.sim.physics", "steadystep.studies"} <= packages
+    table = _rooms_table(text)
+    assert len(table) == len(set(table)) and set(table) == packages
+    drawing = re.findall(r"```\n(.*?)```", text, flags=re.S)[0]
+    assert set(re.findall(r"steadystep(?:\.\w+)*", drawing)) == packages
+
+
 def write_env_table() -> None:
     """Replace the env's settings table at the end of docs/architecture.md by the code's."""
     path = ROOT / "docs" / "architecture.md"

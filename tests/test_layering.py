@@ -1,11 +1,11 @@
 """The import direction between the project's rooms (docs/architecture.md).
 
 Each room is a top-level folder installed as ``steadystep.<room>``; ``steadystep/`` itself holds the
-command line and the experiments on top. A module may import its own room, the rooms listed for it
-below, the standard library and third-party packages. ``rl`` is generic: it knows no robot, so it
-imports only ``core``. Checked on the source (ast), so lazy imports inside functions count too, as do
-``importlib.import_module("...")`` calls with a literal name. No module imports a room by its bare
-folder name (``import sim``): installed, only ``steadystep`` exists.
+command line, the controllers, the evaluation and the studies on top. A module may import its own room,
+the rooms listed for it below, the standard library and third-party packages. ``rl`` is generic: it
+knows no robot, so it imports only ``core``. Checked on the source (ast), so lazy imports inside
+functions count too, as do ``importlib.import_module("...")`` calls with a literal name. No module
+imports a room by its bare folder name (``import sim``): installed, only ``steadystep`` exists.
 """
 
 from __future__ import annotations

@@ -171,3 +171,14 @@ def test_default_uneven_terrain_fells_open_loop_gait_often():
     finally:
         session.close()
     assert falls >= 10
+
+
+def test_the_feedback_law_estimates_rates_over_the_step_duration():
+    """With the paper's observation (no rates), the roll rate is the change between two decisions over
+    ``step_duration``: one walking step."""
+    fb = FeedbackController(kp_roll=0.0, kd_roll=0.01, step_duration=2.0)
+    assert fb.shift([0.0, 0.0]) == (0.0, 0.0)  # no rate on the first decision
+    assert fb.shift([0.4, 0.0])[1] == pytest.approx(0.01 * 0.4 / 2.0)
+    assert FeedbackController().step_duration == GaitParams().step_duration
+    with pytest.raises(InvalidParameter, match="step_duration"):
+        FeedbackController(step_duration=0.0)

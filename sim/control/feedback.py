@@ -12,8 +12,9 @@ The feedback law (``--controller feedback``)::
 
 in metres (world frame), clipped to +-15 mm and quantised to the nearest action
 (:func:`steadystep.sim.control.com_shifts.shift_to_action`). With the paper observation the rates are not
-observed; they are estimated by differencing successive decisions' angles over ``decision_period`` seconds
-(0 on the first decision; call ``reset()`` between episodes). The default gains come from the sweep in
+observed; they are estimated by differencing successive decisions' angles over ``step_duration`` seconds,
+the time from one step's decision to the next (0 on the first decision; call ``reset()`` between
+episodes). The default gains come from the sweep in
 docs/regime.md: ``dy = -0.3 m/rad * roll`` -- shift the CoM target *against* the roll, i.e. stop short of
 the new support sole's centre when the trunk already leans towards that side -- and no fore-aft term.
 """
@@ -51,8 +52,9 @@ class ConstantController:
 class FeedbackController:
     """PD law from trunk roll/pitch (and rates) at the decision to the step's CoM shift.
 
-    Gains in metres per radian (``kp_*``) and metres per rad/s (``kd_*``). ``decision_period`` (s) is
-    the time between decisions, used to estimate rates when the observation has none (the paper's).
+    Gains in metres per radian (``kp_*``) and metres per rad/s (``kd_*``). ``step_duration`` (s) is the
+    walking step's duration, i.e. the time between two of this once-per-step law's decisions (default:
+    the default gait's), used to estimate rates when the observation has none (the paper's).
     ``observation`` is the env observation the controller asks for ("paper" or "extended").
     """
 
@@ -62,12 +64,12 @@ class FeedbackController:
         kd_roll: float = 0.0,
         kp_pitch: float = 0.0,
         kd_pitch: float = 0.0,
-        decision_period: float | None = None,
+        step_duration: float | None = None,
         observation: str = "paper",
         max_shift: float = MAX_SHIFT,
     ):
-        if decision_period is None:
-            decision_period = GaitParams().step_duration
+        if step_duration is None:
+            step_duration = GaitParams().step_duration
         if observation not in OBSERVATIONS:
             raise InvalidParameter("observation", observation, f"choose from {', '.join(OBSERVATIONS)}")
         self.observation = observation
@@ -75,11 +77,12 @@ class FeedbackController:
         for name, value in gains.items():
             if not is_finite_number(value):
                 raise InvalidParameter(name, value, "must be a finite number")
-        if not decision_period > 0:
-            raise InvalidParameter("decision_period", decision_period, "must be > 0")
+        if not is_finite_number(step_duration) or not step_duration > 0:
+            raise InvalidParameter("step_duration", step_duration, "must be a finite number of seconds > 0")
         self.kp_roll, self.kd_roll = float(kp_roll), float(kd_roll)
         self.kp_pitch, self.kd_pitch = float(kp_pitch), float(kd_pitch)
-        self.decision_period = float(decision_period)
+        self.step_duration = float(step_duration)
+        """Seconds between two decisions: one walking step."""
         self.max_shift = float(max_shift)
         """The shifts' limit per axis (m)."""
         self._previous: np.ndarray | None = None
@@ -98,7 +101,7 @@ class FeedbackController:
         elif self._previous is None:
             rates = np.zeros(2)
         else:
-            rates = (angles - self._previous) / self.decision_period
+            rates = (angles - self._previous) / self.step_duration
         self._previous = angles.copy()
         roll, pitch = angles
         roll_rate, pitch_rate = rates

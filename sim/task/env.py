@@ -94,7 +94,7 @@ class UnevenWalkEnv(gym.Env):
 
             gain = FeedbackController().kp_roll * self.shift_scale[1]
             self.base_controller = FeedbackController(
-                kp_roll=gain, decision_period=gait.step_duration, max_shift=float(self.shift_limit[1])
+                kp_roll=gain, step_duration=gait.step_duration, max_shift=float(self.shift_limit[1])
             )
         self.terrain = scaled_terrain(cfg, robot, gait, self.scale)
         self.session = WalkSession(

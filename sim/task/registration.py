@@ -1,8 +1,10 @@
 """Gymnasium registration of ``steadystep/UnevenWalk-v0``.
 
-``gymnasium.make("steadystep.sim:steadystep/UnevenWalk-v0")`` imports this package (Gymnasium's ``module:id``
-form) and so registers the id; after ``import sim``, ``gymnasium.make("steadystep/UnevenWalk-v0")``
-works too. Keyword arguments of ``make`` go to :class:`steadystep.sim.task.env.UnevenWalkEnv`.
+``gymnasium.make("steadystep.sim:steadystep/UnevenWalk-v0")`` imports ``steadystep.sim`` (Gymnasium's
+``module:id`` form), whose ``__init__`` calls :func:`register_envs`; after ``import steadystep`` (or
+``import steadystep.sim``), ``gymnasium.make("steadystep/UnevenWalk-v0")`` works too. Keyword arguments of
+``make`` go to :class:`steadystep.sim.task.env.UnevenWalkEnv`. Importing this module loads Gymnasium, not
+the physics.
 """
 
 from __future__ import annotations

@@ -44,7 +44,8 @@ from gymnasium import spaces
 
 from steadystep.core.errors import InvalidParameter
 from steadystep.gait.params import GaitParams, robot_gait
-from steadystep.kinematics.robot_description import RobotDescription, describe_robot
+from steadystep.kinematics.biped import describe_robot
+from steadystep.kinematics.robot_description import RobotDescription
 from steadystep.sim.control.com_shifts import MAX_SHIFT, N_ACTIONS, action_to_shift
 from steadystep.sim.control.foot_damping import FootDamping
 from steadystep.sim.control.stabilizer import FOOT_DAMPING, STABILIZERS
@@ -93,7 +94,7 @@ class UnevenWalkEnv(gym.Env):
 
             gain = FeedbackController().kp_roll * self.shift_scale[1]
             self.base_controller = FeedbackController(
-                kp_roll=gain, decision_period=gait.step_duration, max_shift=float(self.shift_limit[1])
+                kp_roll=gain, step_duration=gait.step_duration, max_shift=float(self.shift_limit[1])
             )
         self.terrain = scaled_terrain(cfg, robot, gait, self.scale)
         self.session = WalkSession(
@@ -278,7 +279,7 @@ def scaled_terrain(cfg: EnvConfig, robot: RobotDescription, gait: GaitParams, sc
         return TerrainConfig(
             kind=cfg.terrain, obstacle_height=cfg.obstacle_height, obstacle_density=cfg.obstacle_density,
             friction=cfg.friction,
-        ).validated()  # fmt: skip
+        )  # fmt: skip
     reference = TerrainConfig()
     half_width = gait.stance_width / 2 + robot.sole_size[1] / 2
     density = cfg.obstacle_density * (half_width / reference.path_half_width) / scale**2
@@ -290,7 +291,7 @@ def scaled_terrain(cfg: EnvConfig, robot: RobotDescription, gait: GaitParams, sc
         path_half_width=half_width,
         clear_start=robot.sole_size[0] / 2 + reference.clear_start - REFERENCE_SOLE[0] / 2,
         friction=cfg.friction,
-    ).validated()
+    )
 
 
 def env_factory(config: EnvConfig) -> functools.partial:

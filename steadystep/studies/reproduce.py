@@ -31,6 +31,15 @@ from steadystep.sim.task.env_config import EnvConfig
 from steadystep.sim.walk.session import EpisodeConfig
 from steadystep.studies.constant_search import CONSTANT_SEARCH_ROUNDS, best_constant_action
 from steadystep.studies.hand_made import HAND_MADE, hand_made_stats
+from steadystep.studies.learners import (
+    BASE_ROWS,
+    LEARNER_ROWS,
+    learner_stats,
+    load_policy_task,
+    policy_env,
+    run_metrics,
+    train_learners,
+)
 from steadystep.studies.seeds import EPISODES_TICK, EVAL_SEED, PAPER_TERRAIN_SEEDS, SCENARIO_SEED_OFFSET
 from steadystep.tasks import get_task
 
@@ -148,8 +157,8 @@ def reproduce(options: ReproduceOptions, progress: Callable[[str], None] | None 
         learners: dict[str, list[dict]] = {}
         metrics: list[dict] = []
         if options.policy is None:
-            learners = _train_learners(options, out, say, summary, timing, t_start, baselines is not None)
-            metrics = _metrics(Path(learners["paper"][0]["run_dir"]))
+            learners = train_learners(options, out, say, summary, timing, t_start, baselines is not None)
+            metrics = run_metrics(Path(learners["paper"][0]["run_dir"]))
         else:
             task = load_policy_task(options.policy)
             learners = {task: [{"policy": str(options.policy), "seed": None, "validation": None}]}
@@ -163,69 +172,6 @@ def reproduce(options: ReproduceOptions, progress: Callable[[str], None] | None 
     write_report(out, summary)
     say(f"done in {summary['total_wall_s']:.0f} s: {out / 'report.md'}")
     return summary
-
-
-def _train_learners(
-    options: ReproduceOptions, out: Path, say, summary: dict, timing: dict, t_start: float, beside: bool
-) -> dict[str, list[dict]]:
-    """Train each task's runs (one per training seed; the in-step task unless ``episodes_tick`` is 0)
-    into ``out/runs/<task>/seed<S>``, resumed when they hold a checkpoint; {task: run summaries}. Ctrl-C
-    raises KeyboardInterrupt after the checkpoint is saved: the same command resumes."""
-    from steadystep.studies.training import RunPlan, run_directory, train_study
-
-    budgets = {"paper": options.episodes_train, "in-step": options.episodes_tick}
-    learners = {}
-    for name, episodes in budgets.items():
-        if not episodes:
-            continue
-        task = get_task(name)
-        env = options.env if name == "paper" else task.env_config(options.env)
-        plans = [
-            RunPlan(name, env, options.dqn_of(name).replace(seed=s, workers=options.workers), episodes,
-                    run_directory(out / "runs" / name, s), resume=True, progress=sys.stderr.isatty())
-            for s in options.seeds
-        ]  # fmt: skip
-        say(f"training {name} for {episodes} episodes, {len(plans)} run(s) ({options.workers} workers)")
-        runs = train_study(plans)
-        if any(r["interrupted"] for r in runs):
-            raise KeyboardInterrupt
-        learners[name] = runs
-        timing[f"training_{name}_done_s"] = round(time.perf_counter() - t_start, 1)
-    first = learners["paper"][0]
-    summary["training"] = {
-        "episodes": first["episodes"],
-        "env_steps": first["env_steps"],
-        "wall_s": round(first["wall_s"], 1),
-        "measured_wall_s": first["measured_wall_s"],
-        "episodes_until_fall_rate_under_5pct": episodes_until(_metrics(Path(first["run_dir"])), 0.05),
-        "beside_background_baselines": beside,
-        "runs": {name: [_run_summary(r) for r in runs] for name, runs in learners.items()},
-    }
-    return learners
-
-
-def _run_summary(run: dict) -> dict:
-    """What the summary keeps of a training run."""
-    keys = ("seed", "run_dir", "episodes", "env_steps", "falls", "wall_s", "measured_wall_s", "validation")
-    return {k: run[k] for k in keys}
-
-
-def _metrics(run_dir: Path) -> list[dict]:
-    """A run's metrics.csv rows (the figures' training curves)."""
-    import csv
-
-    with (run_dir / "metrics.csv").open(encoding="utf-8") as fh:
-        return [
-            {k: (v == "True" if v in ("True", "False") else float(v)) for k, v in row.items()}
-            for row in csv.DictReader(fh)
-        ]
-
-
-def load_policy_task(path: Path) -> str:
-    """The task a policy file was trained on ("paper" for files that do not say)."""
-    from steadystep.rl.policy import load_policy
-
-    return str(load_policy(path).metadata.get("task") or "paper")
 
 
 def baseline_walks(options: ReproduceOptions, t0: float | None = None, verbose: bool = True) -> dict:
@@ -298,12 +244,6 @@ def _scenario_course(options: ReproduceOptions, env: EnvConfig) -> tuple[int, En
     return options.seed + SCENARIO_SEED_OFFSET, uneven3, env.replace(terrain="flat")
 
 
-BASE_ROWS = {"paper": "open_loop", "in-step": "cop"}
-"""Each task's base among the hand-made rows: what its zero action walks as."""
-LEARNER_ROWS = {"paper": "dqn", "in-step": "tick_dqn"}
-"""The statistics row of each task's first run (the report's table and the paper's figures)."""
-
-
 def _evaluate(
     options: ReproduceOptions, summary: dict, metrics: list[dict], learners: dict[str, list[dict]], say,
     baselines, timing: dict, t_start: float,
@@ -338,13 +278,14 @@ def _evaluate(
     stats = {name: base[name] for name in ("open_loop", "feedback", "best_constant", *HAND_MADE)}
     summary["learners"] = {}
     for task, runs in learners.items():
-        summary["learners"][task] = _learner_stats(task, runs, base[BASE_ROWS[task]], options, say)
+        summary["learners"][task] = learner_stats(
+            task, runs, base[BASE_ROWS[task]], seeds, options.workers, say
+        )
         first = runs[0]["policy"]
         key = LEARNER_ROWS[task]
         stats[key] = summary["learners"][task]["runs"][0]["stats"]
         if options.paper_terrain_seeds:
-            policy_env = _policy_env(first)
-            at_3mm = policy_env.replace(obstacle_height=PAPER_OBSTACLE_HEIGHT)
+            at_3mm = policy_env(first).replace(obstacle_height=PAPER_OBSTACLE_HEIGHT)
             spec = ControllerSpec("policy", path=str(first))
             stats[f"{key}_3mm"] = evaluate_spec(spec, at_3mm, paper_terrain_seeds(options), options.workers)
     if options.paper_terrain_seeds:
@@ -374,35 +315,6 @@ def _evaluate(
     summary["replay"] = _replay(out, dqn, uneven3, course)
 
 
-def _policy_env(path) -> EnvConfig:
-    """The env a policy file was trained on, with the walk's step budget."""
-    from steadystep.rl.policy import load_policy
-
-    return policy_env_config(load_policy(path)).for_evaluation()
-
-
-def _learner_stats(task: str, runs: list[dict], base: dict, options: ReproduceOptions, say) -> dict:
-    """Each run of a task on the unseen seeds, paired with its base (``base``: its statistics with
-    per-seed outcomes on the same seeds), and the runs together."""
-    from steadystep.evaluation.aggregate import study_summary
-    from steadystep.evaluation.comparison import paired, pooled
-
-    seeds = evaluation_seeds(options)
-    out = []
-    for run in runs:
-        say(f"evaluating {task} run seed {run['seed']} on {len(seeds)} unseen seeds")
-        spec = ControllerSpec("policy", path=str(run["policy"]))
-        stats = evaluate_spec(spec, _policy_env(run["policy"]), seeds, options.workers)
-        out.append(
-            {"seed": run["seed"], "stats": stats, "paired": paired(stats["per_seed"], base["per_seed"])}
-        )
-    result = {"base": BASE_ROWS[task], "runs": out}
-    if len(out) > 1:
-        result["aggregate"] = study_summary([r["stats"] for r in out])
-        result["pooled"] = pooled([r["paired"] for r in out])
-    return result
-
-
 PAPER_RESULTS = {
     "flat_lateral_within_deg": 2.0,
     "flat_fore_aft_within_deg": 0.5,
@@ -411,16 +323,6 @@ PAPER_RESULTS = {
     "uneven_with_dqn_peak_deg": 3.0,
     "training_episodes": 360,
 }
-
-
-def episodes_until(metrics: list[dict], threshold: float, window: int = 20) -> int | None:
-    """First episode (1-based count) after which the fall rate of the last ``window`` episodes is below
-    ``threshold``; None if never."""
-    falls = [bool(r["fell"]) for r in metrics]
-    for i in range(window, len(falls) + 1):
-        if sum(falls[i - window : i]) / window < threshold:
-            return i
-    return None
 
 
 def _episode_summary(ep: dict) -> dict:

@@ -1,0 +1,118 @@
+"""The reproduction's learners: each named task trained for each training seed, and each run walked on
+the unseen seeds beside its base, paired (steadystep.evaluation)."""
+
+from __future__ import annotations
+
+import csv
+import sys
+import time
+from pathlib import Path
+
+from steadystep.controllers import ControllerSpec, policy_env_config
+from steadystep.evaluation.walks import evaluate_spec
+from steadystep.sim.task.env_config import EnvConfig
+from steadystep.tasks import get_task
+
+BASE_ROWS = {"paper": "open_loop", "in-step": "cop"}
+"""Each task's base among the hand-made rows: what its zero action walks as."""
+LEARNER_ROWS = {"paper": "dqn", "in-step": "tick_dqn"}
+"""The statistics row of each task's first run (the report's table and the paper's figures)."""
+
+
+def train_learners(
+    options, out: Path, say, summary: dict, timing: dict, t_start: float, beside: bool
+) -> dict[str, list[dict]]:
+    """Train each task's runs (one per training seed; the in-step task unless ``episodes_tick`` is 0)
+    into ``out/runs/<task>/seed<S>``, resumed when they hold a checkpoint; {task: run summaries}. Ctrl-C
+    raises KeyboardInterrupt after the checkpoint is saved: the same command resumes."""
+    from steadystep.studies.training import RunPlan, run_directory, train_study
+
+    budgets = {"paper": options.episodes_train, "in-step": options.episodes_tick}
+    learners = {}
+    for name, episodes in budgets.items():
+        if not episodes:
+            continue
+        task = get_task(name)
+        env = options.env if name == "paper" else task.env_config(options.env)
+        plans = [
+            RunPlan(name, env, options.dqn_of(name).replace(seed=s, workers=options.workers), episodes,
+                    run_directory(out / "runs" / name, s), resume=True, progress=sys.stderr.isatty())
+            for s in options.seeds
+        ]  # fmt: skip
+        say(f"training {name} for {episodes} episodes, {len(plans)} run(s) ({options.workers} workers)")
+        runs = train_study(plans)
+        if any(r["interrupted"] for r in runs):
+            raise KeyboardInterrupt
+        learners[name] = runs
+        timing[f"training_{name}_done_s"] = round(time.perf_counter() - t_start, 1)
+    first = learners["paper"][0]
+    summary["training"] = {
+        "episodes": first["episodes"],
+        "env_steps": first["env_steps"],
+        "wall_s": round(first["wall_s"], 1),
+        "measured_wall_s": first["measured_wall_s"],
+        "episodes_until_fall_rate_under_5pct": episodes_until(run_metrics(Path(first["run_dir"])), 0.05),
+        "beside_background_baselines": beside,
+        "runs": {name: [_run_summary(r) for r in runs] for name, runs in learners.items()},
+    }
+    return learners
+
+
+def _run_summary(run: dict) -> dict:
+    """What the summary keeps of a training run."""
+    keys = ("seed", "run_dir", "episodes", "env_steps", "falls", "wall_s", "measured_wall_s", "validation")
+    return {k: run[k] for k in keys}
+
+
+def run_metrics(run_dir: Path) -> list[dict]:
+    """A run's metrics.csv rows (the figures' training curves)."""
+    with (run_dir / "metrics.csv").open(encoding="utf-8") as fh:
+        return [
+            {k: (v == "True" if v in ("True", "False") else float(v)) for k, v in row.items()}
+            for row in csv.DictReader(fh)
+        ]
+
+
+def load_policy_task(path: Path) -> str:
+    """The task a policy file was trained on ("paper" for files that do not say)."""
+    from steadystep.rl.policy import load_policy
+
+    return str(load_policy(path).metadata.get("task") or "paper")
+
+
+def policy_env(path) -> EnvConfig:
+    """The env a policy file was trained on, with the walk's step budget."""
+    from steadystep.rl.policy import load_policy
+
+    return policy_env_config(load_policy(path)).for_evaluation()
+
+
+def learner_stats(task: str, runs: list[dict], base: dict, seeds: list[int], workers: int, say) -> dict:
+    """Each run of a task on the unseen seeds, paired with its base (``base``: its statistics with
+    per-seed outcomes on the same seeds), and the runs together."""
+    from steadystep.evaluation.aggregate import study_summary
+    from steadystep.evaluation.comparison import paired, pooled
+
+    out = []
+    for run in runs:
+        say(f"evaluating {task} run seed {run['seed']} on {len(seeds)} unseen seeds")
+        spec = ControllerSpec("policy", path=str(run["policy"]))
+        stats = evaluate_spec(spec, policy_env(run["policy"]), seeds, workers)
+        out.append(
+            {"seed": run["seed"], "stats": stats, "paired": paired(stats["per_seed"], base["per_seed"])}
+        )
+    result = {"base": BASE_ROWS[task], "runs": out}
+    if len(out) > 1:
+        result["aggregate"] = study_summary([r["stats"] for r in out])
+        result["pooled"] = pooled([r["paired"] for r in out])
+    return result
+
+
+def episodes_until(metrics: list[dict], threshold: float, window: int = 20) -> int | None:
+    """First episode (1-based count) after which the fall rate of the last ``window`` episodes is below
+    ``threshold``; None if never."""
+    falls = [bool(r["fell"]) for r in metrics]
+    for i in range(window, len(falls) + 1):
+        if sum(falls[i - window : i]) / window < threshold:
+            return i
+    return None

@@ -49,6 +49,10 @@ class DQNConfig(Settings):
         "mse", "TD loss on (y - Q(s, a)): mse (the paper's squared error) or huber (smooth L1, δ = 1)",
         choices=LOSSES,
     )  # fmt: skip
+    reward_scale: float = setting(
+        1.0, "rewards are multiplied by this before they enter the replay memory (Q is then in these units)",
+        above=0.0,
+    )  # fmt: skip
     max_grad_norm: float = setting(
         10.0, "clip the gradient's global L2 norm to this before each Adam step; 0 disables", minimum=0.0
     )

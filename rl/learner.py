@@ -26,10 +26,11 @@ class Learner:
         self.global_step = 0
         self.loss_sum = 0.0  # over the current episode
         self.loss_count = 0
+        self._reward_scale = config.reward_scale
 
     def observe(self, obs, action: int, reward: float, next_obs, terminated: bool, truncated: bool) -> None:
         cfg = self.config
-        self.buffer.add(obs, action, reward, next_obs, terminated, truncated)  # 9
+        self.buffer.add(obs, action, reward * self._reward_scale, next_obs, terminated, truncated)  # 9
         self.global_step = t = self.global_step + 1
         if t > cfg.learning_starts and t % cfg.train_frequency == 0 and len(self.buffer) > 0:  # 10
             for _ in range(cfg.gradient_steps):

@@ -198,3 +198,14 @@ def test_a_round_is_scored_by_success_less_falls():
     assert v.record(round_, {"w": torch.zeros(1)}) and v.beats_baseline is None
     worse = ValidationRound.of(15, 120, outcomes[:1] * 3)
     assert not v.record(worse, {"w": torch.ones(1)}) and torch.equal(v.best_weights["w"], torch.zeros(1))
+
+
+def test_rewards_enter_the_replay_memory_scaled():
+    from steadystep.rl.learner import Learner
+    from steadystep.rl.replay_buffer import ReplayBuffer
+
+    config = DQNConfig(reward_scale=0.01, learning_starts=10)
+    learner = Learner(config, DQNAgent(2, 3, config), ReplayBuffer(8, 2))
+    learner.observe(np.zeros(2), 1, 50.0, np.ones(2), False, False)
+    learner.observe(np.ones(2), 2, -10.0, np.ones(2), True, False)
+    assert learner.buffer.rewards[:2].tolist() == pytest.approx([0.5, -0.1])

@@ -265,19 +265,19 @@ class GaitGenerator:
 
     def set_com_offset(self, step: int, offset) -> None:
         """Shift step ``step``'s CoM target by (dx, dy) m, world frame; the step must not have started."""
-        if step < len(self.plan.steps) and self._produced_after(self.plan.steps[step].t_start):
+        if step < len(self.plan.steps) and self.produced_after(self.plan.steps[step].t_start):
             raise GaitError(f"step {step} already started at t={self.plan.steps[step].t_start:.2f} s")
         self.plan.set_com_offset(step, offset)
 
     def set_support_offset(self, step: int, offset) -> None:
         """Second per-step adjustment (dx, dy) m at the start of single support; see GaitPlan."""
-        if step < len(self.plan.steps) and self._produced_after(self.plan.steps[step].t_lift):
+        if step < len(self.plan.steps) and self.produced_after(self.plan.steps[step].t_lift):
             raise GaitError(
                 f"step {step}'s single support already started at t={self.plan.steps[step].t_lift:.2f} s"
             )
         self.plan.set_support_offset(step, offset)
 
-    def _produced_after(self, t: float) -> bool:
+    def produced_after(self, t: float) -> bool:
         """A sample later than plan time ``t`` (s) has been produced: a change from ``t`` on comes too
         late. (The next sample's time is not the test: off the control grid it lies past ``t`` before any
         has.)"""

@@ -118,7 +118,8 @@ def test_the_parts_of_sim_import_only_earlier_parts(tmp_path):
     (tmp_path / "sim" / "control").mkdir(parents=True)
     (tmp_path / "sim" / "walk").mkdir()
     (tmp_path / "sim" / "control" / "law.py").write_text(
-        "from steadystep.sim.physics.world import World\nfrom steadystep.sim.walk.session import WalkSession\n"
+        "from steadystep.sim.physics.world import World\n"
+        "from steadystep.sim.walk.session import WalkSession\n"
     )
     (tmp_path / "sim" / "walk" / "loop.py").write_text("from steadystep.sim.control import law\n")
     (tmp_path / "sim" / "__init__.py").write_text("from steadystep.sim.task.registration import ENV_ID\n")

@@ -53,6 +53,7 @@ from steadystep.sim.physics.world import PhysicsConfig
 from steadystep.sim.task.action_heads import ActionHeads, TickAction
 from steadystep.sim.task.env_config import EnvConfig
 from steadystep.sim.task.observations import SensorReadings, StepObservation, TickObservation
+from steadystep.sim.walk.schedule import DecisionSchedule
 from steadystep.sim.walk.session import EpisodeConfig, StepResult, WalkSession
 
 REFERENCE_SOLE = np.array([0.10, 0.06])
@@ -111,6 +112,11 @@ class UnevenWalkEnv(gym.Env):
         self.tick_mode = cfg.decision == "tick"
         self.step_share = cfg.decision_period / gait.step_duration if self.tick_mode else 1.0
         """The share of a step one decision stands for (what the survival reward is scaled by)."""
+        self.schedule = DecisionSchedule(
+            cfg.decision, cfg.decisions_per_step, cfg.ticks_per_decision
+        ).validated()
+        """When the walk's one loop stops for the policy: at step starts (and lift-offs), or every
+        ``decision_period``."""
         if self.tick_mode:
             self.heads = ActionHeads(cfg)
             self.tick_observation = TickObservation(cfg, self.heads.size)
@@ -126,6 +132,8 @@ class UnevenWalkEnv(gym.Env):
         self.max_decisions = int(cfg.max_decisions or default_limit)
         self.record = False
         self._landing_shift = np.zeros(2)
+        """The CoM shift (dx, dy) m of the step under way, set at its start."""
+        self._applied = (0.0, 0.0)
         self._decisions = 0
         self._last_action = TickAction((0.0, 0.0))
 
@@ -149,10 +157,10 @@ class UnevenWalkEnv(gym.Env):
         if s.fell:  # it fell while standing up, before the first step: nothing to run
             result = StepResult(s.observation(), True, s.fall_reason, False, False, s.summary())
             applied, size = (0.0, 0.0), 0.0
-        elif self.tick_mode:
-            result, applied, size = self._decide_in_step(action)
         else:
-            result, applied, size = self._decide_per_step(action)
+            size = self._apply(action)
+            result = self._run_to_decision()
+            applied = tuple(s.live_com_offset.tolist()) if self.tick_mode else self._applied
         self._decisions += 1
         terms = self._reward_terms(result, sum(s.tilt.peaks_since(start)), size)
         reward = float(sum(terms.values()))
@@ -166,58 +174,68 @@ class UnevenWalkEnv(gym.Env):
     def close(self):
         self.session.close()
 
-    # --- the two decision modes ---------------------------------------------------------------------
-    def _decide_per_step(self, action) -> tuple[StepResult, tuple[float, float], float]:
-        """The paper's mode: the action is the step's CoM shift (or, with two decisions per step, the
-        second one's change at lift-off)."""
+    # --- what an action means at each decision ---------------------------------------------------------
+    def _apply(self, action) -> float:
+        """Apply ``action`` at the decision the walk stands at: in the paper's mode the coming step's CoM
+        shift (at a step start) or the support shift (at lift-off), inside the step the heads' targets.
+        Returns the action's size (m, |dx| + |dy| of its CoM shift, before any base controller adds)."""
+        if self.tick_mode:
+            return self._apply_heads(action)
         dx, dy = (float(v) for v in np.multiply(action_to_shift(action), self.shift_scale))
-        size = abs(dx) + abs(dy)  # m, before any base controller adds to it
+        size = abs(dx) + abs(dy)
+        self._applied = (dx, dy)
         s = self.session
-        if self.base_controller is not None and not s.in_single_support:
+        if s.in_single_support:
+            # the second decision moves the CoM again at lift-off; the total stays within the action range
+            total = np.clip(self._landing_shift + np.array([dx, dy]), -self.shift_limit, self.shift_limit)
+            s.set_support_shift(total - self._landing_shift)
+            return size
+        if self.base_controller is not None:
             # the residual: the feedback law's shift from the attitude now, plus the action's
             bx, by = self.base_controller.shift(s.observation())
             dx, dy = (float(v) for v in np.clip((bx + dx, by + dy), -self.shift_limit, self.shift_limit))
-        if self.decisions_per_step == 1:
-            return s.step((dx, dy)), (dx, dy), size
-        if not s.in_single_support:
-            self._landing_shift = np.array([dx, dy])
-            return s.begin_step((dx, dy)), (dx, dy), size
-        # the second decision moves the CoM again at lift-off; the total stays within the action range
-        total = np.clip(self._landing_shift + np.array([dx, dy]), -self.shift_limit, self.shift_limit)
-        return s.finish_step(total - self._landing_shift), (dx, dy), size
+            self._applied = (dx, dy)
+        self._landing_shift = np.array([dx, dy])
+        return size
 
-    def _decide_in_step(self, action) -> tuple[StepResult, tuple[float, float], float]:
-        """A decision inside the step: set the heads' targets, then run ``decision_period``."""
+    def _apply_heads(self, action) -> float:
+        """A decision inside the step: the heads' targets, from the next tick on."""
         cfg, s = self.config, self.session
         decoded = self.heads.decode(action)
         shift = tuple(float(v) for v in np.multiply(decoded.com, self.shift_scale))
-        s.generator.set_live_com_offset(shift, cfg.com_rate * self.scale, cfg.com_response)
+        s.set_live_com_offset(shift, cfg.com_rate * self.scale, cfg.com_response)
         if self.heads.n_ankle > 1:
             s.set_ankle_offset(*decoded.ankle, cfg.ankle_rate)
-        if decoded.wait and s.generator.pause_left == 0 and s.generator.in_double_support():
-            s.generator.pause_clock(cfg.wait_ticks)
+        if decoded.wait:
+            s.hold_clock(cfg.wait_ticks)
         self._last_action = decoded
-        ticks = cfg.ticks_per_decision - cfg.latency_ticks
-        result = s.run_ticks(ticks, on_step_start=self._start_step) if ticks > 0 else None
-        if cfg.latency_ticks and (result is None or not (result.fell or result.finished)):
-            self._readings = self._read()  # what the policy sees is a tick old
-            result = s.run_ticks(cfg.latency_ticks, on_step_start=self._start_step)
-        else:
-            self._readings = None
-        size = abs(decoded.com[0]) + abs(decoded.com[1])
-        return result, tuple(s.generator.live_offset.tolist()), size
+        return abs(decoded.com[0]) + abs(decoded.com[1])
 
-    def _start_step(self, k: int) -> None:
-        """Before step ``k``'s first tick: its per-step CoM offset (the bias, and the base law's shift)."""
-        s = self.session
-        shift = s.com_bias.copy()
-        if self.base_controller is not None:
-            shift = shift + np.clip(
-                self.base_controller.shift(s.observation()), -self.shift_limit, self.shift_limit
-            )
-        s.generator.set_com_offset(k, shift)
-        if s.recorder is not None:
-            s.recorder.actions.append(shift.copy())
+    def _run_to_decision(self) -> StepResult:
+        """The walk's one tick loop (:meth:`WalkSession.run`) up to the next decision. With
+        ``latency_ticks`` the readings the policy sees are taken that many ticks before the decision."""
+        cfg, s = self.config, self.session
+        self._readings = None
+        latency = cfg.latency_ticks if self.tick_mode else 0
+        if latency:
+            ticks = cfg.ticks_per_decision - latency
+            result = s.run(self.schedule, self._step_shift, max_ticks=ticks) if ticks > 0 else None
+            if result is not None and (result.fell or result.finished):
+                return result
+            self._readings = self._read()  # what the policy sees is a tick old
+        return s.run(self.schedule, self._step_shift)
+
+    def _step_shift(self, k: int):
+        """Step ``k``'s CoM shift (dx, dy) m, which the loop asks for before the step's first tick: in the
+        paper's mode the last decision's; inside the step the base law's from the attitude then (None
+        without a base law). The session adds the bias."""
+        if not self.tick_mode:
+            return self._landing_shift
+        if self.base_controller is None:
+            return None
+        return np.clip(
+            self.base_controller.shift(self.session.observation()), -self.shift_limit, self.shift_limit
+        )
 
     # --- helpers ----------------------------------------------------------------------------------------
     def _reward_terms(self, result: StepResult, peak: float, size: float) -> dict[str, float]:

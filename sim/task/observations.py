@@ -96,9 +96,9 @@ class StepObservation:
         return bounded([*obs, centres[side][0], centres[side][1], share], self.space)
 
     def _terrain(self, s: WalkSession, roll: float, pitch: float, side: int, k: int) -> np.ndarray:
-        length, width = s.generator.plan.foot_size
+        length, width = s.plan.foot_size
         sole, heading = s.world.foot_pose(("left", "right")[side])
-        landing = s.generator.plan.steps[k].swing_to
+        landing = s.plan.steps[k].swing_to
         boxes = s.world.obstacles
         maps = [
             sole_height_map(boxes, sole[0], sole[1], heading, length, width, TERRAIN_GRID),
@@ -185,6 +185,6 @@ class TickObservation:
     def _phase(s: WalkSession) -> list[float]:
         k = min(s.step_index, s.n_decisions - 1)
         start, lift, end = s.step_bounds(k)
-        t = s.generator.plan_time
+        t = s.plan_time
         phase = min(max((t - start) / max(end - start, 1e-9), 0.0), 1.0)
         return [phase, 1.0 if t >= lift else 0.0, 1.0 if k % 2 == 0 else -1.0]

@@ -1,9 +1,12 @@
-"""A walking episode in PyBullet, one step at a time: the loop both the CLI and the Gymnasium env run.
+"""A walking episode in PyBullet: the one tick loop both the CLI and the Gymnasium env run.
 
-:meth:`WalkSession.reset` builds the terrain for a seed and stands the robot; each
-:meth:`WalkSession.step` takes the CoM offset (dx, dy) in metres for the next walking step, has the gait
-generator produce that step's joint targets (IK at the control rate, once per tick, never per physics
-sub-step), and runs the physics through the step, watching for a fall. Units SI, world frame.
+:meth:`WalkSession.reset` builds the terrain for a seed and stands the robot. :meth:`WalkSession.run` is
+the loop every walk runs: at each control tick the gait generator's joint targets (IK at the control
+rate, never per physics sub-step), the in-step ankle feedback, the physics sub-steps, the trunk's
+attitude and the fall checks, up to the next decision of a
+:class:`~steadystep.sim.walk.schedule.DecisionSchedule` (step starts, lift-offs, or a clock).
+:meth:`WalkSession.step` is that loop with the paper's schedule: it takes the CoM offset (dx, dy) in
+metres for the next walking step and runs through it. Units SI, world frame.
 """
 
 from __future__ import annotations
@@ -11,11 +14,13 @@ from __future__ import annotations
 import json
 import math
 import os
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
 
 from steadystep.gait.generator import GaitGenerator, JointTrajectory
+from steadystep.gait.plan import GaitPlan
 from steadystep.kinematics.attitude import roll_pitch_from_quaternion_xyzw as roll_pitch
 from steadystep.kinematics.robot_description import RobotDescription, describe_robot
 from steadystep.sim.control.foot_damping import FootDamping
@@ -23,6 +28,7 @@ from steadystep.sim.physics.record import Recorder, save_record
 from steadystep.sim.physics.terrain import TerrainConfig, generate_obstacles
 from steadystep.sim.physics.world import World
 from steadystep.sim.walk.episode_config import EpisodeConfig, SessionSnapshot, StepResult
+from steadystep.sim.walk.schedule import PER_STEP, DecisionSchedule
 from steadystep.sim.walk.tilt import TiltLog
 
 _RUN_STATE = (
@@ -37,6 +43,7 @@ _RUN_STATE = (
     "ankle_offset",
     "ankle_target",
     "damping",
+    "_since_decision",
 )
 """The :class:`WalkSession` attributes that change as a walk runs (a snapshot copies them)."""
 
@@ -143,6 +150,8 @@ class WalkSession:
         self.ankle_target = np.zeros(2)
         self.damping = np.zeros((2, 2))
         """The foot damping's (left, right) x (roll, pitch) ankle offsets (rad)."""
+        self._since_decision = 0
+        """Control ticks run since the last decision of a clocked schedule (:meth:`run`)."""
         # run the initial standing phase so the first decision sees the robot settled
         self._run(self.generator.advance(self.generator.plan.steps[0].t_start - 1e-9))
         return self.observation()
@@ -193,77 +202,143 @@ class WalkSession:
             return np.array(self._last_tilt)
         return np.array(roll_pitch(quat))
 
+    # --- the one tick loop -----------------------------------------------------------------------------
+    @property
+    def at_step_start(self) -> bool:
+        """The walk is on, and its next tick is the first of step :attr:`step_index`: that step's CoM shift
+        can still be set."""
+        over = self.fell or self.crossed_goal or self.step_index >= self.n_decisions
+        return not over and not self._started(self.step_index)
+
     def step(self, com_offset=(0.0, 0.0)) -> StepResult:
-        """Run the next walking step with CoM offset (dx, dy) m (world); the last step also runs the final
+        """The paper's walking step: the one loop (:meth:`run`) with decisions at step starts, the next
+        step's CoM shifted by (dx, dy) m (world) plus :attr:`com_bias`; the last step also runs the final
         transfer to standing."""
-        result = self.begin_step(com_offset)
-        return result if result.fell else self.finish_step()
-
-    def begin_step(self, com_offset=(0.0, 0.0)) -> StepResult:
-        """Set the next step's CoM offset (dx, dy) m (world) and run its double support."""
-        if self.fell or self.crossed_goal or self.step_index >= self.n_decisions or self.in_single_support:
+        if not self.at_step_start:
             raise RuntimeError("no step to begin: the episode is over or a step is under way")
-        k = self.step_index
-        offset = np.asarray(com_offset, dtype=float) + self.com_bias
-        self.generator.set_com_offset(k, offset)
-        if self.recorder is not None:
-            self.recorder.actions.append(offset.copy())
-        self._run(self.generator.advance_double_support(k))
-        self.in_single_support = True
-        return StepResult(self.observation(), self.fell, self.fall_reason, False, False, self.summary())
+        return self.run(PER_STEP, step_shift=lambda k: com_offset)
 
-    def finish_step(self, support_offset=(0.0, 0.0)) -> StepResult:
-        """Apply a support offset (dx, dy) m at lift-off and run the single support to the next step."""
-        if not self.in_single_support or self.fell:
-            raise RuntimeError("no step under way: call begin_step() first")
-        k = self.step_index
-        offset = np.asarray(support_offset, dtype=float)
-        if np.any(offset != 0.0):
-            self.generator.set_support_offset(k, offset)
-            if self.recorder is not None:
-                self.recorder.actions[-1] = self.recorder.actions[-1] + offset
-        self._run(self.generator.advance_step(k))
-        self._end_step()
+    def run(
+        self,
+        schedule: DecisionSchedule = PER_STEP,
+        step_shift: Callable[[int], object] | None = None,
+        max_ticks: int | None = None,
+    ) -> StepResult:
+        """The one tick loop every walk runs: control ticks up to the next decision of ``schedule``
+        (:mod:`steadystep.sim.walk.schedule`), or ``max_ticks`` ticks, whichever comes first; it ends early
+        at a fall or at the end of the walk. Completed steps are counted and the goal line checked at
+        each step's end (past it the walk ends, after the goal hold).
+
+        Before each step's first tick, ``step_shift(k)`` gives step ``k``'s CoM shift (dx, dy) in m,
+        world frame (None: no shift); :attr:`com_bias` is added to it. The targets of each stretch
+        between two stops (a decision, a step's end) are solved in one batch before its physics runs."""
+        if self.fell or self.crossed_goal or self.step_index >= self.n_decisions:
+            raise RuntimeError("no walk to run: the episode is over")
+        gen, every, dt = self.generator, schedule.every, self.generator.dt
+        left = None if max_ticks is None else int(max_ticks)
+        while (left is None or left > 0) and not self.fell:
+            k = self.step_index
+            start, lift, end = self.step_bounds(k)
+            if gen.plan_time < start + dt / 2 and not self._started(k):
+                self._start_step(k, step_shift)
+            last = self._last_tick(end)
+            single = self.in_single_support
+            lift_off = -1  # the step's last double-support tick, where a per-step schedule's stretch ends
+            if schedule.at_step_start and not single:
+                lift_off = self._last_tick(lift - dt / 2)
+            stop = lift_off if lift_off >= 0 else last
+            if every:
+                stop = min(stop, gen.tick + every - self._since_decision - 1)
+            if left is not None:
+                stop = min(stop, gen.tick + left - 1)
+            traj = gen.advance_ticks(stop - gen.tick + 1)
+            if len(traj) == 0:
+                raise RuntimeError(f"the gait has no targets left before the end of step {k}")
+            self._run(traj)
+            self._since_decision += len(traj)
+            if left is not None:
+                left -= len(traj)
+            self.in_single_support = gen.plan_time >= lift - dt / 2
+            if self.fell:
+                if schedule.at_step_start and single:
+                    self._end_step()  # the step had begun its single support: it counts
+                break
+            if gen.tick > last:
+                self._end_step()
+                if self.crossed_goal or self.step_index >= self.n_decisions or schedule.at_step_start:
+                    break
+            elif gen.tick > lift_off >= 0 and schedule.at_lift_off:
+                break  # the lift-off decision
+            if every and self._since_decision >= every:
+                self._since_decision = 0
+                break
         reached = self.reached_goal()
         finished = not self.fell and (self.crossed_goal or self.step_index >= self.n_decisions)
         return StepResult(self.observation(), self.fell, self.fall_reason, finished, reached, self.summary())
 
-    # --- decisions inside the step ----------------------------------------------------------------------
+    def _last_tick(self, t_plan: float) -> int:
+        """The last tick whose plan time is at most ``t_plan`` (s), the ticks the clock was held counted."""
+        gen = self.generator
+        return int(np.floor(t_plan / gen.dt + 1e-9)) + gen.delay + gen.pause_left
+
+    def _start_step(self, k: int, step_shift) -> None:
+        """Before step ``k``'s first tick: its CoM offset, ``step_shift(k)`` plus the bias."""
+        shift = None if step_shift is None else step_shift(k)
+        offset = self.com_bias.copy() if shift is None else np.asarray(shift, dtype=float) + self.com_bias
+        self.generator.set_com_offset(k, offset)
+        if self.recorder is not None:
+            self.recorder.actions.append(offset.copy())
+
+    # --- what a decision can change ---------------------------------------------------------------------
+    def set_support_shift(self, shift) -> None:
+        """At a lift-off decision: move the CoM target of the step under way by (dx, dy) m (world) for its
+        single support (a second per-step adjustment; :meth:`GaitPlan.set_support_offset`)."""
+        if not self.in_single_support or self.fell:
+            raise RuntimeError("no single support to adjust: a step must be at its lift-off")
+        offset = np.asarray(shift, dtype=float)
+        if np.any(offset != 0.0):
+            self.generator.set_support_offset(self.step_index, offset)
+            if self.recorder is not None:
+                self.recorder.actions[-1] = self.recorder.actions[-1] + offset
+
+    def set_live_com_offset(self, target, rate: float, response: float = 0.0) -> None:
+        """Move the in-step CoM offset towards ``target`` (dx, dy) m, world frame, from the next tick on, at
+        most ``rate`` m/s per axis, through a critically damped filter of time constant ``response`` s
+        (:meth:`GaitGenerator.set_live_com_offset`)."""
+        self.generator.set_live_com_offset(target, rate, response)
+
+    @property
+    def live_com_offset(self) -> np.ndarray:
+        """The in-step CoM offset (dx, dy) m, world frame, at the last tick."""
+        return self.generator.live_offset
+
+    def hold_clock(self, ticks: int) -> bool:
+        """Hold the gait's clock for the next ``ticks`` control ticks if the next tick lies in a step's double
+        support and no hold is pending; returns whether it does."""
+        gen = self.generator
+        if gen.pause_left == 0 and gen.in_double_support():
+            gen.pause_clock(ticks)
+            return True
+        return False
+
+    @property
+    def plan_time(self) -> float:
+        """The gait's clock (s of plan time) at the next tick: the ticks it was held not counted."""
+        return self.generator.plan_time
+
+    @property
+    def plan(self) -> GaitPlan:
+        """The walk's task-space plan (footprints, step timing, CoM offsets): read it, do not change it."""
+        return self.generator.plan
+
     def step_bounds(self, k: int) -> tuple[float, float, float]:
         """(start, lift-off, end) of step ``k`` in plan time (s); the last step ends with the walk."""
         steps, dt = self.generator.plan.steps, self.generator.dt
         end = steps[k + 1].t_start - dt / 2 if k + 1 < len(steps) else self.generator.plan.duration
         return steps[k].t_start, steps[k].t_lift, end
 
-    def run_ticks(self, n: int, on_step_start=None) -> StepResult:
-        """Run the walk for ``n`` control ticks (its in-step offsets as they are set), ending early at a
-        fall or at the end of the walk; completed steps are counted, and the goal line checked, as
-        :meth:`finish_step` does. ``on_step_start(k)`` is called before each step's first tick (to set
-        that step's per-step CoM offset). With no in-step offset the walk is the one :meth:`step` makes
-        with zero shifts, tick for tick."""
-        if self.fell or self.crossed_goal or self.step_index >= self.n_decisions:
-            raise RuntimeError("no walk to run: the episode is over")
-        gen, left = self.generator, int(n)
-        while left > 0 and not self.fell:
-            k = self.step_index
-            start, lift, end = self.step_bounds(k)
-            if on_step_start is not None and gen.plan_time < start + gen.dt / 2 and not self._started(k):
-                on_step_start(k)
-            boundary = int(np.floor(end / gen.dt + 1e-9)) + gen.delay + gen.pause_left  # the step's last tick
-            traj = gen.advance_ticks(min(left, boundary - gen.tick + 1))
-            self._run(traj)
-            left -= len(traj)
-            self.in_single_support = gen.plan_time >= lift - gen.dt / 2
-            if not self.fell and gen.tick > boundary:
-                self._end_step()
-                if self.crossed_goal or self.step_index >= self.n_decisions:
-                    break
-        reached = self.reached_goal()
-        finished = not self.fell and (self.crossed_goal or self.step_index >= self.n_decisions)
-        return StepResult(self.observation(), self.fell, self.fall_reason, finished, reached, self.summary())
-
     def _started(self, k: int) -> bool:
-        return self.generator._produced_after(self.generator.plan.steps[k].t_start)
+        return self.generator.produced_after(self.generator.plan.steps[k].t_start)
 
     def _end_step(self) -> None:
         """Step done: count it; past the goal line the walk ends, after standing the goal hold."""

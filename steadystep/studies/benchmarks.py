@@ -13,16 +13,14 @@ from collections.abc import Callable
 
 import numpy as np
 
-from steadystep.gait.params import GaitParams, robot_gait
+from steadystep.gait.params import GaitParams
 from steadystep.kinematics import LegGeometry, leg_forward, leg_inverse, load_biped
 from steadystep.kinematics.robot_description import describe_robot
 from steadystep.rl.cartpole_speed import collection_rate, update_cost
 from steadystep.rl.config import DQNConfig
 from steadystep.rl.q_network import QNetwork
-from steadystep.sim.physics.terrain import TerrainConfig
 from steadystep.sim.physics.world import PhysicsConfig
 from steadystep.sim.task.env import UnevenWalkEnv
-from steadystep.sim.walk.session import EpisodeConfig, WalkSession
 
 BENCH_KEYS = (
     "physics_steps_per_s",
@@ -53,45 +51,41 @@ def physics_and_loop(repeats: int = 3, n_steps: int = 4, robot: str = "biped") -
     """(bare PyBullet steps/s of the robot standing, physics steps/s of the full walking loop), on flat
     ground with the robot's default gait and physics settings.
 
-    Same world, rate and solver settings; the loop includes gait sampling, IK at the control rate,
-    joint commands, sensors, fall checks and a Q-network forward per decision.
+    The loop is what training and evaluation run: the env's ``step`` (its default settings: no ankle
+    stabilizer, the paper's decision at each step start, open loop) through the walk's one tick loop,
+    with a Q-network forward per decision; its rate counts the physics steps the walk ran (the standing
+    phase and the goal hold included) over the walk's wall time, its reset included. The bare rate
+    steps the same world, at the same rate and solver settings, for as long as the plan.
     """
-    described = describe_robot(robot)
-    # no extra steps: the walk runs exactly the plan's ticks, n_physics below
-    config = EpisodeConfig(
-        gait=robot_gait(described.gait, source=described.source).replace(n_steps=n_steps),
-        terrain=TerrainConfig(kind="flat"),
-        physics=PhysicsConfig().replace(**described.physics),
-        extra_steps=0,
-    )
-    session = WalkSession(config, described)
-    net = QNetwork(2, 64, (64, 64))
-    n_physics = session.generator.n_ticks * session.substeps
+    env = UnevenWalkEnv(robot=robot, terrain="flat", n_steps=n_steps, extra_steps=0)
+    session = env.session
+    net = QNetwork(env.observation_space.shape[0], int(env.action_space.n), (64, 64))
+    n_bare = session.generator.n_ticks * session.substeps
 
     def bare() -> float:
-        session.reset(0)
-        w = session.world
+        env.reset(seed=0)
         t = time.perf_counter()
-        w.step(n_physics)
-        return n_physics / (time.perf_counter() - t)
+        session.world.step(n_bare)
+        return n_bare / (time.perf_counter() - t)
 
     def loop() -> float:
         import torch
 
         t = time.perf_counter()
-        obs = session.reset(0)
+        obs, _ = env.reset(seed=0)
         done = False
         while not done:
             with torch.no_grad():
                 net(torch.as_tensor(obs, dtype=torch.float32)).argmax()
-            r = session.step((0.0, 0.0))
-            obs, done = r.observation, r.fell or r.finished
-        return n_physics / (time.perf_counter() - t)
+            obs, _, terminated, truncated, _ = env.step(0)
+            done = terminated or truncated
+        elapsed = time.perf_counter() - t
+        return len(session.tilt) * session.substeps / elapsed
 
     try:
         return _median_pair(bare, loop, repeats)
     finally:
-        session.close()
+        env.close()
 
 
 def ik_costs(n: int = 2000, repeats: int = 3) -> tuple[float, float]:

@@ -19,7 +19,7 @@ import numpy as np
 from steadystep.core.errors import GaitError
 from steadystep.core.files import atomic_path
 from steadystep.gait.params import GaitParams
-from steadystep.gait.plan import GaitPlan
+from steadystep.gait.plan import GaitPlan, TaskSample
 from steadystep.gait.whole_body_ik import WholeBodyIK
 from steadystep.kinematics.robot_description import RobotDescription, describe_robot
 
@@ -116,6 +116,22 @@ class JointTrajectory:
         return JointTrajectory(**kwargs)
 
 
+@dataclass
+class JointTargets:
+    """What a walk's physics needs of the gait at the control rate, one row per tick: ``t`` (s), the joint
+    targets ``q`` and ``qd`` (rad, rad/s; ``joint_names`` order), the planned CoM ``com`` (m, world, the
+    in-step offset included) and the ``step`` index (as :class:`JointTrajectory`'s, the same values)."""
+
+    t: np.ndarray
+    q: np.ndarray
+    qd: np.ndarray
+    com: np.ndarray
+    step: np.ndarray
+
+    def __len__(self) -> int:
+        return len(self.t)
+
+
 @dataclass(frozen=True)
 class GeneratorState:
     """Everything :class:`GaitGenerator` changes while it runs (see :meth:`GaitGenerator.state`)."""
@@ -172,6 +188,8 @@ class GaitGenerator:
         self.live_velocity = np.zeros(2)
         self.live_rate = 0.0
         self.live_response = 0.0
+        self._live_active = False
+        """The in-step offset, its target or its rate is not zero: the next tick moves it."""
         self.q_prev = self.ik.joints()
         self._standing = self.q_prev.copy()
 
@@ -209,6 +227,7 @@ class GaitGenerator:
             offset, target, velocity, self.live_rate, self.live_response = state.live
             self.live_offset, self.live_target = offset.copy(), target.copy()
             self.live_velocity = velocity.copy()
+        self._update_live_active()
         self.q_prev = state.q_prev.copy()
         self.ik.set_configuration(state.ik_q, state.ik_qd)
         for step, com, support in zip(self.plan.steps, state.com_offsets, state.support_offsets, strict=True):
@@ -244,6 +263,7 @@ class GaitGenerator:
         self.live_target = np.asarray(target, dtype=float).reshape(2).copy()
         self.live_rate = float(rate)
         self.live_response = float(response)
+        self._update_live_active()
 
     def pause_clock(self, ticks: int) -> None:
         """Hold the plan's clock for the next ``ticks`` samples (the pose stays, the in-step offsets still
@@ -309,25 +329,12 @@ class GaitGenerator:
             "step": np.empty(n, dtype=np.int16),
             "ik_error": np.empty(n),
         }
-        p, trunk = self.params, self.robot.trunk_frame
+        trunk = self.robot.trunk_frame
         for i in range(n):
-            if self.pause_left > 0:  # the plan's clock stays where it was
-                self.pause_left -= 1
-                self.delay += 1
-            t = self.tick * self.dt
-            s = self.plan.sample((self.tick - self.delay) * self.dt if self.delay else t)
-            com = self._with_live_offset(s.com)
-            q = self.ik.solve(s.left_foot, s.right_foot, com, p.trunk_pitch, self.ik_iterations)
-            e_left, e_right, e_com = self.ik.errors(s.left_foot, s.right_foot, com)
-            err = max(e_left, e_right, e_com)
-            if max(e_left, e_right) > FOOT_TOLERANCE or e_com > COM_TOLERANCE:
-                raise GaitError(
-                    f"t={t:.2f} s (step {s.step_index}): the IK misses its targets by {err * 1000:.1f} mm; "
-                    "the step length, step height or CoM offset is beyond the leg's reach"
-                )
+            t, s, com, q, qd, err = self._solve_tick()
             out["t"][i] = t
             out["q"][i] = q
-            out["qd"][i] = (q - self.q_prev) / self.dt
+            out["qd"][i] = qd
             out["com"][i] = com
             out["left_foot"][i] = s.left_foot
             out["right_foot"][i] = s.right_foot
@@ -335,15 +342,46 @@ class GaitGenerator:
             out["support"][i] = SUPPORT_CODES[s.support]
             out["step"][i] = s.step_index
             out["ik_error"][i] = err
-            self.q_prev = q
-            self.tick += 1
         return JointTrajectory(self.joint_names, footsteps=self.plan.footsteps(), **out)
 
+    def advance_targets(self, n: int) -> JointTargets:
+        """The joint targets of the next ``n`` ticks (fewer at the end of the walk): the same solves and
+        values as :meth:`advance_ticks`, without the task-space series a walk's physics does not read."""
+        n = max(min(n, self.n_ticks - self.tick), 0)
+        nj = len(self.joint_names)
+        t, q, qd = np.empty(n), np.empty((n, nj)), np.empty((n, nj))
+        com, step = np.empty((n, 3)), np.empty(n, dtype=np.int16)
+        for i in range(n):
+            t[i], s, com[i], q[i], qd[i], _ = self._solve_tick()
+            step[i] = s.step_index
+        return JointTargets(t, q, qd, com, step)
+
+    def _solve_tick(self) -> tuple[float, TaskSample, np.ndarray, np.ndarray, np.ndarray, float]:
+        """One control tick: (its time in s, the plan's sample, the CoM target with the in-step offset in m,
+        the joint angles in rad, their rates in rad/s, the IK's worst error in m); the clock moves on."""
+        if self.pause_left > 0:  # the plan's clock stays where it was
+            self.pause_left -= 1
+            self.delay += 1
+        t = self.tick * self.dt
+        s = self.plan.sample((self.tick - self.delay) * self.dt if self.delay else t)
+        com = self._with_live_offset(s.com) if self._live_active else s.com
+        q = self.ik.solve(s.left_foot, s.right_foot, com, self.params.trunk_pitch, self.ik_iterations)
+        e_left, e_right, e_com = self.ik.errors(s.left_foot, s.right_foot, com)
+        err = max(e_left, e_right, e_com)
+        if max(e_left, e_right) > FOOT_TOLERANCE or e_com > COM_TOLERANCE:
+            raise GaitError(
+                f"t={t:.2f} s (step {s.step_index}): the IK misses its targets by {err * 1000:.1f} mm; "
+                "the step length, step height or CoM offset is beyond the leg's reach"
+            )
+        qd = (q - self.q_prev) / self.dt
+        self.q_prev = q
+        self.tick += 1
+        return t, s, com, q, qd, err
+
     def _with_live_offset(self, com: np.ndarray) -> np.ndarray:
-        """The plan's CoM plus the in-step offset, which first moves one tick towards its target."""
+        """The plan's CoM plus the in-step offset, which first moves one tick towards its target (only
+        while :attr:`_live_active`: with no offset, target or rate the plan's CoM is used as it is)."""
         offset, target, velocity = self.live_offset, self.live_target, self.live_velocity
-        if not (offset.any() or target.any() or velocity.any()):
-            return com  # no in-step offset: the plan's CoM as it is
         dt, limit = self.dt, self.live_rate
         if self.live_response > 0:
             omega = 1.0 / self.live_response
@@ -352,7 +390,11 @@ class GaitGenerator:
             offset += dt * velocity
         else:
             offset += np.clip(target - offset, -limit * dt, limit * dt)
+        self._update_live_active()
         return np.array([com[0] + offset[0], com[1] + offset[1], com[2]])
+
+    def _update_live_active(self) -> None:
+        self._live_active = bool(self.live_offset.any() or self.live_target.any() or self.live_velocity.any())
 
     def hold(self, duration: float) -> JointTrajectory:
         """Targets that hold the last joint angles, at rest, for ``duration`` seconds past :attr:`time`

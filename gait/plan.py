@@ -205,29 +205,42 @@ class GaitPlan:
         if k >= len(self.steps):
             return self._sample_final(t)
         step = self.steps[k]
-        landing = self.landing_target(k)
-        feet = {step.support: self._foot_position(step.support_foot)}
+        lx, ly = self._landing_xy(k)
+        held = self._foot_position(step.support_foot)
         if t < step.t_lift:
             tau = (t - step.t_start) / p.double_support
-            com_from = self.com_target(k - 1) if k > 0 else np.zeros(2)
-            com, com_v = _transfer(com_from, landing, tau, p.double_support, h)
-            feet[step.swing] = self._foot_position(step.swing_from)
+            ax, ay = self._com_target_xy(k - 1) if k > 0 else (0.0, 0.0)
+            com, com_v = _transfer(ax, ay, lx, ly, tau, p.double_support, h)
+            moving = self._foot_position(step.swing_from)
             support = "both"
         else:
             tau = (t - step.t_lift) / p.single_support
             adjust = (t - step.t_lift) / p.support_adjust
-            com, com_v = _transfer(landing, landing + step.support_offset, adjust, p.support_adjust, h)
-            feet[step.swing] = self._swing_position(step, tau)
+            sx, sy = step.support_offset.tolist()
+            com, com_v = _transfer(lx, ly, lx + sx, ly + sy, adjust, p.support_adjust, h)
+            moving = self._swing_position(step, tau)
             support = step.support
-        return TaskSample(t, com, com_v, feet["left"], feet["right"], support, k)
+        left, right = (held, moving) if step.support == "left" else (moving, held)
+        return TaskSample(t, com, com_v, left, right, support, k)
+
+    def _landing_xy(self, k: int) -> tuple[float, float]:
+        """:meth:`landing_target` as two floats (the same sums, without the arrays)."""
+        step = self.steps[k]
+        ox, oy = step.com_offset.tolist()
+        return step.support_foot.x + ox, step.support_foot.y * self.params.com_lateral_ratio + oy
+
+    def _com_target_xy(self, k: int) -> tuple[float, float]:
+        """:meth:`com_target` as two floats (the same sums in the same order, without the arrays)."""
+        lx, ly = self._landing_xy(k)
+        sx, sy = self.steps[k].support_offset.tolist()
+        return lx + sx, ly + sy
 
     def _sample_final(self, t: float) -> TaskSample:
         p = self.params
         last = self.steps[-1]
-        start = self.com_target(len(self.steps) - 1)
-        end = np.array([last.support_foot.x, 0.0])
+        ax, ay = self._com_target_xy(len(self.steps) - 1)
         tau = (t - last.t_end) / p.double_support
-        com, com_v = _transfer(start, end, tau, p.double_support, p.com_height)
+        com, com_v = _transfer(ax, ay, last.support_foot.x, 0.0, tau, p.double_support, p.com_height)
         left = self._foot_position(self.final_feet["left"])
         right = self._foot_position(self.final_feet["right"])
         return TaskSample(t, com, com_v, left, right, "both", len(self.steps))
@@ -303,14 +316,14 @@ class GaitPlan:
 
 
 def _transfer(
-    a: np.ndarray, b: np.ndarray, tau: float, duration: float, height: float
+    ax: float, ay: float, bx: float, by: float, tau: float, duration: float, height: float
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Compound-cycloid transfer of the CoM from ``a`` to ``b`` (m, world xy) lasting ``duration`` (s):
-    its position at ``height`` (m) and its velocity (m/s, no vertical part), 3-vectors, at phase tau.
+    """Compound-cycloid transfer of the CoM from (``ax``, ``ay``) to (``bx``, ``by``) (m, world xy) lasting
+    ``duration`` (s): its position at ``height`` (m) and its velocity (m/s, no vertical part), 3-vectors,
+    at phase tau.
 
     Computed on the two components as floats: the same operations in the same order as on 2-vectors
     (``a + (b - a) * s``, ``(b - a) * rate / duration``), so the same doubles, without the arrays."""
-    (ax, ay), (bx, by) = a.tolist(), b.tolist()
     dx, dy = bx - ax, by - ay
     s, rate = cycloid(tau), cycloid_rate(tau)
     position = np.array([ax + dx * s, ay + dy * s, height])

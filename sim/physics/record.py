@@ -271,6 +271,32 @@ class Recorder:
         for k, v in values.items():
             self.rows[k].append(v)
 
+    def add_tick(self, world, t, base: tuple, roll: float, pitch: float, com_target, step_index) -> None:
+        """One control tick of a walk: its time ``t`` (s), the trunk's ``base`` readings (position m,
+        quaternion xyzw, linear m/s and angular rad/s velocity, world frame) and attitude (rad), the
+        planned CoM (m) and step, and what ``world`` (a :class:`steadystep.sim.physics.world.World`)
+        measures after the tick."""
+        pos, quat, _, ang = base
+        feet = world.foot_positions()
+        forces = world.foot_forces()
+        self.add(
+            t=t,
+            q_joints=world.joint_positions(),
+            base_pos=np.array(pos),
+            base_quat_xyzw=np.array(quat),
+            roll=roll,
+            pitch=pitch,
+            roll_rate=np.float64(ang[0]),
+            pitch_rate=np.float64(ang[1]),
+            com=world.com(),
+            com_target=com_target,
+            left_foot=feet["left"],
+            right_foot=feet["right"],
+            contacts=forces > 1e-3,
+            foot_forces=forces,
+            step_index=step_index,
+        )
+
     def __len__(self) -> int:
         return len(self.rows["t"])
 

@@ -250,15 +250,16 @@ class World:
         pb.removeState(state_id, physicsClientId=self.client)
 
     # --- sensors -------------------------------------------------------------------------------------
-    def base_state(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    def base_state(self) -> tuple[tuple[float, ...], ...]:
         """Trunk position (m) and quaternion xyzw (of its link frame), and the linear velocity (m/s, of its
-        centre of mass) and angular velocity (rad/s), world frame."""
+        centre of mass) and angular velocity (rad/s), world frame: tuples of floats, as PyBullet gives
+        them (the walking loop reads them at every tick)."""
         c = self.client
         pos, quat = pb.getBasePositionAndOrientation(self.robot, physicsClientId=c)
         if self._base_offset is not None:
             pos, quat = pb.multiplyTransforms(pos, quat, *self._base_offset)
         lin, ang = pb.getBaseVelocity(self.robot, physicsClientId=c)
-        return np.array(pos), np.array(quat), np.array(lin), np.array(ang)
+        return pos, quat, lin, ang
 
     def sole_state(self, side: str) -> tuple[tuple[float, ...], tuple[float, ...]]:
         """The ``side`` sole frame's position (m) and quaternion (x, y, z, w), world frame."""

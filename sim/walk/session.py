@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-from steadystep.gait.generator import GaitGenerator, JointTrajectory
+from steadystep.gait.generator import GaitGenerator, GeneratorState, JointTargets, JointTrajectory
 from steadystep.gait.plan import GaitPlan
 from steadystep.kinematics.attitude import roll_pitch_from_quaternion_xyzw as roll_pitch
 from steadystep.kinematics.robot_description import RobotDescription, describe_robot
@@ -39,7 +39,6 @@ _RUN_STATE = (
     "crossed_goal",
     "_last_tilt",
     "last_base",
-    "last_trajectory",
     "ankle_offset",
     "ankle_target",
     "damping",
@@ -73,6 +72,9 @@ class WalkSession:
         self.com_bias = np.asarray(self.config.com_bias, dtype=float)
         """The (dx, dy) m added to every step's CoM offset this episode (:attr:`EpisodeConfig.com_bias`)."""
         self._standing = self._standing_state()
+        self._standing_phase: tuple[JointTrajectory, GeneratorState] | None = None
+        """The standing phase's targets and the generator's state after them: no offset acts before the
+        first step, so they are the same every episode, and are solved once."""
         self.recorder: Recorder | None = None
         self.seed: int | None = None
         self.episode = 0
@@ -127,10 +129,15 @@ class WalkSession:
         self.world.rebuild()
         self.world.set_friction(self.config.terrain.friction if friction is None else friction)
         self.world.set_obstacles(boxes)
-        self.generator.reset()
-        for k in range(len(self.generator.plan.steps)):
-            self.generator.plan.set_support_offset(k, (0.0, 0.0))
-            self.generator.plan.set_com_offset(k, (0.0, 0.0))
+        gen = self.generator
+        for k in range(len(gen.plan.steps)):
+            gen.plan.set_support_offset(k, (0.0, 0.0))
+            gen.plan.set_com_offset(k, (0.0, 0.0))
+        if self._standing_phase is None:
+            gen.reset()
+            self._standing_phase = (gen.advance(gen.plan.steps[0].t_start - 1e-9), gen.state())
+        else:
+            gen.restore(self._standing_phase[1])
         base, quat, q = self._standing
         # drop from 1 mm to avoid initial penetration of the soles
         self.world.reset_robot(base + np.array([0, 0, 0.001]), quat, q)
@@ -144,16 +151,17 @@ class WalkSession:
         self._last_tilt = (0.0, 0.0)
         self.last_base = self._standing[0].copy()  # until the first tick (a diverged one keeps it)
         self.recorder = Recorder() if record else None
-        self.last_trajectory: JointTrajectory | None = None
         self.ankle_offset = np.zeros(2)
         """The in-step (roll, pitch) offsets (rad) added to both legs' ankle targets at every tick."""
         self.ankle_target = np.zeros(2)
+        self._ankle_active = False
+        """An ankle offset or its target is not zero: the ticks move and add them."""
         self.damping = np.zeros((2, 2))
         """The foot damping's (left, right) x (roll, pitch) ankle offsets (rad)."""
         self._since_decision = 0
         """Control ticks run since the last decision of a clocked schedule (:meth:`run`)."""
         # run the initial standing phase so the first decision sees the robot settled
-        self._run(self.generator.advance(self.generator.plan.steps[0].t_start - 1e-9))
+        self._run(self._standing_phase[0])
         return self.observation()
 
     # --- snapshots -----------------------------------------------------------------------------------
@@ -183,6 +191,7 @@ class WalkSession:
         self.generator.restore(snap.generator)
         for name, value in snap.values.items():
             setattr(self, name, value.copy() if isinstance(value, np.ndarray) else value)
+        self._update_ankle_active()
         self.tilt.truncate(snap.tilt)
         if self.recorder is not None:
             self.recorder.truncate(snap.recorder_length, list(snap.recorded_actions))
@@ -251,7 +260,7 @@ class WalkSession:
                 stop = min(stop, gen.tick + every - self._since_decision - 1)
             if left is not None:
                 stop = min(stop, gen.tick + left - 1)
-            traj = gen.advance_ticks(stop - gen.tick + 1)
+            traj = gen.advance_targets(stop - gen.tick + 1)
             if len(traj) == 0:
                 raise RuntimeError(f"the gait has no targets left before the end of step {k}")
             self._run(traj)
@@ -354,11 +363,16 @@ class WalkSession:
         ankle-pitch targets, at most ``rate`` rad/s, from the next tick on."""
         self.ankle_target = np.array([roll, pitch], dtype=float)
         self._ankle_rate = float(rate)
+        self._update_ankle_active()
+
+    def _update_ankle_active(self) -> None:
+        self._ankle_active = bool(self.ankle_offset.any() or self.ankle_target.any())
 
     def _with_ankle_offset(self, q: list[float], tick: float) -> list[float]:
         """``q`` with the in-step ankle offsets, first moved one tick towards their target."""
         step = self._ankle_rate * tick
         self.ankle_offset += np.clip(self.ankle_target - self.ankle_offset, -step, step)
+        self._update_ankle_active()
         roll, pitch = self.ankle_offset.tolist()
         q = list(q)
         for j in self._ankle_rolls:
@@ -376,55 +390,39 @@ class WalkSession:
             q[self._ankle_pitches[i]] += pitch
         return q
 
-    def _run(self, traj: JointTrajectory) -> None:
-        w, tilt = self.world, self.tilt
+    def _run(self, traj: JointTargets | JointTrajectory) -> None:
+        """The physics through ``traj``'s ticks: each tick's joint targets, with the in-step feedback on the
+        ankles, then the physics sub-steps, the trunk's attitude and the fall checks; it stops at a fall."""
+        w, tilt, substeps = self.world, self.tilt, self.substeps
         stabilizer, tick = self.config.stabilizer, 1.0 / self.config.gait.control_rate
-        damping = self.config.foot_damping
+        damping, rolls = self.config.foot_damping, self._ankle_rolls
         # PyBullet reads lists of floats faster than array rows (the values are the same doubles)
-        q_rows, qd_rows = traj.q.tolist(), traj.qd.tolist()
+        q_rows, qd_rows, times = traj.q.tolist(), traj.qd.tolist(), traj.t
         for i in range(len(traj)):
             q = q_rows[i]
             if stabilizer is not None:  # the trunk roll at the last two ticks (0 before the first)
                 offset = stabilizer.offset(tilt.roll_at(0), tilt.roll_at(1), tick)
-                q = q.copy()
-                for j in self._ankle_rolls:
+                for j in rolls:
                     q[j] += offset
-            if self.ankle_offset.any() or self.ankle_target.any():
+            if self._ankle_active:
                 q = self._with_ankle_offset(q, tick)
             if damping is not None:
                 q = self._with_damping(q, damping, tick)
             w.command(q, qd_rows[i])
-            w.step(self.substeps)
-            pos, quat, lin, ang = w.base_state()
+            w.step(substeps)
+            base = w.base_state()
+            pos, quat, lin, ang = base
             # one finiteness test per tick: NaN or inf in any entry makes the sum non-finite
-            if not math.isfinite(float(pos.sum() + quat.sum() + lin.sum() + ang.sum())) or not quat.any():
+            if not math.isfinite(sum(pos) + sum(quat) + sum(lin) + sum(ang)) or not any(quat):
                 self.fell = True  # NaN/inf state: the physics diverged; keep the last finite readings
                 self.fall_reason = "sim_diverged"
                 return
             roll, pitch = roll_pitch(quat)
             self._last_tilt = (roll, pitch)
-            tilt.add(traj.t[i], roll, pitch)
+            tilt.add(times[i], roll, pitch)
             self.last_base = pos
             if self.recorder is not None:
-                feet = w.foot_positions()
-                forces = w.foot_forces()
-                self.recorder.add(
-                    t=traj.t[i],
-                    q_joints=w.joint_positions(),
-                    base_pos=pos,
-                    base_quat_xyzw=quat,
-                    roll=roll,
-                    pitch=pitch,
-                    roll_rate=ang[0],
-                    pitch_rate=ang[1],
-                    com=w.com(),
-                    com_target=traj.com[i],
-                    left_foot=feet["left"],
-                    right_foot=feet["right"],
-                    contacts=forces > 1e-3,
-                    foot_forces=forces,
-                    step_index=traj.step[i],
-                )
+                self.recorder.add_tick(w, times[i], base, roll, pitch, traj.com[i], traj.step[i])
             reason = self._fall_reason(pos, roll, pitch, lin)
             if reason is not None:
                 self.fell = True
@@ -433,7 +431,7 @@ class WalkSession:
 
     def _fall_reason(self, pos, roll, pitch, lin) -> str | None:
         cfg = self.config
-        if max(map(abs, lin.tolist())) > cfg.max_speed:  # the state is finite: _run checked it
+        if max(map(abs, lin)) > cfg.max_speed:  # the state is finite: _run checked it
             return "sim_diverged"
         if abs(roll) >= cfg.fall_tilt or abs(pitch) >= cfg.fall_tilt:
             return "tilt"

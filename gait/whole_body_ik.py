@@ -167,7 +167,7 @@ class WholeBodyIK:
                 ) from None
             self.robot.update_kinematics()
         q = self.joints()
-        if not np.logical_and.reduce(np.isfinite(q)):  # all finite, without ndarray.all's Python wrapper
+        if not np.isfinite(q).all():
             raise GaitError(f"the whole-body IK diverged (non-finite joint angles) for CoM {com} m")
         return q
 

@@ -13,15 +13,19 @@ import csv
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from steadystep.core.errors import GaitError
 from steadystep.core.files import atomic_path
 from steadystep.gait.params import GaitParams
-from steadystep.gait.plan import GaitPlan, TaskSample
+from steadystep.gait.plan import GaitPlan
 from steadystep.gait.whole_body_ik import WholeBodyIK
 from steadystep.kinematics.robot_description import RobotDescription, describe_robot
+
+if TYPE_CHECKING:
+    from steadystep.gait.plan import TaskSample
 
 SUPPORT_CODES = {"both": 0, "left": 1, "right": 2}
 FOOT_TOLERANCE = 1e-3  # m: a sole farther than this from its target means the pose is out of reach

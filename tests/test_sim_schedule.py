@@ -25,11 +25,11 @@ def session():
 )
 def test_a_bad_schedule_is_refused(changes):
     with pytest.raises(InvalidParameter):
-        DecisionSchedule(**changes).validated()
+        DecisionSchedule(**changes)
 
 
 def test_the_per_step_schedule_stops_at_step_starts_and_lift_offs(session):
-    twice = DecisionSchedule(per_step=2).validated()
+    twice = DecisionSchedule(per_step=2)
     session.reset(0)
     assert session.at_step_start
     lift = session.step_bounds(0)[1]

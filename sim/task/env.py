@@ -112,9 +112,7 @@ class UnevenWalkEnv(gym.Env):
         self.tick_mode = cfg.decision == "tick"
         self.step_share = cfg.decision_period / gait.step_duration if self.tick_mode else 1.0
         """The share of a step one decision stands for (what the survival reward is scaled by)."""
-        self.schedule = DecisionSchedule(
-            cfg.decision, cfg.decisions_per_step, cfg.ticks_per_decision
-        ).validated()
+        self.schedule = DecisionSchedule(cfg.decision, cfg.decisions_per_step, cfg.ticks_per_decision)
         """When the walk's one loop stops for the policy: at step starts (and lift-offs), or every
         ``decision_period``."""
         if self.tick_mode:

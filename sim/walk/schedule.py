@@ -41,7 +41,7 @@ class DecisionSchedule:
     period_ticks: int = 5
     """Control ticks between two decisions of the "tick" schedule."""
 
-    def validated(self) -> DecisionSchedule:
+    def __post_init__(self) -> None:
         if self.decision not in DECISIONS:
             raise InvalidParameter("decision", self.decision, f"choose from {', '.join(DECISIONS)}")
         if self.per_step not in (1, 2) or isinstance(self.per_step, bool):
@@ -52,7 +52,6 @@ class DecisionSchedule:
             or self.period_ticks < 1
         ):
             raise InvalidParameter("period_ticks", self.period_ticks, "must be an integer >= 1")
-        return self
 
     @property
     def at_step_start(self) -> bool:

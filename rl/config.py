@@ -132,6 +132,10 @@ class DQNConfig(Settings):
     validation_episodes: int = setting(
         20, "validation seeds, one greedy episode each, the same at every validation", minimum=1
     )
+    validation_margin: float = setting(
+        0.0, "score (success rate less fall rate) a round must gain over the zero action's to be kept",
+        minimum=0.0, maximum=2.0,
+    )  # fmt: skip
 
     # --- run --------------------------------------------------------------------------------------
     seed: int = setting(

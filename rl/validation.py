@@ -12,8 +12,9 @@ by mean return; the earlier round wins a tie.
 When the agent starts at the env's zero action (``DQNConfig.zero_action_margin > 0``), that action held
 all through, the base behaviour, is validated once on the same seeds: it is the run's **baseline**, and
 also its first candidate (the untrained network acts exactly so), so the policy kept is never one that
-did worse than the base on the validation seeds. A run *beats its baseline* when a later round scores
-higher.
+did worse than the base on the validation seeds. A later round replaces it only when it scores at least
+``DQNConfig.validation_margin`` higher (a margin against the luck of the best of several noisy rounds);
+the run then *beats its baseline*.
 """
 
 from __future__ import annotations
@@ -134,12 +135,14 @@ def validation_seeds(first: int, count: int) -> tuple[int, ...]:
 class Validator:
     """The validation plan of a run (its seeds, how often, its baseline action) and what it found."""
 
-    def __init__(self, seeds: Sequence[int], every: int, baseline_action: int | None):
+    def __init__(self, seeds: Sequence[int], every: int, baseline_action: int | None, margin: float = 0.0):
         if every < 1 or not seeds:
             raise InvalidParameter("validation_every", every, "validation needs every >= 1 and seeds")
         self.seeds = tuple(int(s) for s in seeds)
         self.every = int(every)
         self.baseline_action = baseline_action
+        self.margin = float(margin)
+        """The score a round must gain over the baseline's to replace it (none without a baseline)."""
         self.history: list[ValidationRound] = []
         self.baseline: ValidationRound | None = None
         self.best: ValidationRound | None = None
@@ -159,6 +162,8 @@ class Validator:
     def record(self, round_: ValidationRound, weights: Mapping[str, torch.Tensor]) -> bool:
         """Add a round; True when it is the best so far (its weights are then kept)."""
         self.history.append(round_)
+        if self.baseline is not None and round_.score < self.baseline.score + self.margin:
+            return False  # not clearly better than the base: the base's walk stays the candidate to beat
         if self.best is None or round_.key() > self.best.key():
             self.best, self.best_weights = round_, _copy(weights)
             return True

@@ -79,10 +79,12 @@ RESIDUAL = {
     "warmup_epsilon": 0.1,
     "epsilon_start": 0.1,
     "epsilon_end": 0.01,
-    "validation_every": 30,
-    "validation_episodes": 20,
+    "loss": "mse",
+    "reward_scale": 0.01,
+    "validation_margin": 0.1,
 }
-"""Start at the base, explore around it, and keep the best validated policy."""
+"""Start at the base, explore around it, fit the mean return (the paper's squared error, on rewards of
+order one: docs/regime.md, "Why training went backwards"), and keep the best validated policy."""
 
 TASKS: Mapping[str, Task] = MappingProxyType(
     {
@@ -90,7 +92,7 @@ TASKS: Mapping[str, Task] = MappingProxyType(
             name="paper",
             summary="the paper's per-step DQN: a CoM shift at each step's start",
             env={},
-            dqn={**SCHEDULE, **RESIDUAL},
+            dqn={**SCHEDULE, **RESIDUAL, "validation_every": 60, "validation_episodes": 13},
             episodes=360,
             base="the bare gait (open loop)",
             evaluation={"controller": "open-loop", "env": {}},
@@ -105,7 +107,7 @@ TASKS: Mapping[str, Task] = MappingProxyType(
                 "com_grid": "lateral7",
                 "com_response": 0.2,
             },
-            dqn={**SCHEDULE, **RESIDUAL},
+            dqn={**SCHEDULE, **RESIDUAL, "validation_every": 50, "validation_episodes": 16},
             episodes=150,
             base="the CoP ankle stabilizer alone",
             evaluation={"controller": "open-loop", "env": {"stabilizer": "cop"}},

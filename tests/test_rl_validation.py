@@ -209,3 +209,15 @@ def test_rewards_enter_the_replay_memory_scaled():
     learner.observe(np.zeros(2), 1, 50.0, np.ones(2), False, False)
     learner.observe(np.ones(2), 2, -10.0, np.ones(2), True, False)
     assert learner.buffer.rewards[:2].tolist() == pytest.approx([0.5, -0.1])
+
+
+def test_a_round_must_beat_the_base_by_the_margin():
+    def outcomes(successes: int) -> list[dict]:
+        return [{"fell": False, "success": i < successes, "return": 1.0} for i in range(20)]
+
+    v = Validator(seeds=tuple(range(20)), every=5, baseline_action=0, margin=0.1)
+    v.set_baseline(outcomes(10), {"w": torch.zeros(1)})  # score 0.5
+    assert not v.record(ValidationRound.of(5, 50, outcomes(11)), {"w": torch.ones(1)})  # 0.55: luck
+    assert v.best is v.baseline and v.beats_baseline is False
+    assert v.record(ValidationRound.of(10, 100, outcomes(12)), {"w": torch.full((1,), 2.0)})  # 0.6
+    assert v.beats_baseline is True and torch.equal(v.best_weights["w"], torch.full((1,), 2.0))

@@ -1,0 +1,75 @@
+"""The named learning tasks: each builds its env and DQN settings, both start at their base and validate,
+their schedules are the same seconds, the README's table is theirs, and `train --task` runs them."""
+
+from __future__ import annotations
+
+import csv
+import re
+from pathlib import Path
+
+import pytest
+
+from steadystep.cli import main
+from steadystep.core.errors import InvalidParameter
+from steadystep.rl.policy import load_policy
+from steadystep.sim.task.env import UnevenWalkEnv
+from steadystep.tasks import SCHEDULE, TASKS, get_task
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+@pytest.mark.parametrize("name", list(TASKS))
+def test_every_task_builds_a_residual_validated_learner(name):
+    task = get_task(name)
+    dqn = task.dqn_config()
+    assert dqn.zero_action_margin > 0 and dqn.validation_every > 0 and dqn.validation_margin > 0
+    assert {k: getattr(dqn, k) for k in SCHEDULE} == SCHEDULE  # the same seconds in both modes
+    env = UnevenWalkEnv(task.env_config(n_steps=1))
+    try:
+        steps = dqn.in_steps(env.dt)
+        assert steps.n_step >= 1 and 0 < steps.gamma < 1
+        assert env.zero_action == 0
+    finally:
+        env.close()
+
+
+def test_the_tasks_differ_where_they_should():
+    paper, in_step = get_task("paper").env_config(), get_task("in-step").env_config()
+    assert paper.decision == "step" and paper.stabilizer == "none"
+    assert in_step.decision == "tick" and in_step.stabilizer == "cop" and in_step.com_grid == "lateral7"
+    # a step is 1.4 s and a decision inside it 0.1 s: the same horizon is 14 times the decisions
+    per_step = get_task("paper").dqn_config().in_steps(1.4)
+    inside = get_task("in-step").dqn_config().in_steps(0.1)
+    assert inside.gamma**14 == pytest.approx(per_step.gamma) and inside.n_step == 14 * per_step.n_step
+    with pytest.raises(InvalidParameter, match="task='walking': choose from paper, in-step"):
+        get_task("walking")
+    assert get_task("paper").dqn_config("paper").validation_every == 0  # Table 2 taken as it is
+
+
+def test_the_readme_tables_the_tasks_as_they_are():
+    readme = (ROOT / "README.md").read_text(encoding="utf-8")
+    for name, task in TASKS.items():
+        dqn = task.dqn_config()
+        row = re.search(rf"^\| `{re.escape(name)}`[^\n]*$", readme, flags=re.M)
+        assert row, f"README's task table has no row for {name}"
+        cells = [c.strip() for c in row.group(0).strip("|").split("|")]
+        assert cells[3] == str(task.episodes)
+        assert cells[4] == f"every {dqn.validation_every} episodes on {dqn.validation_episodes} seeds"
+
+
+def test_train_runs_a_task_and_says_how_it_validated(tmp_path, capsys):
+    out = tmp_path / "run"
+    argv = ["train", "--task", "in-step", "--episodes", "2", "--steps", "1", "--validation-every", "1",
+            "--set", "validation_episodes=2", "--workers", "1", "--out", str(out)]  # fmt: skip
+    assert main(argv) == 0
+    printed = capsys.readouterr().out
+    assert (
+        "trained 2 episodes" in printed
+        and "validation: " in printed
+        and "of the run's time validating" in printed
+    )
+    rows = list(csv.DictReader((out / "validation.csv").open()))
+    assert [r["episode"] for r in rows] == ["0", "1", "2"] and rows[0]["baseline"] == "True"
+    policy = load_policy(out / "policy.pt")
+    assert policy.metadata["task"] == "in-step" and policy.metadata["env"]["decision"] == "tick"
+    assert (out / "last_policy.pt").exists()

@@ -58,6 +58,14 @@ def seed_list(text: str) -> tuple[int, ...]:
     return seeds
 
 
+def add_seed_options(parser: argparse.ArgumentParser, several: str) -> None:
+    """``--seed S`` (one training seed, default 0) or ``--seeds A-B`` (several: :func:`seed_list`), of
+    which ``several`` says what the command does with them."""
+    seeds = parser.add_mutually_exclusive_group()
+    seeds.add_argument("--seed", type=non_negative_int, default=0, help="training seed (default 0)")
+    seeds.add_argument("--seeds", type=seed_list, default=None, metavar="A-B", help=several)
+
+
 def action_index(text: str) -> int:
     """One of the 64 actions (steadystep.sim.control.com_shifts: index 8 * fore-aft + lateral)."""
     from steadystep.sim.control.com_shifts import N_ACTIONS

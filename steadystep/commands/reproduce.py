@@ -6,7 +6,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from steadystep.commands.common import non_negative_int, positive_int, seed_list
+from steadystep.commands.common import add_seed_options, non_negative_int, positive_int
 from steadystep.studies.seeds import EPISODES_TICK, PAPER_TERRAIN_SEEDS
 
 
@@ -32,12 +32,9 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
         help="unseen seeds for the open loop's and the DQN's statistics at the paper's 3 mm "
         f"(default {PAPER_TERRAIN_SEEDS}; 0: none)",
     )
-    seeds = p.add_mutually_exclusive_group()
-    seeds.add_argument("--seed", type=non_negative_int, default=0, help="training seed (default 0)")
-    seeds.add_argument(
-        "--seeds", type=seed_list, default=None, metavar="A-B",
-        help="train one run of each task per training seed and show them together (default: one run)",
-    )  # fmt: skip
+    add_seed_options(
+        p, "train one run of each task per training seed and show them together (default: one run)"
+    )
     p.add_argument("--workers", type=positive_int, default=2, help="processes (default 2)")
     p.add_argument("--no-sb3", action="store_true", help="skip Stable-Baselines3's DQN and PPO")
     p.add_argument(

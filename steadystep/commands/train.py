@@ -16,11 +16,10 @@ from pathlib import Path
 from steadystep.commands.common import (
     EXIT_INTERRUPTED,
     add_env_options,
+    add_seed_options,
     env_changes,
-    non_negative_int,
     positive_int,
     print_json,
-    seed_list,
 )
 from steadystep.core.errors import ConfigError
 from steadystep.core.toml_io import parse_toml_value
@@ -39,12 +38,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
     p.add_argument(
         "--episodes", type=positive_int, default=None, help="episodes per run (default: the task's)"
     )
-    seeds = p.add_mutually_exclusive_group()
-    seeds.add_argument("--seed", type=non_negative_int, default=0, help="training seed (default 0)")
-    seeds.add_argument(
-        "--seeds", type=seed_list, default=None, metavar="A-B",
-        help="train one run per training seed (A-B inclusive, or a comma list) into OUT/seed<S>",
-    )  # fmt: skip
+    add_seed_options(p, "train one run per training seed (A-B inclusive, or a comma list) into OUT/seed<S>")
     p.add_argument(
         "--out", type=Path, default=None, help="run directory (default runs/<task>/seed<SEED>); with "
         "--seeds the study folder (default runs/<task>)",

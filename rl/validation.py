@@ -239,12 +239,16 @@ def validation_line(summary: Mapping[str, Any] | None) -> str:
         return "no validation"
     best, base = summary["best"], summary["baseline"]
     seeds = f"{summary['seeds'][1] - summary['seeds'][0] + 1} validation seeds"
+    rounds = [r for r in ([base] if base else []) + summary["rounds"]]
+    curve = "; falls by round " + ", ".join(f"{r['fall_rate']:.0%}" for r in rounds)
     if base is None:
-        return f"best on {seeds} after {best['episode']} episodes: {format_round(best)}"
+        return f"best on {seeds} after {best['episode']} episodes: {format_round(best)}{curve}"
     if not summary["beats_baseline"]:
-        return f"never beat its base on {seeds} ({format_round(base)}): policy.pt walks as the base does"
+        return (
+            f"never beat its base on {seeds} ({format_round(base)}): policy.pt walks as the base does{curve}"
+        )
     found = f"best on {seeds} after {best['episode']} episodes: {format_round(best)}"
-    return f"{found}; its base {format_round(base)}"
+    return f"{found}; its base {format_round(base)}{curve} (the base's first)"
 
 
 def in_process_validation(env: Any, agent: Any) -> Callable[[Any, Sequence[int], int | None], list[dict]]:

@@ -73,3 +73,26 @@ def test_train_runs_a_task_and_says_how_it_validated(tmp_path, capsys):
     policy = load_policy(out / "policy.pt")
     assert policy.metadata["task"] == "in-step" and policy.metadata["env"]["decision"] == "tick"
     assert (out / "last_policy.pt").exists()
+
+
+@pytest.mark.parametrize("name", list(TASKS))
+def test_a_policy_that_never_beat_its_base_walks_as_the_base(name, tmp_path):
+    """What lets the reproduction reuse the base's walks for such a run (studies.learners)."""
+    from steadystep.controllers import ControllerSpec
+    from steadystep.evaluation.walks import evaluate_spec
+    from steadystep.rl.dqn import DQNAgent
+    from steadystep.rl.policy import save_policy
+    from steadystep.studies.learners import walks_as_its_base
+
+    task = get_task(name)
+    env_config = task.env_config(n_steps=2)
+    env = UnevenWalkEnv(env_config)
+    agent = DQNAgent.for_env(env, task.dqn_config())
+    env.close()
+    path = save_policy(tmp_path / "start.pt", agent, {"env": env_config.to_dict(), "task": name})
+    policy = evaluate_spec(ControllerSpec("policy", path=str(path)), env_config, [0, 1], workers=1)
+    base_env = env_config.replace(**task.evaluation["env"], decision="step")
+    base = evaluate_spec(ControllerSpec(task.evaluation["controller"]), base_env, [0, 1], workers=1)
+    assert policy["per_seed"] == base["per_seed"]
+    assert walks_as_its_base({"validation": {"beats_baseline": False}})
+    assert not walks_as_its_base({"validation": {"beats_baseline": True}}) and not walks_as_its_base({})

@@ -95,9 +95,13 @@ def learner_stats(task: str, runs: list[dict], base: dict, seeds: list[int], wor
 
     out = []
     for run in runs:
-        say(f"evaluating {task} run seed {run['seed']} on {len(seeds)} unseen seeds")
-        spec = ControllerSpec("policy", path=str(run["policy"]))
-        stats = evaluate_spec(spec, policy_env(run["policy"]), seeds, workers)
+        if walks_as_its_base(run):
+            say(f"{task} run seed {run['seed']} never beat its base on validation: it walks as the base does")
+            stats = {**base, "walks_as_its_base": True}
+        else:
+            say(f"evaluating {task} run seed {run['seed']} on {len(seeds)} unseen seeds")
+            spec = ControllerSpec("policy", path=str(run["policy"]))
+            stats = evaluate_spec(spec, policy_env(run["policy"]), seeds, workers)
         out.append(
             {"seed": run["seed"], "stats": stats, "paired": paired(stats["per_seed"], base["per_seed"])}
         )
@@ -106,6 +110,14 @@ def learner_stats(task: str, runs: list[dict], base: dict, seeds: list[int], wor
         result["aggregate"] = study_summary([r["stats"] for r in out])
         result["pooled"] = pooled([r["paired"] for r in out])
     return result
+
+
+def walks_as_its_base(run: dict) -> bool:
+    """Whether a run's policy is its untrained start (no validation round beat the base): its greedy
+    action is then the zero action in every state (the output layer's weights are zero), so its walks
+    are the base's, step for step, and need not be walked again."""
+    validation = run.get("validation") or {}
+    return validation.get("beats_baseline") is False
 
 
 def episodes_until(metrics: list[dict], threshold: float, window: int = 20) -> int | None:

@@ -44,16 +44,20 @@ def test_reproduce_quick_writes_the_report(quick_in_one_process):
         assert learner["base"] == base and learner["runs"][0]["seed"] == 0
         fell = learner["runs"][0]["paired"]["fell"]
         assert fell["only_policy"] + fell["only_baseline"] + fell["both"] + fell["neither"] == 2
-    # the in-step DQN decides every 0.1 s: far more decisions per walk than the per-step one
-    assert results["tick_dqn"]["actions"]["decisions"] > 5 * results["dqn"]["actions"]["decisions"]
     for r in results.values():
         assert {"episodes", "fall_rate", "fall_rate_ci95", "success_rate", "roll_deg", "pitch_deg"} <= set(r)
     assert set(summary["scenarios"]) >= {"flat_open_loop", "uneven_open_loop", "uneven_dqn"}
     assert summary["scenarios"]["flat_open_loop"]["fell"] is False
     report = (out / "report.md").read_text()
+    if results["tick_dqn"].get("walks_as_its_base"):  # its walks are the CoP stabilizer's, seed for seed
+        assert "actions" not in results["tick_dqn"] and "its walks are the CoP stabilizer's" in report
+        assert results["tick_dqn"]["per_seed"] == results["cop"]["per_seed"]
+    else:  # the in-step DQN decides every 0.1 s: far more decisions per walk than the per-step one
+        assert results["tick_dqn"]["actions"]["decisions"] > 5 * results["dqn"]["actions"]["decisions"]
+        assert "The in-step DQN's greedy actions" in report
     assert f"standing {summary['evaluation']['goal_hold_s']:g} s without falling" in report
     assert "| lookahead reference" in report and "(3 mm), DQN, over 2 seeds" in report
-    assert "(3 mm), in-step DQN, over 2 seeds" in report and "The in-step DQN's greedy actions" in report
+    assert "(3 mm), in-step DQN, over 2 seeds" in report
     for row in ("| CoP ankle stabilizer", "| CoP stabilizer + feedback law", "| in-step DQN (every 0.1 s"):
         assert row in report
     for name in summary["figures"].values():
@@ -65,7 +69,8 @@ def test_reproduce_quick_writes_the_report(quick_in_one_process):
     assert (out / "replay.html").stat().st_size > 100_000
     stages = re.findall(r"^\[\s*\d+\.\d s\] (\w[^\n]*)$", run.stderr, flags=re.M)  # one line per stage
     assert stages[0].startswith("training paper") and stages[-1].startswith("done in"), run.stderr
-    assert any(s.startswith("evaluating paper run seed 0 on 2 unseen seeds") for s in stages), stages
+    walked = ("evaluating paper run seed 0 on 2 unseen seeds", "paper run seed 0 never beat its base")
+    assert any(s.startswith(walked) for s in stages), stages
 
 
 def test_baselines_walked_in_the_background_give_the_same_figures(quick_in_one_process, tmp_path):

@@ -97,7 +97,8 @@ def learner_stats(task: str, runs: list[dict], base: dict, seeds: list[int], wor
     for run in runs:
         if walks_as_its_base(run):
             say(f"{task} run seed {run['seed']} never beat its base on validation: it walks as the base does")
-            stats = {**base, "walks_as_its_base": True}
+            # the base's greedy actions are not the policy's decisions (the base may walk per step)
+            stats = {**{k: v for k, v in base.items() if k != "actions"}, "walks_as_its_base": True}
         else:
             say(f"evaluating {task} run seed {run['seed']} on {len(seeds)} unseen seeds")
             spec = ControllerSpec("policy", path=str(run["policy"]))

@@ -176,6 +176,12 @@ def _in_step_rows(ev: dict, training_tick: dict) -> list[str]:
 
 def _actions_line(ev: dict) -> list[str]:
     """How the in-step DQN's greedy actions varied, when the run has it."""
+    if ev.get("tick_dqn", {}).get("walks_as_its_base"):
+        return [
+            "The in-step DQN never beat its base on validation: it ships its untrained start, whose "
+            "greedy action is the zero residual in every state, so its walks are the CoP stabilizer's.",
+            "",
+        ]
     actions = ev.get("tick_dqn", {}).get("actions")
     if not actions:
         return []

@@ -125,13 +125,19 @@ class JointTrajectory:
 class JointTargets:
     """What a walk's physics needs of the gait at the control rate, one row per tick: ``t`` (s), the joint
     targets ``q`` and ``qd`` (rad, rad/s; ``joint_names`` order), the planned CoM ``com`` (m, world, the
-    in-step offset included) and the ``step`` index (as :class:`JointTrajectory`'s, the same values)."""
+    in-step offset included) and the ``step`` index (as :class:`JointTrajectory`'s, the same values).
+    With ``plan=True`` (:meth:`GaitGenerator.advance_targets`) also the plan's sole centres
+    ``left_foot`` / ``right_foot`` (m, world, before any sole offset) and its ``support`` code (0 both,
+    1 left, 2 right), what a recorded walk keeps; None otherwise."""
 
     t: np.ndarray
     q: np.ndarray
     qd: np.ndarray
     com: np.ndarray
     step: np.ndarray
+    left_foot: np.ndarray | None = None
+    right_foot: np.ndarray | None = None
+    support: np.ndarray | None = None
 
     def __len__(self) -> int:
         return len(self.t)
@@ -153,6 +159,8 @@ class GeneratorState:
     pause_left: int = 0
     live: tuple = ()
     """(offset, target, rate) of the in-step CoM offset."""
+    sole_offsets: tuple = (0.0, 0.0)
+    """The (left, right) sole height offsets (m)."""
 
 
 RobotLike = RobotDescription | str | os.PathLike | None
@@ -204,6 +212,8 @@ class GaitGenerator:
         self.live_response = 0.0
         self._live_active = False
         """The in-step offset, its target or its rate is not zero: the next tick moves it."""
+        self.sole_offsets = (0.0, 0.0)
+        """(left, right) heights (m) added to the plan's sole targets (a stabilizer's: 0 without one)."""
         self.q_prev = self.ik.joints()
         self._standing = self.q_prev.copy()
 
@@ -227,6 +237,7 @@ class GaitGenerator:
                 self.live_rate,
                 self.live_response,
             ),
+            sole_offsets=self.sole_offsets,
         )
 
     def restore(self, state: GeneratorState) -> None:
@@ -242,6 +253,7 @@ class GaitGenerator:
             self.live_offset, self.live_target = offset.copy(), target.copy()
             self.live_velocity = velocity.copy()
         self._update_live_active()
+        self.sole_offsets = state.sole_offsets
         self.q_prev = state.q_prev.copy()
         self.ik.set_configuration(state.ik_q, state.ik_qd)
         for step, com, support in zip(self.plan.steps, state.com_offsets, state.support_offsets, strict=True):
@@ -278,6 +290,17 @@ class GaitGenerator:
         self.live_rate = float(rate)
         self.live_response = float(response)
         self._update_live_active()
+
+    def set_sole_offsets(self, left: float, right: float) -> None:
+        """From the next tick on, put the left and right sole targets ``left`` and ``right`` m higher than
+        the plan puts them (world z; a stabilizer's sole heights, updated every tick)."""
+        self.sole_offsets = (float(left), float(right))
+
+    @property
+    def next_plan_time(self) -> float:
+        """The plan's clock (s) at the sample the next tick produces (a held clock does not move)."""
+        held = 1 if self.pause_left > 0 else 0
+        return (self.tick - self.delay - held) * self.dt
 
     def pause_clock(self, ticks: int) -> None:
         """Hold the plan's clock for the next ``ticks`` samples (the pose stays, the in-step offsets still
@@ -358,17 +381,25 @@ class GaitGenerator:
             out["ik_error"][i] = err
         return JointTrajectory(self.joint_names, footsteps=self.plan.footsteps(), **out)
 
-    def advance_targets(self, n: int) -> JointTargets:
+    def advance_targets(self, n: int, plan: bool = False) -> JointTargets:
         """The joint targets of the next ``n`` ticks (fewer at the end of the walk): the same solves and
-        values as :meth:`advance_ticks`, without the task-space series a walk's physics does not read."""
+        values as :meth:`advance_ticks`, without the task-space series a walk's physics does not read
+        (``plan``: with the plan's sole centres and support, for a record)."""
         n = max(min(n, self.n_ticks - self.tick), 0)
         nj = len(self.joint_names)
         t, q, qd = np.empty(n), np.empty((n, nj)), np.empty((n, nj))
         com, step = np.empty((n, 3)), np.empty(n, dtype=np.int16)
+        if not plan:
+            for i in range(n):
+                t[i], s, com[i], q[i], qd[i], _ = self._solve_tick()
+                step[i] = s.step_index
+            return JointTargets(t, q, qd, com, step)
+        left, right, support = np.empty((n, 3)), np.empty((n, 3)), np.empty(n, dtype=np.int8)
         for i in range(n):
             t[i], s, com[i], q[i], qd[i], _ = self._solve_tick()
             step[i] = s.step_index
-        return JointTargets(t, q, qd, com, step)
+            left[i], right[i], support[i] = s.left_foot, s.right_foot, SUPPORT_CODES[s.support]
+        return JointTargets(t, q, qd, com, step, left, right, support)
 
     def _solve_tick(self) -> tuple[float, TaskSample, np.ndarray, np.ndarray, np.ndarray, float]:
         """One control tick: (its time in s, the plan's sample, the CoM target with the in-step offset in m,
@@ -379,8 +410,12 @@ class GaitGenerator:
         t = self.tick * self.dt
         s = self.plan.sample((self.tick - self.delay) * self.dt if self.delay else t)
         com = self._with_live_offset(s.com) if self._live_active else s.com
-        q = self.ik.solve(s.left_foot, s.right_foot, com, self.params.trunk_pitch, self.ik_iterations)
-        e_left, e_right, e_com = self.ik.errors(s.left_foot, s.right_foot, com)
+        left, right = s.left_foot, s.right_foot
+        if self.sole_offsets != (0.0, 0.0):
+            left = np.array([left[0], left[1], left[2] + self.sole_offsets[0]])
+            right = np.array([right[0], right[1], right[2] + self.sole_offsets[1]])
+        q = self.ik.solve(left, right, com, self.params.trunk_pitch, self.ik_iterations)
+        e_left, e_right, e_com = self.ik.errors(left, right, com)
         err = max(e_left, e_right, e_com)
         if max(e_left, e_right) > FOOT_TOLERANCE or e_com > COM_TOLERANCE:
             raise GaitError(

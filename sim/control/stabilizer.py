@@ -44,8 +44,30 @@ class AnkleStabilizer(Settings):
         return max(-self.max_offset, min(self.max_offset, value))
 
 
-STABILIZERS = {"none": None, "ankle": AnkleStabilizer(), "cop": AnkleStabilizer()}
+STABILIZERS = {"none": None, "ankle": AnkleStabilizer(), "cop": AnkleStabilizer(), "full": AnkleStabilizer()}
 """The trunk-roll stabilizer of each name the env and the ``[env]`` table take (``stabilizer = "ankle"``);
-"cop" adds the foot damping of :mod:`steadystep.sim.control.foot_damping` (:data:`FOOT_DAMPING`)."""
-FOOT_DAMPING = {"cop"}
+"cop" adds the foot damping of :mod:`steadystep.sim.control.foot_damping` (:data:`FOOT_DAMPING`), "full"
+also the foot force difference control and the touchdown handling (:data:`SOLE_HEIGHTS`)."""
+FOOT_DAMPING = {"cop", "full"}
 """The stabilizer names that also run the CoP-based foot damping."""
+SOLE_HEIGHTS = {"full"}
+"""The stabilizer names that also run the foot force difference control
+(:mod:`steadystep.sim.control.force_difference`) and the touchdown handling
+(:mod:`steadystep.sim.control.touchdown`), which read the soles' load cells."""
+LOAD_CELLS = FOOT_DAMPING | SOLE_HEIGHTS
+"""The stabilizer names whose parts read the soles' load cells."""
+
+
+def sole_heights(name: str, length_scale: float, weight: float) -> dict:
+    """The sole-height laws of the stabilizer ``name`` for a robot whose soles are ``length_scale`` times
+    the project biped's and whose weight is ``weight`` N: ``{"force_difference": ..., "touchdown": ...}``
+    (the fields of :class:`~steadystep.sim.walk.episode_config.EpisodeConfig`), empty without them."""
+    if name not in SOLE_HEIGHTS:
+        return {}
+    from steadystep.sim.control.force_difference import FootForceDifference
+    from steadystep.sim.control.touchdown import TouchdownHandling
+
+    return {
+        "force_difference": FootForceDifference().scaled(length_scale, weight),
+        "touchdown": TouchdownHandling().scaled(length_scale),
+    }

@@ -27,6 +27,21 @@ obstacles          (M, 6)     boxes: centre x, y, yaw, size x, size y, height (m
 urdf               ()         the robot's URDF file
 meta_json          ()         a JSON object: seed, terrain, the episode's summary
 =================  =========  ===================================================================
+
+Optional arrays (:data:`OPTIONAL_ARRAYS`; a walking session writes them since the fall diagnosis of
+:mod:`steadystep.sim.walk.diagnosis`, and records without them still load, with None in their place):
+
+=================  =========  ===================================================================
+left/right_foot    (N, 3)     the plan's sole centres (m), before any stabilizer's sole offset
+_plan
+support_plan       (N,)       the plan's support: 0 both soles, 1 the left, 2 the right
+foot_loads         (N, 2, 4)  the corner load cells (N) of each sole (left, right), in the order of
+                              :data:`steadystep.sim.physics.sensors.CORNERS`
+left/right_foot    (N, 4)     each sole's orientation (unit quaternion x, y, z, w)
+_quat
+sole_offsets       (N, 2)     the vertical offset (m) a stabilizer added to each sole's planned
+                              height (left, right); zeros without one
+=================  =========  ===================================================================
 """
 
 from __future__ import annotations
@@ -67,8 +82,20 @@ RECORD_ARRAYS: dict[str, tuple[str, tuple]] = {
 }
 """name: (kind, shape); a shape entry is a number or a count: N samples, J joints (the length of
 ``joint_names``), S decisions, K footsteps, M obstacles."""
+OPTIONAL_ARRAYS: dict[str, tuple[str, tuple]] = {
+    "left_foot_plan": ("float", ("N", 3)),
+    "right_foot_plan": ("float", ("N", 3)),
+    "support_plan": ("int", ("N",)),
+    "foot_loads": ("float", ("N", 2, 4)),
+    "left_foot_quat": ("float", ("N", 4)),
+    "right_foot_quat": ("float", ("N", 4)),
+    "sole_offsets": ("float", ("N", 2)),
+}
+"""The arrays a record may hold beyond :data:`RECORD_ARRAYS` (same notation): what the fall diagnosis
+reads. A record without them loads, with None in their place."""
 SERIES = tuple(name for name, (_, shape) in RECORD_ARRAYS.items() if shape[:1] == ("N",))
 """The arrays with one row per control tick (what :class:`Recorder` collects)."""
+_SCHEMA = {**RECORD_ARRAYS, **OPTIONAL_ARRAYS}
 _ROW_NAMES = {"N": "samples", "J": "joints", "S": "decisions", "K": "footsteps", "M": "obstacles"}
 
 
@@ -99,6 +126,13 @@ class EpisodeRecord:
     urdf: str
     meta_json: str
     source: str = "<arrays>"
+    left_foot_plan: np.ndarray | None = None
+    right_foot_plan: np.ndarray | None = None
+    support_plan: np.ndarray | None = None
+    foot_loads: np.ndarray | None = None
+    left_foot_quat: np.ndarray | None = None
+    right_foot_quat: np.ndarray | None = None
+    sole_offsets: np.ndarray | None = None
 
     @property
     def meta(self) -> dict:
@@ -125,7 +159,14 @@ class EpisodeRecord:
         for name in RECORD_ARRAYS:
             value = getattr(self, name)
             out[name] = np.array(value) if not isinstance(value, np.ndarray) else value
+        for name in OPTIONAL_ARRAYS:
+            if getattr(self, name) is not None:
+                out[name] = getattr(self, name)
         return out
+
+    def has(self, *names: str) -> bool:
+        """The record holds every one of the optional arrays ``names`` (:data:`OPTIONAL_ARRAYS`)."""
+        return all(getattr(self, name) is not None for name in names)
 
 
 def _fail(source: str, message: str) -> RecordError:
@@ -133,7 +174,7 @@ def _fail(source: str, message: str) -> RecordError:
 
 
 def _check_array(source: str, name: str, value, rows: dict[str, int]) -> np.ndarray | str | tuple:
-    kind, shape = RECORD_ARRAYS[name]
+    kind, shape = _SCHEMA[name]
     arr = np.asarray(value)
     if kind == "str":
         if arr.dtype.kind == "S":
@@ -198,6 +239,9 @@ def make_record(source: str = "<arrays>", **arrays) -> EpisodeRecord:
     names = _check_array(source, "joint_names", arrays["joint_names"], rows)
     rows["J"] = len(names)
     checked = {name: _check_array(source, name, arrays[name], rows) for name in RECORD_ARRAYS}
+    for name in OPTIONAL_ARRAYS:
+        if arrays.get(name) is not None:
+            checked[name] = _check_array(source, name, arrays[name], rows)
     if np.any(np.diff(checked["t"]) <= 0):
         raise _fail(source, "array 't' must be strictly increasing")
     if len(set(names)) != len(names):
@@ -232,7 +276,7 @@ def load_record(path: str | os.PathLike) -> EpisodeRecord:
         raise _fail(source, "not an .npz archive (a single .npy array)")
     arrays = {}
     with archive:
-        for name in RECORD_ARRAYS:
+        for name in _SCHEMA:
             if name not in archive.files:
                 continue
             try:
@@ -263,7 +307,7 @@ class Recorder:
     decision; :meth:`arrays` gives them in the record's format."""
 
     def __init__(self) -> None:
-        self.rows: dict[str, list] = {name: [] for name in SERIES}
+        self.rows: dict[str, list] = {name: [] for name in (*SERIES, *OPTIONAL_ARRAYS)}
         self.actions: list[np.ndarray] = []
 
     def add(self, **values) -> None:
@@ -271,14 +315,28 @@ class Recorder:
         for k, v in values.items():
             self.rows[k].append(v)
 
-    def add_tick(self, world, t, base: tuple, roll: float, pitch: float, com_target, step_index) -> None:
+    def add_tick(
+        self, world, t, base: tuple, roll: float, pitch: float, com_target, step_index, plan=None,
+        sole_offsets=(0.0, 0.0),
+    ) -> None:  # fmt: skip
         """One control tick of a walk: its time ``t`` (s), the trunk's ``base`` readings (position m,
         quaternion xyzw, linear m/s and angular rad/s velocity, world frame) and attitude (rad), the
         planned CoM (m) and step, and what ``world`` (a :class:`steadystep.sim.physics.world.World`)
-        measures after the tick."""
+        measures after the tick: its corner load cells and sole orientations too. ``plan``: the plan's
+        (left sole centre, right sole centre, support code) at the tick (m, world), when known;
+        ``sole_offsets``: the (left, right) height offsets (m) a stabilizer added to them."""
         pos, quat, _, ang = base
         feet = world.foot_positions()
         forces = world.foot_forces()
+        rows = self.rows
+        rows["foot_loads"].append(world.foot_loads())
+        rows["left_foot_quat"].append(np.array(world.sole_state("left")[1]))
+        rows["right_foot_quat"].append(np.array(world.sole_state("right")[1]))
+        rows["sole_offsets"].append(np.array(sole_offsets, dtype=float))
+        if plan is not None:
+            rows["left_foot_plan"].append(np.array(plan[0], dtype=float))
+            rows["right_foot_plan"].append(np.array(plan[1], dtype=float))
+            rows["support_plan"].append(int(plan[2]))
         self.add(
             t=t,
             q_joints=world.joint_positions(),
@@ -307,6 +365,8 @@ class Recorder:
         self.actions = [a.copy() for a in actions]
 
     def arrays(self) -> dict[str, np.ndarray]:
-        out = {k: np.asarray(v) for k, v in self.rows.items()}
+        """The record's arrays; an optional series goes in only when every tick has it."""
+        n = len(self)
+        out = {k: np.asarray(v) for k, v in self.rows.items() if k in SERIES or (v and len(v) == n)}
         out["actions"] = np.asarray(self.actions, dtype=float).reshape(-1, 2)
         return out

@@ -48,7 +48,7 @@ from steadystep.kinematics.biped import describe_robot
 from steadystep.kinematics.robot_description import RobotDescription
 from steadystep.sim.control.com_shifts import MAX_SHIFT, N_ACTIONS, action_to_shift
 from steadystep.sim.control.foot_damping import FootDamping
-from steadystep.sim.control.stabilizer import FOOT_DAMPING, STABILIZERS
+from steadystep.sim.control.stabilizer import FOOT_DAMPING, STABILIZERS, sole_heights
 from steadystep.sim.physics.terrain import TerrainConfig
 from steadystep.sim.physics.world import PhysicsConfig
 from steadystep.sim.task.action_heads import ActionHeads, TickAction
@@ -105,6 +105,7 @@ class UnevenWalkEnv(gym.Env):
                 physics=PhysicsConfig(gui=bool(gui)).replace(**robot.physics),
                 stabilizer=STABILIZERS[cfg.stabilizer],
                 foot_damping=FootDamping().scaled(self.scale) if cfg.stabilizer in FOOT_DAMPING else None,
+                **sole_heights(cfg.stabilizer, self.scale, robot.mass * 9.81),
                 com_bias=cfg.com_bias,
                 extra_steps=cfg.extra_steps,
             ),

@@ -13,7 +13,9 @@ from steadystep.gait.generator import GeneratorState
 from steadystep.gait.params import GaitParams
 from steadystep.sim.control.com_shifts import MAX_COM_BIAS
 from steadystep.sim.control.foot_damping import FootDamping
+from steadystep.sim.control.force_difference import FootForceDifference
 from steadystep.sim.control.stabilizer import AnkleStabilizer
+from steadystep.sim.control.touchdown import TouchdownHandling
 from steadystep.sim.physics.terrain import TerrainConfig
 from steadystep.sim.physics.world import PhysicsConfig
 from steadystep.sim.walk.tilt import TiltMark
@@ -30,8 +32,11 @@ class EpisodeConfig(Settings):
     (:class:`~steadystep.gait.params.GaitParams`), ``terrain``
     (:class:`~steadystep.sim.physics.terrain.TerrainConfig`), ``physics``
     (:class:`~steadystep.sim.physics.world.PhysicsConfig`), ``stabilizer``
-    (:class:`~steadystep.sim.control.stabilizer.AnkleStabilizer`) and ``foot_damping``
-    (:class:`~steadystep.sim.control.foot_damping.FootDamping`), each an instance or a table of its fields.
+    (:class:`~steadystep.sim.control.stabilizer.AnkleStabilizer`), ``foot_damping``
+    (:class:`~steadystep.sim.control.foot_damping.FootDamping`), ``force_difference``
+    (:class:`~steadystep.sim.control.force_difference.FootForceDifference`) and ``touchdown``
+    (:class:`~steadystep.sim.control.touchdown.TouchdownHandling`), each an instance or a table of its
+    fields.
     """
 
     TABLE = "episode"
@@ -62,6 +67,12 @@ class EpisodeConfig(Settings):
     )
     foot_damping: FootDamping | None = setting(
         None, "in-step CoP-based ankle admittance on each sole's ankle roll and pitch (none: none)"
+    )
+    force_difference: FootForceDifference | None = setting(
+        None, "in-step foot force difference control of the soles' relative height (none: none)"
+    )
+    touchdown: TouchdownHandling | None = setting(
+        None, "in-step touchdown handling: a swing sole lands where its load cells find the ground (none)"
     )
     com_bias: tuple[float, float] = setting(
         (0.0, 0.0), "a constant (dx, dy) added to every step's CoM offset: a perturbation probe", unit="m",

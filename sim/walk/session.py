@@ -21,11 +21,14 @@ import numpy as np
 
 from steadystep.gait.generator import GaitGenerator, GeneratorState, JointTargets, JointTrajectory
 from steadystep.gait.plan import GaitPlan
+from steadystep.gait.trajectories import swing_progress
 from steadystep.kinematics.attitude import roll_pitch_from_quaternion_xyzw as roll_pitch
 from steadystep.kinematics.biped import describe_robot
 from steadystep.kinematics.robot_description import RobotDescription
 from steadystep.sim.control.foot_damping import FootDamping
-from steadystep.sim.physics.record import Recorder, save_record
+from steadystep.sim.control.force_difference import planned_left_share
+from steadystep.sim.control.touchdown import TouchdownState, step_touchdown
+from steadystep.sim.physics.record import EpisodeRecord, Recorder, make_record, save_record
 from steadystep.sim.physics.terrain import TerrainConfig, generate_obstacles
 from steadystep.sim.physics.world import World
 from steadystep.sim.walk.episode_config import EpisodeConfig, SessionSnapshot, StepResult
@@ -44,6 +47,8 @@ _RUN_STATE = (
     "ankle_target",
     "damping",
     "_since_decision",
+    "_dz",
+    "_touchdown",
 )
 """The :class:`WalkSession` attributes that change as a walk runs (a snapshot copies them)."""
 
@@ -65,6 +70,7 @@ class WalkSession:
         )
         self.world = World(self.robot, self.generator.joint_names, self.config.physics)
         self.world.set_friction(self.config.terrain.friction)
+        self._weight = self.world.total_mass * 9.81
         self.substeps = max(1, round(self.config.physics.physics_rate / self.config.gait.control_rate))
         names = self.generator.joint_names
         self._ankle_rolls = [names.index(name) for name in self.robot.joints_of("ankle_roll")]
@@ -161,6 +167,11 @@ class WalkSession:
         """The foot damping's (left, right) x (roll, pitch) ankle offsets (rad)."""
         self._since_decision = 0
         """Control ticks run since the last decision of a clocked schedule (:meth:`run`)."""
+        self._dz = 0.0
+        """The foot force difference control's height difference z_left - z_right (m)."""
+        self._touchdown = TouchdownState()
+        """The touchdown handling's state of each sole."""
+        self._tick_loads: np.ndarray | None = None
         # run the initial standing phase so the first decision sees the robot settled
         self._run(self._standing_phase[0])
         return self.observation()
@@ -172,7 +183,7 @@ class WalkSession:
         values = {}
         for name in _RUN_STATE:
             value = getattr(self, name)
-            values[name] = value.copy() if isinstance(value, np.ndarray) else value
+            values[name] = value.copy() if hasattr(value, "copy") else value
         rec = self.recorder
         return SessionSnapshot(
             episode=self.episode,
@@ -191,7 +202,7 @@ class WalkSession:
         self.world.restore_state(snap.physics_state)
         self.generator.restore(snap.generator)
         for name, value in snap.values.items():
-            setattr(self, name, value.copy() if isinstance(value, np.ndarray) else value)
+            setattr(self, name, value.copy() if hasattr(value, "copy") else value)
         self._update_ankle_active()
         self.tilt.truncate(snap.tilt)
         if self.recorder is not None:
@@ -261,13 +272,17 @@ class WalkSession:
                 stop = min(stop, gen.tick + every - self._since_decision - 1)
             if left is not None:
                 stop = min(stop, gen.tick + left - 1)
-            traj = gen.advance_targets(stop - gen.tick + 1)
-            if len(traj) == 0:
-                raise RuntimeError(f"the gait has no targets left before the end of step {k}")
-            self._run(traj)
-            self._since_decision += len(traj)
+            if self._soles_active:
+                ran = self._run_with_soles(stop - gen.tick + 1, k)
+            else:
+                traj = gen.advance_targets(stop - gen.tick + 1, plan=self.recorder is not None)
+                if len(traj) == 0:
+                    raise RuntimeError(f"the gait has no targets left before the end of step {k}")
+                self._run(traj)
+                ran = len(traj)
+            self._since_decision += ran
             if left is not None:
-                left -= len(traj)
+                left -= ran
             self.in_single_support = gen.plan_time >= lift - dt / 2
             if self.fell:
                 if schedule.at_step_start and single:
@@ -285,6 +300,65 @@ class WalkSession:
         reached = self.reached_goal()
         finished = not self.fell and (self.crossed_goal or self.step_index >= self.n_decisions)
         return StepResult(self.observation(), self.fell, self.fall_reason, finished, reached, self.summary())
+
+    @property
+    def _soles_active(self) -> bool:
+        """A sole-height law runs (the full stabilizer's): the targets are solved tick by tick."""
+        return self.config.force_difference is not None or self.config.touchdown is not None
+
+    def _run_with_soles(self, n: int, k: int) -> int:
+        """Up to ``n`` ticks, each solved after the sole-height laws have read the load cells; returns
+        the ticks run (fewer at a fall)."""
+        gen, world, ran = self.generator, self.world, 0
+        for _ in range(n):
+            loads = world.foot_loads()
+            self._step_soles(loads)
+            traj = gen.advance_targets(1, plan=self.recorder is not None)
+            if len(traj) == 0:
+                raise RuntimeError(f"the gait has no targets left before the end of step {k}")
+            self._tick_loads = loads  # the foot damping reads the same readings
+            self._run(traj)
+            self._tick_loads = None
+            ran += 1
+            if self.fell:
+                break
+        return ran
+
+    def _step_soles(self, loads: np.ndarray) -> None:
+        """The next tick's sole heights from the touchdown handling and the foot force difference control
+        (:mod:`steadystep.sim.control.touchdown`, :mod:`steadystep.sim.control.force_difference`), from
+        the load cells' readings ``loads`` ((2, 4) N) and the plan at that tick."""
+        gen, cfg = self.generator, self.config
+        dt = gen.dt
+        t = gen.next_plan_time
+        plan = gen.plan
+        sample = plan.sample(t)
+        forces = loads.sum(axis=1)
+        offsets = [0.0, 0.0]
+        if cfg.touchdown is not None:
+            k = sample.step_index
+            progress = 0.0
+            if 0 <= k < len(plan.steps) and sample.support != "both":
+                tau = (t - plan.steps[k].t_lift) / plan.params.single_support
+                progress = swing_progress(min(max(tau, 0.0), 1.0), plan.params.swing_move_delay)
+            for side, name in enumerate(("left", "right")):
+                swinging = sample.support not in ("both", name)
+                offsets[side] = step_touchdown(
+                    cfg.touchdown, self._touchdown, side, float(sample.foot(name)[2]), swinging,
+                    progress, float(forces[side]) / self._weight, dt,
+                )  # fmt: skip
+        if cfg.force_difference is not None:
+            com_y = float(sample.com[1] + gen.live_offset[1])
+            share = planned_left_share(com_y, sample.left_foot[1], sample.right_foot[1], sample.support)
+            both = sample.support == "both"
+            self._dz = cfg.force_difference.update(self._dz, (forces[0], forces[1]), share, both, dt)
+            offsets[0] += self._dz / 2
+            offsets[1] -= self._dz / 2
+        gen.set_sole_offsets(*offsets)
+        self._sent_heights = (
+            float(sample.left_foot[2]) + offsets[0],
+            float(sample.right_foot[2]) + offsets[1],
+        )
 
     def _last_tick(self, t_plan: float) -> int:
         """The last tick whose plan time is at most ``t_plan`` (s), the ticks the clock was held counted."""
@@ -384,7 +458,8 @@ class WalkSession:
 
     def _with_damping(self, q: list[float], damping: FootDamping, tick: float) -> list[float]:
         """``q`` with the foot damping's offsets, first updated from the load cells' last readings."""
-        damping.update(self.damping, self.world.foot_loads(), self.robot.sole_size, tick)
+        loads = self._tick_loads if self._tick_loads is not None else self.world.foot_loads()
+        damping.update(self.damping, loads, self.robot.sole_size, tick)
         q = list(q)
         for i, (roll, pitch) in enumerate(self.damping.tolist()):
             q[self._ankle_rolls[i]] += roll
@@ -423,12 +498,29 @@ class WalkSession:
             tilt.add(times[i], roll, pitch)
             self.last_base = pos
             if self.recorder is not None:
-                self.recorder.add_tick(w, times[i], base, roll, pitch, traj.com[i], traj.step[i])
+                self._record_tick(traj, i, base, roll, pitch)
             reason = self._fall_reason(pos, roll, pitch, lin)
             if reason is not None:
                 self.fell = True
                 self.fall_reason = reason
                 return
+
+    def _record_tick(self, traj: JointTargets | JointTrajectory, i: int, base, roll, pitch) -> None:
+        """Tick ``i`` of ``traj`` into the record, with the plan's soles where ``traj`` has them."""
+        plan = None
+        if traj.left_foot is not None:
+            plan = (traj.left_foot[i], traj.right_foot[i], traj.support[i])
+        self.recorder.add_tick(
+            self.world,
+            traj.t[i],
+            base,
+            roll,
+            pitch,
+            traj.com[i],
+            traj.step[i],
+            plan,
+            self.generator.sole_offsets,
+        )
 
     def _fall_reason(self, pos, roll, pitch, lin) -> str | None:
         cfg = self.config
@@ -461,6 +553,14 @@ class WalkSession:
     def save_record(self, path: str | os.PathLike, meta: dict | None = None) -> Path:
         """Write the recorded time series (reset with ``record=True``) to NPZ atomically
         (:mod:`steadystep.sim.physics.record` has the format)."""
+        return save_record(self.record_arrays(meta), path)
+
+    def record(self, meta: dict | None = None) -> EpisodeRecord:
+        """The recorded episode so far (reset with ``record=True``), validated, without a file."""
+        return make_record(source=f"<walk of seed {self.seed}>", **self.record_arrays(meta))
+
+    def record_arrays(self, meta: dict | None = None) -> dict:
+        """The record's arrays (:mod:`steadystep.sim.physics.record`), ``meta`` added to its metadata."""
         if self.recorder is None:
             raise RuntimeError("this episode was not recorded: reset(record=True)")
         arrays = self.recorder.arrays()
@@ -472,11 +572,14 @@ class WalkSession:
             "seed": self.seed,
             "terrain": self.config.terrain.kind,
             "robot": self.robot.key,
+            "weight_n": self.world.total_mass * 9.81,
+            "sole_size_m": list(self.robot.sole_size),
+            "step_height_m": self.config.gait.step_height,
             **self.summary(),
         }
         info.update(meta or {})
         arrays["meta_json"] = np.array(json.dumps(info))
-        return save_record(arrays, path)
+        return arrays
 
     def close(self) -> None:
         self.world.close()

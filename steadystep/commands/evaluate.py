@@ -97,10 +97,10 @@ def run(args: argparse.Namespace) -> int:
         base_walks = None
         if args.baseline:
             say(f"{args.baseline}: {len(seeds)} seeds\n")
-            base_walks = run_many(ControllerSpec(args.baseline), config, seeds, args.workers)
+            base_walks = run_many(ControllerSpec(args.baseline), config, seeds, args.workers, diagnose=True)
         for spec, name, _ in subjects:
             say(f"{name}: {len(seeds)} episodes in {args.workers} processes\n")
-            walks = run_many(spec, config, seeds, args.workers)
+            walks = run_many(spec, config, seeds, args.workers, diagnose=True)
             result = {**summarise(walks).as_dict(), "per_seed": per_seed(walks)}
             if base_walks is not None:
                 result["paired"] = paired(walks, base_walks)
@@ -150,6 +150,8 @@ def _print(args: argparse.Namespace, results: list, baseline: dict | None, out: 
         print(
             f"  {result['mean_distance_m'] * 1000:.0f} mm walked in {result['mean_steps']:.1f} steps (mean)"
         )
+        if result.get("fall_causes") and any(result["fall_causes"].values()):
+            print(f"  falls by cause: {_causes_text(result['fall_causes'])}")
         if "paired" in result:
             print(f"  against {args.baseline}, paired: {_paired_text(result['paired'])}")
         if "sensitivity" in result:
@@ -162,7 +164,8 @@ def _print(args: argparse.Namespace, results: list, baseline: dict | None, out: 
             )
     if baseline is not None:
         b = baseline
-        print(f"baseline {b['name']}: falls {b['fall_rate']:.1%}, success {b['success_rate']:.1%}")
+        causes = f"; falls by cause: {_causes_text(b['fall_causes'])}" if b.get("fall_causes") else ""
+        print(f"baseline {b['name']}: falls {b['fall_rate']:.1%}, success {b['success_rate']:.1%}{causes}")
     if "aggregate" in out:
         for figure, label in (("fall_rate", "falls"), ("success_rate", "success")):
             a = out["aggregate"][figure]
@@ -183,3 +186,9 @@ def _paired_text(comparison: dict) -> str:
         f"(McNemar p {f['p_two_sided']:.3g}); succeeded only the policy {s['only_policy']}, "
         f"only the baseline {s['only_baseline']} (p {s['p_two_sided']:.3g})"
     )
+
+
+def _causes_text(causes: dict) -> str:
+    """ "edge_rocking 7, early_touchdown 2": the causes that felled a walk, most frequent first."""
+    ranked = sorted(((n, c) for c, n in causes.items() if n), key=lambda v: -v[0])
+    return ", ".join(f"{c} {n}" for n, c in ranked) or "none"

@@ -74,7 +74,7 @@ def env_config_of(args: argparse.Namespace, policy=None):
 
 def run(args: argparse.Namespace) -> int:
     from steadystep.controllers import check_policy_fits, controller_env
-    from steadystep.sim.task.rollout import SUMMARY_KEYS, run_episode
+    from steadystep.sim.task.rollout import DIAGNOSIS_KEYS, SUMMARY_KEYS, run_episode
 
     config, policy = env_config_of(args)
     options = {"gui": True} if args.gui else {}
@@ -82,16 +82,20 @@ def run(args: argparse.Namespace) -> int:
     try:
         if policy is not None:
             check_policy_fits(policy, env)
-        summary = run_episode(env, controller, seed=args.seed, record=args.record)
+        summary = run_episode(env, controller, seed=args.seed, record=args.record, diagnose=True)
         planned = env.session.course_length
     finally:
         env.close()
     out = {k: summary[k] for k in SUMMARY_KEYS}
+    out.update({k: summary[k] for k in DIAGNOSIS_KEYS if k in summary})  # a fall's cause, when it fell
     out.update(robot=env.robot.name, planned_distance_m=planned)
     if args.json:
         print_json(out)
     else:
         state = f"fell ({out['fall_reason']})" if out["fell"] else "upright"
+        if out.get("fall_started_s") is not None:
+            where = f", {out['fall_side']} sole" if out["fall_side"] else ""
+            state += f", from {out['fall_cause']} at {out['fall_started_s']:.2f} s{where}"
         if not out["fell"]:
             state += ", at the end of the course" if out["reached_goal"] else ", short of the course's end"
         print(

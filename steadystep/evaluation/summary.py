@@ -14,7 +14,8 @@ import numpy as np
 
 PER_SEED_KEYS = ("seed", "fell", "success", "distance_m", "max_abs_roll_deg", "max_abs_pitch_deg")
 """What ``per_seed`` keeps of each walk: its terrain seed, whether it fell, whether it succeeded (crossed
-the goal line and stood), its distance (m) and its peak |roll| and |pitch| (deg)."""
+the goal line and stood), its distance (m) and its peak |roll| and |pitch| (deg); a diagnosed fall adds
+``fall_cause``, ``fall_started_s`` and ``fall_side``."""
 
 
 @dataclass
@@ -32,9 +33,13 @@ class Stats:
     """Walking steps per episode: the course's, plus the extra ones a walk took, less those a fall cut."""
     actions: dict | None = None
     """How the decisions varied (:func:`action_stats`)."""
+    fall_causes: dict | None = None
+    """The falls counted by cause (:func:`cause_counts`), when the walks were diagnosed."""
 
     def as_dict(self) -> dict:
         extra = {} if self.actions is None else {"actions": self.actions}
+        if self.fall_causes is not None:
+            extra["fall_causes"] = self.fall_causes
         return {
             "episodes": self.episodes,
             "fall_rate": self.fall_rate,
@@ -89,6 +94,21 @@ def action_stats(episodes: Sequence[dict]) -> dict | None:
     }
 
 
+def cause_counts(episodes: Sequence[dict]) -> dict | None:
+    """{cause: falls} over ``episodes`` for every cause of :data:`steadystep.sim.walk.diagnosis.CAUSES`
+    (and ``not_reproduced`` when a walk walked again did not fall the same way); None when no walk was
+    diagnosed (none carries a ``fall_cause``)."""
+    from steadystep.sim.walk.diagnosis import CAUSES
+
+    if not any("fall_cause" in e for e in episodes):
+        return None
+    counts = dict.fromkeys(CAUSES, 0)
+    for e in episodes:
+        if e.get("fell") and e.get("fall_cause") is not None:
+            counts[e["fall_cause"]] = counts.get(e["fall_cause"], 0) + 1
+    return counts
+
+
 def summarise(episodes: Sequence[dict]) -> Stats:
     """The statistics of episodes from ``run_episode`` with ``keep_series=True``."""
     n = len(episodes)
@@ -105,6 +125,7 @@ def summarise(episodes: Sequence[dict]) -> Stats:
         mean_distance_m=float(np.mean([e["distance_m"] for e in episodes])) if n else float("nan"),
         mean_steps=float(np.mean([e["steps_completed"] for e in episodes])) if n else float("nan"),
         actions=action_stats(episodes),
+        fall_causes=cause_counts(episodes),
     )
 
 
@@ -116,5 +137,9 @@ def per_seed(episodes: Sequence[dict]) -> list[dict]:
         row["fell"], row["success"] = bool(row["fell"]), bool(row["success"])
         for key in PER_SEED_KEYS[3:]:
             row[key] = float(row[key]) if row[key] is not None else None
+        if e.get("fall_cause") is not None:  # a diagnosed fall: its cause, when and on which sole
+            row.update(
+                fall_cause=e["fall_cause"], fall_started_s=e["fall_started_s"], fall_side=e["fall_side"]
+            )
         out.append(row)
     return out

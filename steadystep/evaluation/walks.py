@@ -22,12 +22,13 @@ CHUNKS_PER_WORKER = 4
 balance the workers' loads (building a chunk's env costs about 0.06 s)."""
 
 
-def walk_chunk(task: tuple[ControllerSpec, EnvConfig, Sequence[int]]) -> list[dict]:
-    """One task: the episodes of ``spec`` on ``config`` for each seed of the chunk."""
-    spec, config, seeds = task
+def walk_chunk(task: tuple) -> list[dict]:
+    """One task, ``(spec, config, seeds[, diagnose])``: the episodes of ``spec`` on ``config`` for each
+    seed of the chunk (with ``diagnose``, the cause of each fall)."""
+    spec, config, seeds, *rest = task
     controller, env = controller_env(spec, config)
     try:
-        return run_seeds(env, controller, seeds)
+        return run_seeds(env, controller, seeds, diagnose=bool(rest and rest[0]))
     finally:
         env.close()
 
@@ -72,19 +73,24 @@ def map_tasks(tasks: list, workers: int) -> list[list[dict]]:
         return pool.map(walk_chunk, tasks, chunksize=1)
 
 
-def run_many(spec: ControllerSpec, config: EnvConfig, seeds: Sequence[int], workers: int = 2) -> list[dict]:
-    """One episode per seed with ``spec`` on ``config``, split over ``workers`` processes; in seed order."""
+def run_many(
+    spec: ControllerSpec, config: EnvConfig, seeds: Sequence[int], workers: int = 2, diagnose: bool = False
+) -> list[dict]:
+    """One episode per seed with ``spec`` on ``config``, split over ``workers`` processes; in seed order.
+    ``diagnose``: name the cause of each fall (:func:`steadystep.sim.task.rollout.run_episode`)."""
     seeds = list(seeds)
     workers = max(1, min(workers, len(seeds)))
     n_chunks = 1 if workers == 1 else min(len(seeds), workers * CHUNKS_PER_WORKER)
     chunks = [seeds[i::n_chunks] for i in range(n_chunks)]
-    results = map_tasks([(spec, config, chunk) for chunk in chunks if chunk], workers)
+    results = map_tasks([(spec, config, chunk, diagnose) for chunk in chunks if chunk], workers)
     by_seed = {ep["seed"]: ep for chunk in results for ep in chunk}
     return [by_seed[s] for s in seeds]
 
 
-def evaluate_spec(spec: ControllerSpec, config: EnvConfig, seeds: Sequence[int], workers: int = 2) -> dict:
+def evaluate_spec(
+    spec: ControllerSpec, config: EnvConfig, seeds: Sequence[int], workers: int = 2, diagnose: bool = False
+) -> dict:
     """Statistics (``steadystep eval``'s JSON shape) of ``spec`` over ``seeds``, with each seed's
-    outcome under ``per_seed`` (what a paired comparison takes)."""
-    walks = run_many(spec, config, seeds, workers)
+    outcome under ``per_seed`` (what a paired comparison takes); ``diagnose``: with the falls' causes."""
+    walks = run_many(spec, config, seeds, workers, diagnose)
     return {**summarise(walks).as_dict(), "per_seed": per_seed(walks)}

@@ -1,0 +1,143 @@
+"""Touchdown handling: a swing sole lands where its load cells find the ground, not where the plan put it.
+
+The plan lands every swing at the plan's ground (z = 0). A sole that meets a box first would be driven on
+down by the leg's IK, lifting the body and unloading the other sole (the early touchdowns of
+:mod:`steadystep.sim.walk.diagnosis`); a sole whose ground lies lower than the plan thinks (the body
+stands on a box, or leans) would stop in the air. :class:`TouchdownHandling` changes the swing sole's
+planned height at every control tick, from its load cells:
+
+- **touchdown**: while the plan lowers the swing sole (its planned height falls from one tick to the
+  next), a load above ``contact_share`` of the weight for ``contact_ticks`` ticks is the touchdown: the
+  sole's descent stops at the height it was last sent to, and the remaining plan of that foot is
+  re-based on that height (it stands on it, and its next swing starts from it);
+- **search**: when the plan has landed the sole and it carries less than that, it keeps descending at
+  ``search_speed`` until it does, or until it is ``search_depth`` below the plan's ground; the height
+  it reached is its ground;
+- **next swing**: a sole lifting off from a re-based height blends back to the plan along the swing
+  (the offset falls with the swing's horizontal progress, a cubic of its phase), so it aims for the
+  plan's ground again.
+
+Each sole's offset (m, world z, added to the plan's sole target) is its state; the walk applies it
+through the IK's sole targets. Heights in m, speeds in m/s, forces as shares of the robot's weight.
+The values are the project biped's; :meth:`TouchdownHandling.scaled` gives a robot's from its sole length
+(docs/regime.md, "The full stabilizer").
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from steadystep.core.settings import Settings, setting
+from steadystep.core.validate import check_number
+
+SUPPORT = 0
+"""A sole's phase: on the ground (the plan holds it still)."""
+SWING = 1
+"""The plan swings it and it has not touched down."""
+LANDED = 2
+"""The plan still swings it but it touched down: its height is held."""
+SEARCH = 3
+"""The plan has landed it but it carries nothing: it descends to find the ground."""
+
+
+@dataclass(frozen=True)
+class TouchdownHandling(Settings):
+    """The settings of the touchdown handling (see the module docstring)."""
+
+    TABLE = "touchdown"
+
+    contact_share: float = setting(
+        0.1, "share of the robot's weight on a swing sole that is a touchdown", above=0.0, maximum=1.0
+    )
+    search_speed: float = setting(
+        0.01, "descent speed of a sole that has not found the ground when the plan landed it", unit="m/s",
+        minimum=0.0, maximum=1.0,
+    )  # fmt: skip
+    search_depth: float = setting(
+        0.004, "how far below the plan's ground a sole searches for it", unit="m", minimum=0.0, maximum=0.1
+    )
+    max_height: float = setting(
+        0.012, "the highest re-based ground (above the plan's): a touchdown higher up is not held",
+        unit="m", minimum=0.0, maximum=0.2,
+    )  # fmt: skip
+    contact_ticks: int = setting(
+        2, "control ticks in a row the load must last to be a touchdown (a brush is not)", minimum=1,
+        maximum=10,
+    )  # fmt: skip
+
+    def scaled(self, length_scale: float) -> TouchdownHandling:
+        """The same handling for a robot whose soles are ``length_scale`` times the project biped's: its
+        heights times ``length_scale``, its speed times the square root (the gait's durations go with the
+        square root of its lengths), the contact threshold the same share of its weight."""
+        check_number("length_scale", length_scale, positive=True)
+        if length_scale == 1.0:
+            return self
+        return self.replace(
+            search_speed=self.search_speed * length_scale**0.5,
+            search_depth=self.search_depth * length_scale,
+            max_height=self.max_height * length_scale,
+        )
+
+
+class TouchdownState:
+    """Each sole's phase (:data:`SUPPORT`, :data:`SWING`, :data:`LANDED`, :data:`SEARCH`), height offset
+    (m) over the plan, the height it stands on or lifted from (m, over the plan's ground), the plan's
+    height of it at the last tick (m) and the ticks it has carried a touchdown's load in a row."""
+
+    __slots__ = ("base", "offset", "phase", "plan_z", "touching")
+
+    def __init__(self) -> None:
+        self.phase = [SUPPORT, SUPPORT]
+        self.offset = [0.0, 0.0]
+        self.base = [0.0, 0.0]
+        self.plan_z = [0.0, 0.0]
+        self.touching = [0, 0]
+
+    def copy(self) -> TouchdownState:
+        out = TouchdownState()
+        out.phase, out.offset, out.base = list(self.phase), list(self.offset), list(self.base)
+        out.plan_z, out.touching = list(self.plan_z), list(self.touching)
+        return out
+
+
+def step_touchdown(
+    law: TouchdownHandling,
+    state: TouchdownState,
+    side: int,
+    plan_z: float,
+    swinging: bool,
+    progress: float,
+    load_share: float,
+    dt: float,
+) -> float:
+    """One tick of the ``side`` sole (0 left, 1 right): its offset (m) for the next tick, from the plan's
+    height of it then (``plan_z``, m), whether the plan swings it and how far its swing has moved
+    horizontally (``progress``, 0 to 1) and the share of the weight it carried at the last tick."""
+    phase, offset = state.phase[side], state.offset[side]
+    sent = state.plan_z[side] + offset  # the height it was sent to at the last tick, over the plan's ground
+    falling = plan_z < state.plan_z[side] - 1e-9
+    state.plan_z[side] = plan_z
+    state.touching[side] = state.touching[side] + 1 if load_share > law.contact_share else 0
+    touched = state.touching[side] >= law.contact_ticks
+    if swinging:
+        if phase in (SUPPORT, SEARCH):  # lift-off: from the height it stood on
+            state.base[side], phase = offset, SWING
+        if phase == SWING:
+            if touched and falling and sent <= law.max_height:
+                phase, state.base[side] = LANDED, sent  # its descent stops where it touched down
+            else:
+                offset = state.base[side] * (1.0 - progress)
+        if phase == LANDED:
+            offset = state.base[side] - plan_z
+    else:
+        if phase == LANDED:
+            phase, offset = SUPPORT, state.base[side]
+        elif phase == SWING:  # the plan landed it and it has not touched: search for the ground
+            phase = SEARCH
+        if phase == SEARCH:
+            if touched or offset <= -law.search_depth:
+                phase = SUPPORT
+            else:
+                offset = max(offset - law.search_speed * dt, -law.search_depth)
+    state.phase[side], state.offset[side] = phase, offset
+    return offset

@@ -11,11 +11,14 @@ planned height at every control tick, from its load cells:
   sole's descent stops at the height it was last sent to, and the remaining plan of that foot is
   re-based on that height (it stands on it, and its next swing starts from it);
 - **search**: when the plan has landed the sole and it carries less than that, it keeps descending at
-  ``search_speed`` until it does, or until it is ``search_depth`` below the plan's ground; the height
-  it reached is its ground;
-- **next swing**: a sole lifting off from a re-based height blends back to the plan along the swing
-  (the offset falls with the swing's horizontal progress, a cubic of its phase), so it aims for the
-  plan's ground again.
+  ``search_speed`` until it does, or until it is ``search_depth`` below where the plan landed it; the
+  height it reached is its ground;
+- **next swing**: a sole lifting off from a re-based height blends, along the swing, to the height the
+  support sole stands on (the offset moves with the swing's horizontal progress, a cubic of its phase),
+  so it aims for the ground the robot stands on;
+- **drift**: the soles' common height (the mean of their offsets) is taken off both with the time
+  constant ``drift_time``: their difference stays, their mean returns to the plan's ground (the
+  vertical drift compensation of mc_rtc's stabilizer).
 
 Each sole's offset (m, world z, added to the plan's sole target) is its state; the walk applies it
 through the IK's sole targets. Heights in m, speeds in m/s, forces as shares of the robot's weight.
@@ -54,12 +57,16 @@ class TouchdownHandling(Settings):
         minimum=0.0, maximum=1.0,
     )  # fmt: skip
     search_depth: float = setting(
-        0.004, "how far below the plan's ground a sole searches for it", unit="m", minimum=0.0, maximum=0.1
-    )
+        0.004, "how far below its planned landing a sole searches for the ground", unit="m", minimum=0.0,
+        maximum=0.1,
+    )  # fmt: skip
     max_height: float = setting(
-        0.012, "the highest re-based ground (above the plan's): a touchdown higher up is not held",
+        0.012, "the highest landing over the support sole: a touchdown higher up is not held",
         unit="m", minimum=0.0, maximum=0.2,
     )  # fmt: skip
+    drift_time: float = setting(
+        1.0, "time constant with which the soles' common height returns to the plan's", unit="s", above=0.0
+    )
     contact_ticks: int = setting(
         2, "control ticks in a row the load must last to be a touchdown (a brush is not)", minimum=1,
         maximum=10,
@@ -76,15 +83,17 @@ class TouchdownHandling(Settings):
             search_speed=self.search_speed * length_scale**0.5,
             search_depth=self.search_depth * length_scale,
             max_height=self.max_height * length_scale,
+            drift_time=self.drift_time * length_scale**0.5,
         )
 
 
 class TouchdownState:
     """Each sole's phase (:data:`SUPPORT`, :data:`SWING`, :data:`LANDED`, :data:`SEARCH`), height offset
     (m) over the plan, the height it stands on or lifted from (m, over the plan's ground), the plan's
-    height of it at the last tick (m) and the ticks it has carried a touchdown's load in a row."""
+    height of it at the last tick (m) and the ticks it has carried a touchdown's load in a row; and the
+    common ``level`` (m) taken off both soles' offsets (the vertical drift compensation)."""
 
-    __slots__ = ("base", "offset", "phase", "plan_z", "touching")
+    __slots__ = ("base", "level", "offset", "phase", "plan_z", "touching")
 
     def __init__(self) -> None:
         self.phase = [SUPPORT, SUPPORT]
@@ -92,28 +101,41 @@ class TouchdownState:
         self.base = [0.0, 0.0]
         self.plan_z = [0.0, 0.0]
         self.touching = [0, 0]
+        self.level = 0.0
 
     def copy(self) -> TouchdownState:
         out = TouchdownState()
         out.phase, out.offset, out.base = list(self.phase), list(self.offset), list(self.base)
-        out.plan_z, out.touching = list(self.plan_z), list(self.touching)
+        out.plan_z, out.touching, out.level = list(self.plan_z), list(self.touching), self.level
         return out
 
 
 def step_touchdown(
     law: TouchdownHandling,
     state: TouchdownState,
-    side: int,
-    plan_z: float,
-    swinging: bool,
+    plan_z: tuple[float, float],
+    swinging: tuple[bool, bool],
     progress: float,
-    load_share: float,
+    load_share: tuple[float, float],
     dt: float,
-) -> float:
-    """One tick of the ``side`` sole (0 left, 1 right): its offset (m) for the next tick, from the plan's
-    height of it then (``plan_z``, m), whether the plan swings it and how far its swing has moved
-    horizontally (``progress``, 0 to 1) and the share of the weight it carried at the last tick."""
+) -> tuple[float, float]:
+    """One tick: the (left, right) sole offsets (m) for the next tick, from the plan's heights of the
+    soles then (``plan_z``, m), whether the plan swings each, how far a swing has moved horizontally
+    (``progress``, 0 to 1) and the shares of the weight the soles carried at the last tick."""
+    for side in (0, 1):
+        _step_sole(law, state, side, plan_z[side], swinging[side], progress, load_share[side], dt)
+    mean = 0.5 * (state.offset[0] + state.offset[1])
+    state.level += dt * (mean - state.level) / law.drift_time
+    return state.offset[0] - state.level, state.offset[1] - state.level
+
+
+def _step_sole(
+    law: TouchdownHandling, state: TouchdownState, side: int, plan_z: float, swinging: bool, progress: float,
+    load_share: float, dt: float,
+) -> None:  # fmt: skip
+    """One tick of the ``side`` sole's phase and offset (see the module docstring)."""
     phase, offset = state.phase[side], state.offset[side]
+    other = state.offset[1 - side]  # the support sole's height: the ground the swing aims for
     sent = state.plan_z[side] + offset  # the height it was sent to at the last tick, over the plan's ground
     falling = plan_z < state.plan_z[side] - 1e-9
     state.plan_z[side] = plan_z
@@ -123,21 +145,20 @@ def step_touchdown(
         if phase in (SUPPORT, SEARCH):  # lift-off: from the height it stood on
             state.base[side], phase = offset, SWING
         if phase == SWING:
-            if touched and falling and sent <= law.max_height:
+            if touched and falling and sent - other <= law.max_height:
                 phase, state.base[side] = LANDED, sent  # its descent stops where it touched down
             else:
-                offset = state.base[side] * (1.0 - progress)
+                offset = state.base[side] * (1.0 - progress) + other * progress
         if phase == LANDED:
             offset = state.base[side] - plan_z
     else:
         if phase == LANDED:
             phase, offset = SUPPORT, state.base[side]
         elif phase == SWING:  # the plan landed it and it has not touched: search for the ground
-            phase = SEARCH
+            phase, state.base[side] = SEARCH, offset
         if phase == SEARCH:
-            if touched or offset <= -law.search_depth:
+            if touched or offset <= state.base[side] - law.search_depth:
                 phase = SUPPORT
             else:
-                offset = max(offset - law.search_speed * dt, -law.search_depth)
+                offset = max(offset - law.search_speed * dt, state.base[side] - law.search_depth)
     state.phase[side], state.offset[side] = phase, offset
-    return offset

@@ -49,6 +49,8 @@ _RUN_STATE = (
     "_since_decision",
     "_dz",
     "_touchdown",
+    "_last_forces",
+    "loads",
 )
 """The :class:`WalkSession` attributes that change as a walk runs (a snapshot copies them)."""
 
@@ -171,7 +173,13 @@ class WalkSession:
         """The foot force difference control's height difference z_left - z_right (m)."""
         self._touchdown = TouchdownState()
         """The touchdown handling's state of each sole."""
-        self._tick_loads: np.ndarray | None = None
+        self._reads_loads = self.config.foot_damping is not None or self._soles_active
+        self.loads = self.world.foot_loads() if self._reads_loads else np.zeros((2, 4))
+        """The corner load cells' readings ((2, 4) N) after the last tick's physics, which the in-step
+        laws read at the next (kept in a snapshot: a restored world reports its contacts anew only after
+        a step); zeros when no law reads them."""
+        self._last_forces = np.zeros(2)
+        """The soles' normal forces (N) the load cells read at the last tick."""
         # run the initial standing phase so the first decision sees the robot settled
         self._run(self._standing_phase[0])
         return self.observation()
@@ -309,16 +317,13 @@ class WalkSession:
     def _run_with_soles(self, n: int, k: int) -> int:
         """Up to ``n`` ticks, each solved after the sole-height laws have read the load cells; returns
         the ticks run (fewer at a fall)."""
-        gen, world, ran = self.generator, self.world, 0
+        gen, ran = self.generator, 0
         for _ in range(n):
-            loads = world.foot_loads()
-            self._step_soles(loads)
+            self._step_soles(self.loads)
             traj = gen.advance_targets(1, plan=self.recorder is not None)
             if len(traj) == 0:
                 raise RuntimeError(f"the gait has no targets left before the end of step {k}")
-            self._tick_loads = loads  # the foot damping reads the same readings
             self._run(traj)
-            self._tick_loads = None
             ran += 1
             if self.fell:
                 break
@@ -327,13 +332,18 @@ class WalkSession:
     def _step_soles(self, loads: np.ndarray) -> None:
         """The next tick's sole heights from the touchdown handling and the foot force difference control
         (:mod:`steadystep.sim.control.touchdown`, :mod:`steadystep.sim.control.force_difference`), from
-        the load cells' readings ``loads`` ((2, 4) N) and the plan at that tick."""
+        the load cells' readings ``loads`` ((2, 4) N) and the plan at that tick. The laws read each
+        sole's normal force as the mean of the last two ticks' readings: with both soles on the ground
+        PyBullet's solver hands most of the weight to one sole at one tick and to the other at the
+        next (docs/regime.md, "The full stabilizer")."""
         gen, cfg = self.generator, self.config
         dt = gen.dt
         t = gen.next_plan_time
         plan = gen.plan
         sample = plan.sample(t)
-        forces = loads.sum(axis=1)
+        now = loads.sum(axis=1)
+        forces = 0.5 * (now + self._last_forces)  # PyBullet's split alternates from one tick to the next
+        self._last_forces = now
         offsets = [0.0, 0.0]
         if cfg.touchdown is not None:
             k = sample.step_index
@@ -341,12 +351,13 @@ class WalkSession:
             if 0 <= k < len(plan.steps) and sample.support != "both":
                 tau = (t - plan.steps[k].t_lift) / plan.params.single_support
                 progress = swing_progress(min(max(tau, 0.0), 1.0), plan.params.swing_move_delay)
-            for side, name in enumerate(("left", "right")):
-                swinging = sample.support not in ("both", name)
-                offsets[side] = step_touchdown(
-                    cfg.touchdown, self._touchdown, side, float(sample.foot(name)[2]), swinging,
-                    progress, float(forces[side]) / self._weight, dt,
-                )  # fmt: skip
+            offsets = list(
+                step_touchdown(
+                    cfg.touchdown, self._touchdown, (float(sample.left_foot[2]), float(sample.right_foot[2])),
+                    (sample.support == "right", sample.support == "left"), progress,
+                    (float(forces[0]) / self._weight, float(forces[1]) / self._weight), dt,
+                )
+            )  # fmt: skip
         if cfg.force_difference is not None:
             com_y = float(sample.com[1] + gen.live_offset[1])
             share = planned_left_share(com_y, sample.left_foot[1], sample.right_foot[1], sample.support)
@@ -458,8 +469,7 @@ class WalkSession:
 
     def _with_damping(self, q: list[float], damping: FootDamping, tick: float) -> list[float]:
         """``q`` with the foot damping's offsets, first updated from the load cells' last readings."""
-        loads = self._tick_loads if self._tick_loads is not None else self.world.foot_loads()
-        damping.update(self.damping, loads, self.robot.sole_size, tick)
+        damping.update(self.damping, self.loads, self.robot.sole_size, tick)
         q = list(q)
         for i, (roll, pitch) in enumerate(self.damping.tolist()):
             q[self._ankle_rolls[i]] += roll
@@ -486,6 +496,8 @@ class WalkSession:
                 q = self._with_damping(q, damping, tick)
             w.command(q, qd_rows[i])
             w.step(substeps)
+            if self._reads_loads:
+                self.loads = w.foot_loads()
             base = w.base_state()
             pos, quat, lin, ang = base
             # one finiteness test per tick: NaN or inf in any entry makes the sum non-finite

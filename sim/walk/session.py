@@ -11,7 +11,6 @@ metres for the next walking step and runs through it. Units SI, world frame.
 
 from __future__ import annotations
 
-import json
 import math
 import os
 from collections.abc import Callable
@@ -25,11 +24,13 @@ from steadystep.kinematics.attitude import roll_pitch_from_quaternion_xyzw as ro
 from steadystep.kinematics.biped import describe_robot
 from steadystep.kinematics.robot_description import RobotDescription
 from steadystep.sim.control.foot_damping import FootDamping
-from steadystep.sim.physics.record import Recorder, save_record
+from steadystep.sim.physics.record import EpisodeRecord, Recorder, make_record, save_record
 from steadystep.sim.physics.terrain import TerrainConfig, generate_obstacles
 from steadystep.sim.physics.world import World
 from steadystep.sim.walk.episode_config import EpisodeConfig, SessionSnapshot, StepResult
+from steadystep.sim.walk.recording import record_tick, session_record_arrays
 from steadystep.sim.walk.schedule import PER_STEP, DecisionSchedule
+from steadystep.sim.walk.sole_heights import SoleHeightLaws
 from steadystep.sim.walk.tilt import TiltLog
 
 _RUN_STATE = (
@@ -44,6 +45,8 @@ _RUN_STATE = (
     "ankle_target",
     "damping",
     "_since_decision",
+    "soles",
+    "loads",
 )
 """The :class:`WalkSession` attributes that change as a walk runs (a snapshot copies them)."""
 
@@ -65,6 +68,7 @@ class WalkSession:
         )
         self.world = World(self.robot, self.generator.joint_names, self.config.physics)
         self.world.set_friction(self.config.terrain.friction)
+        self._weight = self.world.total_mass * 9.81
         self.substeps = max(1, round(self.config.physics.physics_rate / self.config.gait.control_rate))
         names = self.generator.joint_names
         self._ankle_rolls = [names.index(name) for name in self.robot.joints_of("ankle_roll")]
@@ -161,6 +165,12 @@ class WalkSession:
         """The foot damping's (left, right) x (roll, pitch) ankle offsets (rad)."""
         self._since_decision = 0
         """Control ticks run since the last decision of a clocked schedule (:meth:`run`)."""
+        self.soles = SoleHeightLaws(self.config.touchdown, self.config.force_difference, self._weight)
+        """The full stabilizer's sole-height laws and their state."""
+        self._reads_loads = self.config.foot_damping is not None or self.soles.active
+        self.loads = self.world.foot_loads() if self._reads_loads else np.zeros((2, 4))
+        """The load cells ((2, 4) N) after the last tick's physics, which the in-step laws read at the
+        next (a snapshot keeps them: a restored world reports contacts only after a step); else zeros."""
         # run the initial standing phase so the first decision sees the robot settled
         self._run(self._standing_phase[0])
         return self.observation()
@@ -172,7 +182,7 @@ class WalkSession:
         values = {}
         for name in _RUN_STATE:
             value = getattr(self, name)
-            values[name] = value.copy() if isinstance(value, np.ndarray) else value
+            values[name] = value.copy() if hasattr(value, "copy") else value
         rec = self.recorder
         return SessionSnapshot(
             episode=self.episode,
@@ -191,7 +201,7 @@ class WalkSession:
         self.world.restore_state(snap.physics_state)
         self.generator.restore(snap.generator)
         for name, value in snap.values.items():
-            setattr(self, name, value.copy() if isinstance(value, np.ndarray) else value)
+            setattr(self, name, value.copy() if hasattr(value, "copy") else value)
         self._update_ankle_active()
         self.tilt.truncate(snap.tilt)
         if self.recorder is not None:
@@ -261,13 +271,10 @@ class WalkSession:
                 stop = min(stop, gen.tick + every - self._since_decision - 1)
             if left is not None:
                 stop = min(stop, gen.tick + left - 1)
-            traj = gen.advance_targets(stop - gen.tick + 1)
-            if len(traj) == 0:
-                raise RuntimeError(f"the gait has no targets left before the end of step {k}")
-            self._run(traj)
-            self._since_decision += len(traj)
+            ran = self._run_ticks(stop - gen.tick + 1, k)
+            self._since_decision += ran
             if left is not None:
-                left -= len(traj)
+                left -= ran
             self.in_single_support = gen.plan_time >= lift - dt / 2
             if self.fell:
                 if schedule.at_step_start and single:
@@ -285,6 +292,22 @@ class WalkSession:
         reached = self.reached_goal()
         finished = not self.fell and (self.crossed_goal or self.step_index >= self.n_decisions)
         return StepResult(self.observation(), self.fell, self.fall_reason, finished, reached, self.summary())
+
+    def _run_ticks(self, n: int, k: int) -> int:
+        """The next ``n`` ticks of step ``k``, one solve at a time after the sole-height laws when they run;
+        returns the ticks run (fewer at a fall or at the end of the gait)."""
+        gen, chunk, ran = self.generator, 1 if self.soles.active else n, 0
+        while ran < n and not self.fell:
+            if self.soles.active:
+                self.soles.step(gen, self.loads)
+            traj = gen.advance_targets(chunk, plan=self.recorder is not None)
+            if len(traj) == 0 and ran == 0:
+                raise RuntimeError(f"the gait has no targets left before the end of step {k}")
+            if len(traj) == 0:
+                break
+            self._run(traj)
+            ran += len(traj)
+        return ran
 
     def _last_tick(self, t_plan: float) -> int:
         """The last tick whose plan time is at most ``t_plan`` (s), the ticks the clock was held counted."""
@@ -384,7 +407,7 @@ class WalkSession:
 
     def _with_damping(self, q: list[float], damping: FootDamping, tick: float) -> list[float]:
         """``q`` with the foot damping's offsets, first updated from the load cells' last readings."""
-        damping.update(self.damping, self.world.foot_loads(), self.robot.sole_size, tick)
+        damping.update(self.damping, self.loads, self.robot.sole_size, tick)
         q = list(q)
         for i, (roll, pitch) in enumerate(self.damping.tolist()):
             q[self._ankle_rolls[i]] += roll
@@ -411,6 +434,8 @@ class WalkSession:
                 q = self._with_damping(q, damping, tick)
             w.command(q, qd_rows[i])
             w.step(substeps)
+            if self._reads_loads:
+                self.loads = w.foot_loads()
             base = w.base_state()
             pos, quat, lin, ang = base
             # one finiteness test per tick: NaN or inf in any entry makes the sum non-finite
@@ -423,7 +448,7 @@ class WalkSession:
             tilt.add(times[i], roll, pitch)
             self.last_base = pos
             if self.recorder is not None:
-                self.recorder.add_tick(w, times[i], base, roll, pitch, traj.com[i], traj.step[i])
+                record_tick(self.recorder, w, traj, i, base, roll, pitch, self.generator.sole_offsets)
             reason = self._fall_reason(pos, roll, pitch, lin)
             if reason is not None:
                 self.fell = True
@@ -461,22 +486,15 @@ class WalkSession:
     def save_record(self, path: str | os.PathLike, meta: dict | None = None) -> Path:
         """Write the recorded time series (reset with ``record=True``) to NPZ atomically
         (:mod:`steadystep.sim.physics.record` has the format)."""
-        if self.recorder is None:
-            raise RuntimeError("this episode was not recorded: reset(record=True)")
-        arrays = self.recorder.arrays()
-        arrays["joint_names"] = np.array(self.generator.joint_names)
-        arrays["footsteps"] = self.generator.plan.footsteps()
-        arrays["obstacles"] = self.world.obstacles
-        arrays["urdf"] = np.array(str(self.urdf_path))
-        info = {
-            "seed": self.seed,
-            "terrain": self.config.terrain.kind,
-            "robot": self.robot.key,
-            **self.summary(),
-        }
-        info.update(meta or {})
-        arrays["meta_json"] = np.array(json.dumps(info))
-        return save_record(arrays, path)
+        return save_record(self.record_arrays(meta), path)
+
+    def record(self, meta: dict | None = None) -> EpisodeRecord:
+        """The recorded episode so far (reset with ``record=True``), validated, without a file."""
+        return make_record(source=f"<walk of seed {self.seed}>", **self.record_arrays(meta))
+
+    def record_arrays(self, meta: dict | None = None) -> dict:
+        """The record's arrays (:mod:`steadystep.sim.physics.record`), ``meta`` added to its metadata."""
+        return session_record_arrays(self, meta)
 
     def close(self) -> None:
         self.world.close()

@@ -57,7 +57,8 @@ class RobotSpec:
         sole_xyz: where an added sole frame sits in its link (m).
         hold: the posture (rad) of the joints that are not leg joints; those not named are held at 0.
         sole_size: (length, width) of the sole (m), when the collision geometry does not tell it well.
-        physics: the robot's PyBullet settings (``[physics]``: solver, global_cfm, ...).
+        physics: the robot's PyBullet settings (``[physics]``: servo model and gains, solver, rate), as
+            written; ``steadystep.sim.physics.config`` checks them.
         gait: the robot's default gait (``[gait]``: fields of GaitParams).
         aliases: other names of the robot.
         source: the description file (None: built in code).
@@ -91,17 +92,6 @@ _ROBOT_KEYS = {
     "soles", "add_soles", "legs", "hold",
 }  # fmt: skip
 _TABLES = {"robot", "physics", "gait"}
-PHYSICS_SOLVERS = ("si", "dantzig")
-"""PyBullet's constraint solvers: sequential impulse (its default), or the direct Dantzig LCP solver."""
-PHYSICS_RANGES = {
-    "physics_rate": (100.0, 10000.0),
-    "solver_iterations": (1, 1000),
-    "position_gain": (1e-3, 1.0),
-    "velocity_gain": (0.0, 10.0),
-    "global_cfm": (0.0, 0.1),
-}
-"""A description's ``[physics]`` numbers and their ranges (Hz, iterations, PyBullet's servo gains, CFM)."""
-PHYSICS_KEYS = {"solver", *PHYSICS_RANGES}
 
 
 def load_description(path: str | os.PathLike) -> RobotSpec:
@@ -191,23 +181,9 @@ def _sides(table: dict, key: str, path: Path, check) -> dict:
 
 
 def _physics(data: dict, path: Path) -> dict[str, Any]:
-    """The ``[physics]`` table, checked: known keys, a known solver, numbers in range."""
-    physics = _table(data, "physics", path) if "physics" in data else {}
-    for key, value in physics.items():
-        field_name = f"physics.{key}"
-        if key not in PHYSICS_KEYS:
-            valid = ", ".join(sorted(PHYSICS_KEYS))
-            raise ConfigError(path, field_name, value, f"unknown key; valid: {valid}")
-        if key == "solver":
-            if value not in PHYSICS_SOLVERS:
-                raise ConfigError(path, field_name, value, f"must be one of {', '.join(PHYSICS_SOLVERS)}")
-            continue
-        low, high = PHYSICS_RANGES[key]
-        if isinstance(low, int) and not (isinstance(value, int) and not isinstance(value, bool)):
-            raise ConfigError(path, field_name, value, "must be an integer")
-        if not _is_number(value) or not low <= value <= high:
-            raise ConfigError(path, field_name, value, f"must be a number in [{low:g}, {high:g}]")
-    return physics
+    """The ``[physics]`` table as written: the physics part checks its fields when it builds the world
+    (``steadystep.sim.physics.config.robot_physics``), the one place they are declared."""
+    return _table(data, "physics", path) if "physics" in data else {}
 
 
 def _sole_size(robot: dict, path: Path) -> tuple[float, float] | None:

@@ -63,6 +63,15 @@ def files(tmp_path_factory) -> dict[str, Path]:
     write("robot_bad_key.toml", biped.replace("[robot]\n", "[robot]\ncolour = 'red'\n"))
     write("robot_bad_joint.toml", biped.replace('"left_knee"', '"left_kne"'))
     write("robot_no_urdf.toml", biped.replace(str(BIPED_URDF), "missing.urdf"))
+    physics = {
+        "robot_neg_gain.toml": 'servo = "pd"\n[physics.knee]\nkp = -100.0',
+        "robot_odd_rate.toml": "physics_rate = 750.0",
+        "robot_bad_servo.toml": 'servo = "stepper"',
+        "robot_bad_solver.toml": 'solver = "pgs"',
+        "robot_text_gain.toml": '[physics.ankle]\nkd = "stiff"',
+    }
+    for name, table in physics.items():
+        write(name, biped.replace("[robot]\n", f"[physics]\n{table}\n\n[robot]\n", 1))
     good = d / "small.pt"
     save_policy(good, QNetwork(2, 64, (8,)), {"env": {"terrain": "flat", "n_steps": 1}})
     out["small.pt"] = good
@@ -146,9 +155,23 @@ CLI_CASES = [
         ["walk", "--policy", "@cartpole.pt", "--terrain", "flat"],
         "cartpole.pt: the policy takes 4",
     ),
+    (
+        ["walk", "--robot", "@robot_neg_gain.toml"],
+        "robot_neg_gain.toml: physics.knee.kp=-100.0: must be >= 0",
+    ),
+    (
+        ["walk", "--robot", "@robot_odd_rate.toml"],
+        "robot_odd_rate.toml: physics.physics_rate=750.0: must be a whole multiple of the control rate",
+    ),
+    (["walk", "--robot", "@robot_bad_servo.toml"], "physics.servo='stepper': must be one of position, pd"),
+    (["walk", "--robot", "@robot_text_gain.toml"], "physics.ankle.kd='stiff': must be a finite number"),
     # eval
     (["eval"], "one of the arguments --policy --controller --constant-action is required"),
     (["eval", "--controller", "open-loop", "--robot", "atlas"], "unknown robot 'atlas'"),
+    (
+        ["eval", "--controller", "open-loop", "--robot", "@robot_bad_solver.toml", "--episodes", "2"],
+        "robot_bad_solver.toml: physics.solver='pgs': must be one of si, dantzig",
+    ),
     (["eval", "--controller", "open-loop", "--constant-action", "3"], "not allowed with argument"),
     (["eval", "--constant-action", "64"], "--constant-action: 64 is not an action: choose 0-63"),
     (["eval", "--controller", "open-loop", "--extra-steps", "-1"], "--extra-steps: -1: must be >= 0"),

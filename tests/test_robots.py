@@ -134,11 +134,7 @@ def test_the_worked_example_loads_plans_and_walks(user_robot, capsys):
 
 BAD_DESCRIPTIONS = {
     "an unknown table": ("[robot]\n", "[colour]\nred = 1\n[robot]\n", "colour={'red': 1}: unknown table"),
-    "an unknown physics key": ("[robot]\n", "[physics]\nspeed = 2\n[robot]\n", "physics.speed=2: unknown"),
-    "a servo gain out of range": (
-        "[robot]\n", "[physics]\nposition_gain = 2.0\n[robot]\n", "physics.position_gain=2.0: must be a"
-    ),
-    "an unknown solver": ("[robot]\n", '[physics]\nsolver = "pgs"\n[robot]\n', "must be one of si, dantzig"),
+    "a physics table that is not a table": ("[robot]\n", "physics = 3\n[robot]\n", "physics=3: a robot"),
     "soles that are not a table": ('left = "left_foot"', "left = 3", "robot.soles.left=3"),
     "a five-joint leg": ('"left_ankle_roll"]', "]", "robot.legs.left="),
 }  # fmt: skip
@@ -159,6 +155,50 @@ def test_a_bad_description_names_its_file_and_field(case, tmp_path):
     with pytest.raises(ConfigError) as info:
         load_description(path)
     assert str(info.value).startswith(f"{path}: ") and needle in str(info.value), str(info.value)
+
+
+BAD_PHYSICS = {
+    "an unknown physics key": ("speed = 2", "physics.speed=2: unknown field"),
+    "a position gain out of range": ("position_gain = 2.0", "physics.position_gain=2.0: must be in [0.001"),
+    "an unknown solver": ('solver = "pgs"', "physics.solver='pgs': must be one of si, dantzig"),
+    "an unknown servo model": ('servo = "torque"', "physics.servo='torque': must be one of position, pd"),
+    "an unknown feed-forward": ('feedforward = "model"', "physics.feedforward='model': must be one of none"),
+    "a negative servo gain": ('servo = "pd"\n[physics.hip]\nkp = -5.0', "physics.hip.kp=-5.0: must be >= 0"),
+    "a servo gain that is not a number": (
+        '[physics.knee]\nkd = "soft"', "physics.knee.kd='soft': must be a finite number, not str"
+    ),
+    "a servo table that is not a table": ("ankle = 3.0", "physics.ankle=3.0: must be a PDGains or a table"),
+    "PD servos without stiffness": ('servo = "pd"', "physics.hip.kp=0.0: must be > 0 with servo = 'pd'"),
+    "a physics rate that is not a multiple of the control rate": (
+        "physics_rate = 450.0", "physics.physics_rate=450.0: must be a whole multiple of the control rate"
+    ),
+    "a run's setting": ("gui = true", "physics.gui=True: belongs to the run"),
+}  # fmt: skip
+"""A description's ``[physics]`` mistakes: checked where the physics is built, by PhysicsConfig's own
+declaration (steadystep.sim.physics.config), and reported against the description file."""
+
+
+@pytest.mark.parametrize("case", list(BAD_PHYSICS))
+def test_a_bad_physics_table_names_its_file_and_field(case, tmp_path):
+    from steadystep.sim.physics.config import robot_physics
+
+    table, needle = BAD_PHYSICS[case]
+    path = _description(tmp_path, "[robot]\n", f"[physics]\n{table}\n\n[robot]\n")
+    robot = describe_robot(path)  # the kinematics takes the table as written
+    with pytest.raises(ConfigError) as info:
+        robot_physics(robot, control_rate=100.0)
+    message = str(info.value)
+    assert message.startswith(f"{path}: ") and needle in message and "\n" not in message, message
+
+
+def test_the_built_in_physics_tables_are_valid_and_their_rates_fit_the_gaits():
+    from steadystep.sim.physics.config import PhysicsConfig, robot_physics
+
+    for name in ROBOTS:
+        robot = describe_robot(name)
+        physics = robot_physics(robot, robot_gait(robot.gait).control_rate)
+        assert physics == PhysicsConfig().replace(**robot.physics)
+    assert robot_physics(describe_robot("biped"), 100.0) == PhysicsConfig()  # our biped: the defaults
 
 
 def test_a_misspelt_joint_lists_the_candidates(tmp_path):

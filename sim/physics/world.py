@@ -1,8 +1,10 @@
 """The PyBullet world: ground, obstacle boxes and the position-controlled biped.
 
 Physics runs at ``physics_rate`` (default 500 Hz, 20 solver iterations: docs/regime.md has the
-measurements behind it). Joints are position-controlled by PyBullet's motors with the gains below,
-capped at the URDF's effort limits, with the planned joint velocities fed forward. Joints and links are
+measurements behind it; :class:`~steadystep.sim.physics.config.PhysicsConfig` has the settings). The
+joints follow their targets through the servo model of the robot's ``[physics]``
+(:mod:`steadystep.sim.physics.servos`): PyBullet's position motors, or PD torques computed at every
+physics step, both capped at the URDF's effort limits. Joints and links are
 mapped by name (PyBullet's joint indices count fixed joints too); the robot description
 (:class:`~steadystep.kinematics.robot_description.RobotDescription`) names the sole frames and the links
 that carry the soles' collision geometry.
@@ -15,8 +17,6 @@ before it (contact caches and solver warm starts survive a mere teleport).
 from __future__ import annotations
 
 import contextlib
-import dataclasses
-from dataclasses import dataclass
 
 import numpy as np
 
@@ -28,47 +28,12 @@ with capture_c_stderr([]):  # PyBullet prints its build time on import
 from steadystep.core.errors import SimulationError
 from steadystep.kinematics.prepared_urdf import frozen_urdf
 from steadystep.kinematics.robot_description import RobotDescription
-from steadystep.kinematics.robots import PHYSICS_SOLVERS, SIDES
+from steadystep.kinematics.robots import SIDES
+from steadystep.sim.physics.config import SOLVERS, PhysicsConfig
 from steadystep.sim.physics.sensors import corner_forces
+from steadystep.sim.physics.servos import build_servos
 
-SOLVERS = PHYSICS_SOLVERS
-
-
-@dataclass(frozen=True)
-class PhysicsConfig:
-    """Simulation and joint-servo settings."""
-
-    physics_rate: float = 500.0
-    """Physics steps per second (Hz)."""
-
-    position_gain: float = 0.1
-    """PyBullet motor position gain (its normalised Kp; see docs/regime.md for the sweep)."""
-
-    velocity_gain: float = 1.0
-    """PyBullet motor velocity gain (its normalised Kd), acting on the fed-forward target velocity."""
-
-    solver_iterations: int = 20
-    """Constraint-solver iterations per physics step."""
-
-    solver: str = "si"
-    """"si" (PyBullet's default sequential-impulse solver) or "dantzig" (its direct LCP solver, which
-    holds heavy humanoids on position servos: docs/robots.md)."""
-
-    global_cfm: float = 0.0
-    """Constraint force mixing of every contact (0: PyBullet's default); with the direct solver 1e-6
-    makes the load split in double support determinate."""
-
-    def replace(self, **changes) -> PhysicsConfig:
-        """A copy with some fields changed (a robot description's ``[physics]`` table)."""
-        unknown = set(changes) - set(self.__dataclass_fields__)
-        if unknown:
-            raise SimulationError(f"physics settings {sorted(unknown)}: no such field of PhysicsConfig")
-        if changes.get("solver", self.solver) not in SOLVERS:
-            raise SimulationError(f"physics solver {changes['solver']!r}: choose from {', '.join(SOLVERS)}")
-        return dataclasses.replace(self, **changes)
-
-    gui: bool = False
-    """Open PyBullet's GUI instead of DIRECT mode."""
+__all__ = ["SOLVERS", "PhysicsConfig", "World"]
 
 
 class World:
@@ -168,10 +133,8 @@ class World:
         self.obstacles = np.zeros((0, 6))
         self._box_shapes: dict[tuple[float, float, float], int] = {}
         self.set_friction(self.friction)
-        self._gains = (
-            [self.config.position_gain] * len(self.joint_ids),
-            [self.config.velocity_gain] * len(self.joint_ids),
-        )
+        self.servos = build_servos(self)
+        """The joint servos of the configured model (:mod:`steadystep.sim.physics.servos`)."""
 
     # --- scene ---------------------------------------------------------------------------------------
     def set_friction(self, mu: float) -> None:
@@ -219,23 +182,12 @@ class World:
 
     # --- control and stepping ------------------------------------------------------------------------
     def command(self, positions, velocities) -> None:
-        """Joint position targets (rad) with fed-forward target velocities (rad/s)."""
-        kp, kd = self._gains
-        pb.setJointMotorControlArray(
-            self.robot,
-            self.joint_ids,
-            pb.POSITION_CONTROL,
-            targetPositions=positions,
-            targetVelocities=velocities,
-            forces=self.effort,
-            positionGains=kp,
-            velocityGains=kd,
-            physicsClientId=self.client,
-        )
+        """Joint position targets (rad) with their planned velocities (rad/s), for the servos."""
+        self.servos.command(positions, velocities)
 
     def step(self, n: int = 1) -> None:
-        for _ in range(n):
-            pb.stepSimulation(physicsClientId=self.client)
+        """Run ``n`` physics steps (the PD servos compute their torques before each)."""
+        self.servos.step(n)
 
     # --- snapshots ------------------------------------------------------------------------------------
     def save_state(self) -> int:

@@ -49,8 +49,8 @@ from steadystep.kinematics.robot_description import RobotDescription
 from steadystep.sim.control.com_shifts import MAX_SHIFT, N_ACTIONS, action_to_shift
 from steadystep.sim.control.foot_damping import FootDamping
 from steadystep.sim.control.stabilizer import FOOT_DAMPING, STABILIZERS
+from steadystep.sim.physics.config import robot_physics
 from steadystep.sim.physics.terrain import TerrainConfig
-from steadystep.sim.physics.world import PhysicsConfig
 from steadystep.sim.task.action_heads import ActionHeads, TickAction
 from steadystep.sim.task.env_config import EnvConfig
 from steadystep.sim.task.observations import SensorReadings, StepObservation, TickObservation
@@ -101,7 +101,7 @@ class UnevenWalkEnv(gym.Env):
             EpisodeConfig(
                 gait=gait,
                 terrain=self.terrain,
-                physics=PhysicsConfig(gui=bool(gui)).replace(**robot.physics),
+                physics=robot_physics(robot, gait.control_rate, gui=bool(gui)),
                 stabilizer=STABILIZERS[cfg.stabilizer],
                 foot_damping=FootDamping().scaled(self.scale) if cfg.stabilizer in FOOT_DAMPING else None,
                 com_bias=cfg.com_bias,

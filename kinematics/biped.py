@@ -177,6 +177,7 @@ class Biped(StandingPoses):
             },
             physics=dict(self.spec.physics),
             gait=dict(self.spec.gait),
+            control=dict(self.spec.control),
             source=str(self.spec.source or ""),
             key=self.key,
         )

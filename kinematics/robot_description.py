@@ -55,6 +55,9 @@ class RobotDescription:
     """The robot's PyBullet settings (its description's ``[physics]``)."""
     gait: Mapping[str, Any] = field(default_factory=dict)
     """The robot's default gait (its description's ``[gait]``: fields of GaitParams)."""
+    control: Mapping[str, Any] = field(default_factory=dict)
+    """The robot's own gains of the hand-made laws (its description's ``[control]``), over the scaled
+    ones (:mod:`steadystep.sim.control.scaling`)."""
     source: str = ""
     """The robot description file (TOML) it was read from, or "" (errors in its tables name it)."""
     key: str = ""

@@ -4,9 +4,10 @@ A robot description is a small TOML file (``urdf/robots/*.toml`` for the built-i
 user's robot; docs/robots.md has a worked example) that names, in its ``[robot]`` table, the URDF file
 and the frames and joints the toolkit needs: the trunk, the sole of each foot (or the link to add one
 to), the six leg joints of each side from the hip to the ankle, and the joints to hold still with their
-posture. Its ``[physics]`` and ``[gait]`` tables give the robot's simulation settings and its default
-gait. :func:`resolve_robot` turns a name or a path into the URDF file, its :class:`RobotSpec` and the
-folders that resolve its ``package://`` paths (example-robot-data's under its cmeel prefix).
+posture. Its ``[physics]``, ``[gait]`` and ``[control]`` tables give the robot's simulation settings, its
+default gait and its own gains of the hand-made laws. :func:`resolve_robot` turns a name or a path into
+the URDF file, its :class:`RobotSpec` and the folders that resolve its ``package://`` paths
+(example-robot-data's under its cmeel prefix).
 """
 
 from __future__ import annotations
@@ -60,6 +61,8 @@ class RobotSpec:
         physics: the robot's PyBullet settings (``[physics]``: servo model and gains, solver, rate), as
             written; ``steadystep.sim.physics.config`` checks them.
         gait: the robot's default gait (``[gait]``: fields of GaitParams).
+        control: the robot's own gains of the hand-made laws (``[control]``: ``stabilizer`` and
+            ``foot_damping`` tables), as written; ``steadystep.sim.control.scaling`` checks them.
         aliases: other names of the robot.
         source: the description file (None: built in code).
     """
@@ -81,6 +84,7 @@ class RobotSpec:
     sole_size: tuple[float, float] | None = None
     physics: Mapping[str, Any] = field(default_factory=dict)
     gait: Mapping[str, Any] = field(default_factory=dict)
+    control: Mapping[str, Any] = field(default_factory=dict)
     aliases: tuple[str, ...] = ()
     source: Path | None = None
 
@@ -91,7 +95,7 @@ _ROBOT_KEYS = {
     "name", "aliases", "urdf", "trunk", "imu", "standing_hip_height", "strict_inertia", "sole_size",
     "soles", "add_soles", "legs", "hold",
 }  # fmt: skip
-_TABLES = {"robot", "physics", "gait"}
+_TABLES = {"robot", "physics", "gait", "control"}
 
 
 def load_description(path: str | os.PathLike) -> RobotSpec:
@@ -141,6 +145,7 @@ def load_description(path: str | os.PathLike) -> RobotSpec:
         sole_size=_sole_size(robot, path),
         physics=dict(physics),
         gait=_table(data, "gait", path) if "gait" in data else {},
+        control=_table(data, "control", path) if "control" in data else {},
         aliases=tuple(robot.get("aliases", ())),
         source=path.resolve(),
     )

@@ -72,6 +72,10 @@ def files(tmp_path_factory) -> dict[str, Path]:
     }
     for name, table in physics.items():
         write(name, biped.replace("[robot]\n", f"[physics]\n{table}\n\n[robot]\n", 1))
+    write(
+        "robot_bad_control.toml",
+        biped.replace("[robot]\n", "[control.foot_damping]\nleak = 0.0\n\n[robot]\n", 1),
+    )
     good = d / "small.pt"
     save_policy(good, QNetwork(2, 64, (8,)), {"env": {"terrain": "flat", "n_steps": 1}})
     out["small.pt"] = good
@@ -165,6 +169,7 @@ CLI_CASES = [
     ),
     (["walk", "--robot", "@robot_bad_servo.toml"], "physics.servo='stepper': must be one of position, pd"),
     (["walk", "--robot", "@robot_text_gain.toml"], "physics.ankle.kd='stiff': must be a finite number"),
+    (["walk", "--robot", "@robot_bad_control.toml"], "control.foot_damping.leak=0.0: must be > 0"),
     # eval
     (["eval"], "one of the arguments --policy --controller --constant-action is required"),
     (["eval", "--controller", "open-loop", "--robot", "atlas"], "unknown robot 'atlas'"),

@@ -6,7 +6,6 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from steadystep.core.errors import InvalidParameter
 from steadystep.sim.control.foot_damping import FootDamping
 from steadystep.sim.task.env import UnevenWalkEnv
 from steadystep.sim.task.rollout import run_episode
@@ -42,15 +41,6 @@ def test_the_offsets_are_limited_and_a_light_touch_is_ignored():
     assert np.all(light == 0.0)
 
 
-def test_a_robot_four_times_as_long_gets_the_same_rate_per_share_of_its_sole():
-    base, big = FootDamping(pitch_gain=4.0), FootDamping(pitch_gain=4.0).scaled(4.0)
-    assert big.roll_gain * 4.0 == pytest.approx(base.roll_gain) and big.pitch_gain == pytest.approx(1.0)
-    assert big.min_force == pytest.approx(64 * base.min_force) and big.leak == base.leak
-    assert FootDamping().scaled(1.0) == FootDamping()
-    with pytest.raises(InvalidParameter, match="scale"):
-        FootDamping().scaled(0.0)
-
-
 def test_with_the_foot_damping_a_flat_walk_stays_inside_the_papers_bounds():
     env = UnevenWalkEnv(terrain="flat", n_steps=4, stabilizer="cop")
     try:
@@ -64,7 +54,7 @@ def test_with_the_foot_damping_a_flat_walk_stays_inside_the_papers_bounds():
 def test_the_foot_damping_scales_to_a_humanoid(robot):
     env = UnevenWalkEnv(robot=robot, terrain="flat", n_steps=2, stabilizer="cop")
     try:
-        assert env.session.config.foot_damping == FootDamping().scaled(env.scale)
+        assert env.session.config.foot_damping == env.robot_scale.foot_damping(FootDamping())
         out = run_episode(env, None, seed=0)
     finally:
         env.close()

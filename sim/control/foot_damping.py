@@ -13,7 +13,8 @@ time constant ``leak``::
 A sole pressed on one edge (a box under it, or the CoM leaning that way) turns about that edge until the
 pressure spreads: the ankle follows the ground instead of the trunk tilting with the sole. It needs only
 the feet's load cells, as a small servo loop would run them. Gains in rad/s per m of CoP offset; the
-tuning is in docs/regime.md ("Foot damping").
+tuning is in docs/regime.md ("Foot damping"), and how they scale to another robot in
+:mod:`steadystep.sim.control.scaling`.
 """
 
 from __future__ import annotations
@@ -23,7 +24,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from steadystep.core.settings import Settings, setting
-from steadystep.core.validate import check_number
 from steadystep.sim.physics.sensors import centre_of_pressure
 
 
@@ -46,19 +46,6 @@ class FootDamping(Settings):
         1.0, "below this normal force a sole is in the air: only the leak acts", unit="N", minimum=0.0
     )
     max_offset: float = setting(0.2, "limit of each offset", unit="rad", minimum=0.0, maximum=0.5)
-
-    def scaled(self, scale: float) -> FootDamping:
-        """The same damping for a robot whose soles are ``scale`` times as long: the gains per metre of
-        CoP offset divided by ``scale`` (the same rate for the same share of the sole), the contact
-        threshold times ``scale**3`` (a weight that grows with the volume)."""
-        check_number("scale", scale, positive=True)
-        if scale == 1.0:
-            return self
-        return self.replace(
-            roll_gain=self.roll_gain / scale,
-            pitch_gain=self.pitch_gain / scale,
-            min_force=self.min_force * scale**3,
-        )
 
     def update(
         self, offsets: np.ndarray, loads: np.ndarray, sole_size: tuple[float, float], dt: float

@@ -47,7 +47,7 @@ from steadystep.gait.params import GaitParams, robot_gait
 from steadystep.kinematics.biped import describe_robot
 from steadystep.kinematics.robot_description import RobotDescription
 from steadystep.sim.control.com_shifts import MAX_SHIFT, N_ACTIONS, action_to_shift
-from steadystep.sim.control.foot_damping import FootDamping
+from steadystep.sim.control.scaling import RobotScale, robot_laws
 from steadystep.sim.control.stabilizer import FOOT_DAMPING, STABILIZERS
 from steadystep.sim.physics.config import robot_physics
 from steadystep.sim.physics.terrain import TerrainConfig
@@ -82,7 +82,9 @@ class UnevenWalkEnv(gym.Env):
         self.robot = robot = describe_robot(cfg.robot)
         self.scale = robot.sole_size[0] / REFERENCE_SOLE[0]
         """The robot's size relative to the project biped's (sole lengths): the terrain scales by it."""
-        self.shift_scale = np.asarray(robot.sole_size, dtype=float) / REFERENCE_SOLE
+        self.robot_scale = RobotScale.of(robot)
+        """The robot's ratios to the project biped, by which the hand-made laws' gains scale."""
+        self.shift_scale = self.robot_scale.shifts
         """(fore-aft, lateral) scales of the CoM shifts: the sole's length and width over the project
         biped's, so that a shift moves the CoM by the same share of the sole on every robot."""
         self.shift_limit = MAX_SHIFT * self.shift_scale
@@ -97,13 +99,14 @@ class UnevenWalkEnv(gym.Env):
                 kp_roll=gain, step_duration=gait.step_duration, max_shift=float(self.shift_limit[1])
             )
         self.terrain = scaled_terrain(cfg, robot, gait, self.scale)
+        stabilizer, foot_damping = robot_laws(robot)  # the biped's gains scaled, the description's over them
         self.session = WalkSession(
             EpisodeConfig(
                 gait=gait,
                 terrain=self.terrain,
                 physics=robot_physics(robot, gait.control_rate, gui=bool(gui)),
-                stabilizer=STABILIZERS[cfg.stabilizer],
-                foot_damping=FootDamping().scaled(self.scale) if cfg.stabilizer in FOOT_DAMPING else None,
+                stabilizer=stabilizer if STABILIZERS[cfg.stabilizer] is not None else None,
+                foot_damping=foot_damping if cfg.stabilizer in FOOT_DAMPING else None,
                 com_bias=cfg.com_bias,
                 extra_steps=cfg.extra_steps,
             ),

@@ -4,9 +4,10 @@ A robot description is a small TOML file (``urdf/robots/*.toml`` for the built-i
 user's robot; docs/robots.md has a worked example) that names, in its ``[robot]`` table, the URDF file
 and the frames and joints the toolkit needs: the trunk, the sole of each foot (or the link to add one
 to), the six leg joints of each side from the hip to the ankle, and the joints to hold still with their
-posture. Its ``[physics]`` and ``[gait]`` tables give the robot's simulation settings and its default
-gait. :func:`resolve_robot` turns a name or a path into the URDF file, its :class:`RobotSpec` and the
-folders that resolve its ``package://`` paths (example-robot-data's under its cmeel prefix).
+posture. Its ``[physics]``, ``[gait]`` and ``[control]`` tables give the robot's simulation settings, its
+default gait and its own gains of the hand-made laws. :func:`resolve_robot` turns a name or a path into
+the URDF file, its :class:`RobotSpec` and the folders that resolve its ``package://`` paths
+(example-robot-data's under its cmeel prefix).
 """
 
 from __future__ import annotations
@@ -57,8 +58,11 @@ class RobotSpec:
         sole_xyz: where an added sole frame sits in its link (m).
         hold: the posture (rad) of the joints that are not leg joints; those not named are held at 0.
         sole_size: (length, width) of the sole (m), when the collision geometry does not tell it well.
-        physics: the robot's PyBullet settings (``[physics]``: solver, global_cfm, ...).
+        physics: the robot's PyBullet settings (``[physics]``: servo model and gains, solver, rate), as
+            written; ``steadystep.sim.physics.config`` checks them.
         gait: the robot's default gait (``[gait]``: fields of GaitParams).
+        control: the robot's own gains of the hand-made laws (``[control]``: ``stabilizer`` and
+            ``foot_damping`` tables), as written; ``steadystep.sim.control.scaling`` checks them.
         aliases: other names of the robot.
         source: the description file (None: built in code).
     """
@@ -80,6 +84,7 @@ class RobotSpec:
     sole_size: tuple[float, float] | None = None
     physics: Mapping[str, Any] = field(default_factory=dict)
     gait: Mapping[str, Any] = field(default_factory=dict)
+    control: Mapping[str, Any] = field(default_factory=dict)
     aliases: tuple[str, ...] = ()
     source: Path | None = None
 
@@ -90,18 +95,7 @@ _ROBOT_KEYS = {
     "name", "aliases", "urdf", "trunk", "imu", "standing_hip_height", "strict_inertia", "sole_size",
     "soles", "add_soles", "legs", "hold",
 }  # fmt: skip
-_TABLES = {"robot", "physics", "gait"}
-PHYSICS_SOLVERS = ("si", "dantzig")
-"""PyBullet's constraint solvers: sequential impulse (its default), or the direct Dantzig LCP solver."""
-PHYSICS_RANGES = {
-    "physics_rate": (100.0, 10000.0),
-    "solver_iterations": (1, 1000),
-    "position_gain": (1e-3, 1.0),
-    "velocity_gain": (0.0, 10.0),
-    "global_cfm": (0.0, 0.1),
-}
-"""A description's ``[physics]`` numbers and their ranges (Hz, iterations, PyBullet's servo gains, CFM)."""
-PHYSICS_KEYS = {"solver", *PHYSICS_RANGES}
+_TABLES = {"robot", "physics", "gait", "control"}
 
 
 def load_description(path: str | os.PathLike) -> RobotSpec:
@@ -151,6 +145,7 @@ def load_description(path: str | os.PathLike) -> RobotSpec:
         sole_size=_sole_size(robot, path),
         physics=dict(physics),
         gait=_table(data, "gait", path) if "gait" in data else {},
+        control=_table(data, "control", path) if "control" in data else {},
         aliases=tuple(robot.get("aliases", ())),
         source=path.resolve(),
     )
@@ -191,23 +186,9 @@ def _sides(table: dict, key: str, path: Path, check) -> dict:
 
 
 def _physics(data: dict, path: Path) -> dict[str, Any]:
-    """The ``[physics]`` table, checked: known keys, a known solver, numbers in range."""
-    physics = _table(data, "physics", path) if "physics" in data else {}
-    for key, value in physics.items():
-        field_name = f"physics.{key}"
-        if key not in PHYSICS_KEYS:
-            valid = ", ".join(sorted(PHYSICS_KEYS))
-            raise ConfigError(path, field_name, value, f"unknown key; valid: {valid}")
-        if key == "solver":
-            if value not in PHYSICS_SOLVERS:
-                raise ConfigError(path, field_name, value, f"must be one of {', '.join(PHYSICS_SOLVERS)}")
-            continue
-        low, high = PHYSICS_RANGES[key]
-        if isinstance(low, int) and not (isinstance(value, int) and not isinstance(value, bool)):
-            raise ConfigError(path, field_name, value, "must be an integer")
-        if not _is_number(value) or not low <= value <= high:
-            raise ConfigError(path, field_name, value, f"must be a number in [{low:g}, {high:g}]")
-    return physics
+    """The ``[physics]`` table as written: the physics part checks its fields when it builds the world
+    (``steadystep.sim.physics.config.robot_physics``), the one place they are declared."""
+    return _table(data, "physics", path) if "physics" in data else {}
 
 
 def _sole_size(robot: dict, path: Path) -> tuple[float, float] | None:

@@ -19,8 +19,8 @@ The foot damping is an ankle admittance: the offset's rate per metre of centre-o
 where a CoP offset is the ankle torque over the sole's normal force, so the ankle behaves as a damper of
 ``F / gain`` N·m·s/rad. The body sways over its ankle as a pendulum of inertia ``m h^2`` and gravity
 stiffness ``m g h``; the same damping ratio wants a damper proportional to ``m h^1.5``, and as ``F`` is
-the weight, the gain scales with ``h^-1.5`` whatever the mass and the sole (docs/robots.md measures it
-against scaling by the sole's length or width).
+the weight, the gain scales with ``h^-1.5`` whatever the mass and the sole (docs/robots.md has the
+table).
 
 A robot description's ``[control]`` table may set its own gains, over the scaled ones: its
 ``stabilizer`` table fields of :class:`~steadystep.sim.control.stabilizer.AnkleStabilizer`, its

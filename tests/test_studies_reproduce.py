@@ -34,7 +34,7 @@ def test_reproduce_quick_writes_the_report(quick_in_one_process):
     results = summary["evaluation"]["results"]
     assert {
         *("open_loop", "feedback", "best_constant", "dqn", "dqn_3mm", "open_loop_3mm", "lookahead"),
-        *("cop", "cop_feedback", "tick_dqn", "tick_dqn_3mm"),
+        *("cop", "cop_feedback", "full", "tick_dqn", "tick_dqn_3mm"),
     } <= set(results)
     runs = summary["training"]["runs"]
     assert runs["in-step"][0]["episodes"] == 2 and runs["paper"][0]["episodes"] == 4
@@ -58,7 +58,12 @@ def test_reproduce_quick_writes_the_report(quick_in_one_process):
     assert f"standing {summary['evaluation']['goal_hold_s']:g} s without falling" in report
     assert "| lookahead reference" in report and "(3 mm), DQN, over 2 seeds" in report
     assert "(3 mm), in-step DQN, over 2 seeds" in report
-    for row in ("| CoP ankle stabilizer", "| CoP stabilizer + feedback law", "| in-step DQN (every 0.1 s"):
+    for row in (
+        "| CoP ankle stabilizer",
+        "| CoP stabilizer + feedback law",
+        "| full stabilizer",
+        "| in-step DQN (every 0.1 s",
+    ):
         assert row in report
     for name in summary["figures"].values():
         image = mpimg.imread(out / name)
@@ -82,7 +87,7 @@ def test_baselines_walked_in_the_background_give_the_same_figures(quick_in_one_p
     assert not {"dqn_3mm", "open_loop_3mm"} & set(beside["evaluation"]["results"])  # 0: not run
     assert beside["training"]["beside_background_baselines"] is True
     assert beside["timing"]["baselines_done_s"] <= beside["total_wall_s"]
-    for name in ("open_loop", "feedback", "best_constant", "cop", "cop_feedback"):
+    for name in ("open_loop", "feedback", "best_constant", "cop", "cop_feedback", "full"):
         assert beside["evaluation"]["results"][name] == alone["evaluation"]["results"][name], name
     assert beside["best_constant_action"] == alone["best_constant_action"]
     for name in ("flat_open_loop", "uneven_open_loop"):

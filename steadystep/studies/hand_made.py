@@ -1,6 +1,6 @@
 """The hand-made controllers with in-step feedback that the in-step learner is judged against
-(docs/regime.md, "What holds now"): the CoP ankle stabilizer, its zero residual, and the stabilizer
-with the per-step feedback law on top, the strongest hand-made controller.
+(docs/regime.md): the CoP ankle stabilizer, its zero residual, the stabilizer with the per-step
+feedback law on top, and the full stabilizer (docs/regime.md, "The full stabilizer").
 """
 
 from __future__ import annotations
@@ -12,9 +12,11 @@ from steadystep.sim.task.env_config import EnvConfig
 HAND_MADE = {
     "cop": ("open-loop", {"stabilizer": "cop"}),
     "cop_feedback": ("feedback", {"stabilizer": "cop"}),
+    "full": ("open-loop", {"stabilizer": "full"}),
 }
 """The hand-made controllers with in-step feedback: the CoP ankle stabilizer alone (the in-step DQN's
-zero residual), and with the per-step feedback law on top (the strongest hand-made controller)."""
+zero residual), with the per-step feedback law on top, and the full stabilizer (the CoP foot damping,
+the foot force difference control and the touchdown handling)."""
 
 
 def hand_made_stats(env: EnvConfig, seeds: list[int], workers: int, say) -> dict:

@@ -159,6 +159,7 @@ def _dqn_over_seeds_row(ev: dict, mm: str, key: str = "dqn_3mm", name: str = "DQ
 IN_STEP_ROWS = (
     ("cop", "CoP ankle stabilizer (hand-made, in the step)"),
     ("cop_feedback", "CoP stabilizer + feedback law (hand-made)"),
+    ("full", "full stabilizer: CoP, force difference, touchdown (hand-made)"),
     ("tick_dqn", "in-step DQN (every 0.1 s, over the CoP stabilizer)"),
     ("sb3_ppo", "Stable-Baselines3 PPO (in the step)"),
 )

@@ -41,8 +41,9 @@ def test_figures_unchanged(name, capsys):
     out = json.loads(capsys.readouterr().out)
     expected = json.loads((DATA / f"{name}.json").read_text())
     out.pop("wall_time_s", None)
-    # keys added since (walk: its robot, its plan's travel; eval: how the decisions varied)
-    for key in ("robot", "planned_distance_m", "actions"):
+    # keys added since (walk: its robot, its plan's travel; eval: how the decisions varied, each seed's
+    # outcome for paired comparisons, the falls counted by cause)
+    for key in ("robot", "planned_distance_m", "actions", "per_seed", "fall_causes"):
         out.pop(key, None)
     expected.pop("wall_time_s", None)
     assert out == expected

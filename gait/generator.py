@@ -161,6 +161,8 @@ class GeneratorState:
     """(offset, target, rate) of the in-step CoM offset."""
     sole_offsets: tuple = (0.0, 0.0)
     """The (left, right) sole height offsets (m)."""
+    landing_offsets: np.ndarray | None = None
+    """(steps, 2) landing offsets (m, world) of every step (None: all zero)."""
 
 
 RobotLike = RobotDescription | str | os.PathLike | None
@@ -238,6 +240,7 @@ class GaitGenerator:
                 self.live_response,
             ),
             sole_offsets=self.sole_offsets,
+            landing_offsets=self.plan.landing_offsets(),
         )
 
     def restore(self, state: GeneratorState) -> None:
@@ -259,6 +262,8 @@ class GaitGenerator:
         for step, com, support in zip(self.plan.steps, state.com_offsets, state.support_offsets, strict=True):
             step.com_offset = com.copy()
             step.support_offset = support.copy()
+        landing = state.landing_offsets
+        self.plan.restore_landing_offsets(np.zeros((len(self.plan.steps), 2)) if landing is None else landing)
 
     @property
     def time(self) -> float:
@@ -325,6 +330,14 @@ class GaitGenerator:
         if step < len(self.plan.steps) and self.produced_after(self.plan.steps[step].t_start):
             raise GaitError(f"step {step} already started at t={self.plan.steps[step].t_start:.2f} s")
         self.plan.set_com_offset(step, offset)
+
+    def set_landing_offset(self, step: int, offset) -> None:
+        """Move step ``step``'s landing by (dx, dy) m, world frame, from its nominal footprint, while its
+        swing has not landed in the plan (:meth:`GaitPlan.set_landing_offset`: the next step's CoM plan
+        follows the moved sole); the IK tracks the moved swing from the next tick."""
+        if step < len(self.plan.steps) and self.produced_after(self.plan.steps[step].t_end - self.dt):
+            raise GaitError(f"step {step}'s swing already landed at t={self.plan.steps[step].t_end:.2f} s")
+        self.plan.set_landing_offset(step, offset)
 
     def set_support_offset(self, step: int, offset) -> None:
         """Second per-step adjustment (dx, dy) m at the start of single support; see GaitPlan."""

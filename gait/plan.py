@@ -48,6 +48,8 @@ class Step:
     swing_to: Footprint
     com_offset: np.ndarray = field(default_factory=lambda: np.zeros(2))
     support_offset: np.ndarray = field(default_factory=lambda: np.zeros(2))
+    landing_offset: np.ndarray = field(default_factory=lambda: np.zeros(2))
+    """(dx, dy) m, world, by which ``swing_to`` lies off the step's nominal footprint."""
 
     @property
     def swing(self) -> str:
@@ -86,6 +88,8 @@ class GaitPlan:
                 f"stance_width={self.params.stance_width!r} m: soles {self.foot_size[1]} m wide would touch"
             )
         self.steps = self._build_steps()
+        self._nominal = [step.swing_to for step in self.steps]
+        """Each step's landing as first planned (:meth:`set_landing_offset` moves it)."""
         if com_offsets is not None:
             offsets = np.asarray(com_offsets, dtype=float)
             if offsets.shape != (len(self.steps), 2):
@@ -152,6 +156,66 @@ class GaitPlan:
         moves by ``offset`` along a cycloid lasting ``params.support_adjust`` seconds, then stays."""
         offset = self._check_offset(k, offset, "support offset", self.steps_or_raise(k).com_offset)
         self.steps[k].support_offset = offset
+
+    # --- footholds -----------------------------------------------------------------------------------
+    MIN_SOLE_GAP = 0.005
+    """m: the least lateral gap a moved landing keeps to the other sole's lane (as the stance width
+    check of the constructor)."""
+
+    def nominal_landing(self, k: int) -> Footprint:
+        """Step k's landing (sole centre on the ground, m, world) as first planned."""
+        return self._nominal[self.steps_or_raise(k).index]
+
+    def set_landing_offset(self, k: int, offset) -> None:
+        """Move step k's landing by ``offset`` = (dx, dy) m (world frame) from its nominal footprint: the
+        swing lands there, step k+1 stands on it (its CoM target goes over the moved sole) and step k+2
+        swings that foot from it. Raises GaitError when the moved sole comes within
+        :attr:`MIN_SOLE_GAP` of the other sole's lane or step k+1's CoM target leaves it."""
+        step = self.steps_or_raise(k)
+        offset = np.asarray(offset, dtype=float).reshape(2)
+        if not np.all(np.isfinite(offset)):
+            raise GaitError(f"landing offset for step {k}: {offset.tolist()} is not finite")
+        nominal = self._nominal[k]
+        moved = Footprint(nominal.x + float(offset[0]), nominal.y + float(offset[1]), nominal.side)
+        gap = abs(moved.y - step.support_foot.y) - self.foot_size[1]
+        if gap < self.MIN_SOLE_GAP - 1e-12:
+            raise GaitError(
+                f"landing offset ({offset[0] * 1000:.1f}, {offset[1] * 1000:.1f}) mm for step {k} leaves "
+                f"{gap * 1000:.1f} mm between the soles (at least {self.MIN_SOLE_GAP * 1000:g} mm)"
+            )
+        if k + 1 < len(self.steps):
+            after = self.steps[k + 1]
+            target = np.array([moved.x, moved.y * self.params.com_lateral_ratio])
+            target = target + after.com_offset + after.support_offset
+            margin = polygon_margin(target, self.sole_polygon(moved))
+            if margin <= 0.0:
+                raise GaitError(
+                    f"landing offset ({offset[0] * 1000:.1f}, {offset[1] * 1000:.1f}) mm for step {k} puts "
+                    f"step {k + 1}'s CoM {-margin * 1000:.1f} mm outside the moved sole"
+                )
+        self._place_landing(k, moved, offset)
+
+    def _place_landing(self, k: int, moved: Footprint, offset: np.ndarray) -> None:
+        self.steps[k].swing_to = moved
+        self.steps[k].landing_offset = offset.copy()
+        if k + 1 < len(self.steps):
+            self.steps[k + 1].support_foot = moved
+        if k + 2 < len(self.steps):
+            self.steps[k + 2].swing_from = moved
+        if all(later.swing != moved.side for later in self.steps[k + 1 :]):
+            self.final_feet[moved.side] = moved
+
+    def landing_offsets(self) -> np.ndarray:
+        """(steps, 2) every step's landing offset (m, world)."""
+        return np.array([step.landing_offset for step in self.steps])
+
+    def restore_landing_offsets(self, offsets) -> None:
+        """Put back every step's landing offset ((steps, 2) m, from :meth:`landing_offsets`) unchecked."""
+        for k, offset in enumerate(np.asarray(offsets, dtype=float).reshape(-1, 2)):
+            if np.any(offset != self.steps[k].landing_offset):
+                nominal = self._nominal[k]
+                moved = Footprint(nominal.x + float(offset[0]), nominal.y + float(offset[1]), nominal.side)
+                self._place_landing(k, moved, offset)
 
     def steps_or_raise(self, k: int) -> Step:
         if not 0 <= k < len(self.steps):

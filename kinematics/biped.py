@@ -179,6 +179,7 @@ class Biped(StandingPoses):
             gait=dict(self.spec.gait),
             source=str(self.spec.source or ""),
             key=self.key,
+            foot_load_cells=self.spec.foot_load_cells,
         )
 
     # -- names ------------------------------------------------------------------------------------------

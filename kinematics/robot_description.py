@@ -61,6 +61,9 @@ class RobotDescription:
     """What names the robot to :func:`~steadystep.kinematics.biped.load_biped`: a known name, a file
     path, or "" for the project biped (a recorded episode names its robot by it)."""
 
+    foot_load_cells: bool = True
+    """The soles carry corner load cells (the in-step laws that read them need them)."""
+
     @property
     def joint_names(self) -> list[str]:
         """The joints the gait drives, in the order of its joint vectors: the left leg, then the right,

@@ -61,6 +61,8 @@ class RobotSpec:
         gait: the robot's default gait (``[gait]``: fields of GaitParams).
         aliases: other names of the robot.
         source: the description file (None: built in code).
+        foot_load_cells: the soles carry the four corner load cells the in-step laws read (the CoP
+            foot damping, the foot force difference control, the touchdown handling).
     """
 
     name: str
@@ -82,13 +84,14 @@ class RobotSpec:
     gait: Mapping[str, Any] = field(default_factory=dict)
     aliases: tuple[str, ...] = ()
     source: Path | None = None
+    foot_load_cells: bool = True
 
 
 # --- reading a description ----------------------------------------------------------------------------
 
 _ROBOT_KEYS = {
     "name", "aliases", "urdf", "trunk", "imu", "standing_hip_height", "strict_inertia", "sole_size",
-    "soles", "add_soles", "legs", "hold",
+    "soles", "add_soles", "legs", "hold", "foot_load_cells",
 }  # fmt: skip
 _TABLES = {"robot", "physics", "gait"}
 PHYSICS_SOLVERS = ("si", "dantzig")
@@ -153,7 +156,16 @@ def load_description(path: str | os.PathLike) -> RobotSpec:
         gait=_table(data, "gait", path) if "gait" in data else {},
         aliases=tuple(robot.get("aliases", ())),
         source=path.resolve(),
+        foot_load_cells=_flag(robot, "foot_load_cells", path),
     )
+
+
+def _flag(robot: dict, key: str, path: Path, default: bool = True) -> bool:
+    """The boolean ``robot.<key>`` (``default`` when absent); ConfigError naming it otherwise."""
+    value = robot.get(key, default)
+    if not isinstance(value, bool):
+        raise ConfigError(path, f"robot.{key}", value, "must be true or false")
+    return value
 
 
 def _table(data: dict, key: str, path: Path) -> dict:

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from steadystep.core.errors import ConfigError
 from steadystep.core.settings import Settings, setting
 
 
@@ -71,3 +72,15 @@ def sole_heights(name: str, length_scale: float, weight: float) -> dict:
         "force_difference": FootForceDifference().scaled(length_scale, weight),
         "touchdown": TouchdownHandling().scaled(length_scale),
     }
+
+
+def check_load_cells(name: str, robot) -> None:
+    """ConfigError naming the field ``stabilizer`` when the stabilizer ``name`` has parts that read the
+    soles' load cells (:data:`LOAD_CELLS`) and ``robot`` (a
+    :class:`~steadystep.kinematics.robot_description.RobotDescription`) has none."""
+    if name in LOAD_CELLS and not robot.foot_load_cells:
+        raise ConfigError(
+            "EnvConfig", "stabilizer", name,
+            f"its foot damping and sole-height laws read the soles' load cells, which robot {robot.name} "
+            "does not have (its description says foot_load_cells = false)",
+        )  # fmt: skip

@@ -28,6 +28,7 @@ The values are the project biped's; :meth:`TouchdownHandling.scaled` gives a rob
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 from steadystep.core.settings import Settings, setting
@@ -111,54 +112,77 @@ class TouchdownState:
 
 
 def step_touchdown(
-    law: TouchdownHandling,
+    law: TouchdownHandling | None,
     state: TouchdownState,
     plan_z: tuple[float, float],
     swinging: tuple[bool, bool],
     progress: float,
     load_share: tuple[float, float],
     dt: float,
+    landing: tuple[float, float] = (0.0, math.inf),
 ) -> tuple[float, float]:
     """One tick: the (left, right) sole offsets (m) for the next tick, from the plan's heights of the
     soles then (``plan_z``, m), whether the plan swings each, how far a swing has moved horizontally
-    (``progress``, 0 to 1) and the shares of the weight the soles carried at the last tick."""
+    (``progress``, 0 to 1) and the shares of the weight the soles carried at the last tick.
+
+    ``landing`` is a command for the swing (the landing head of :mod:`steadystep.sim.task.action_heads`):
+    a height (m) the swing sole lands that much higher (lower if negative) than it would, and the
+    fastest it may come down (m/s; after the plan has landed it, it goes on down at that speed to the
+    height it aims for). With ``law`` None only the command acts: the swing aims for the plan's ground
+    plus the command's height, nothing is detected, and there is no drift compensation."""
     for side in (0, 1):
-        _step_sole(law, state, side, plan_z[side], swinging[side], progress, load_share[side], dt)
-    mean = 0.5 * (state.offset[0] + state.offset[1])
-    state.level += dt * (mean - state.level) / law.drift_time
+        _step_sole(law, state, side, plan_z[side], swinging[side], progress, load_share[side], dt, landing)
+    if law is not None:
+        mean = 0.5 * (state.offset[0] + state.offset[1])
+        state.level += dt * (mean - state.level) / law.drift_time
     return state.offset[0] - state.level, state.offset[1] - state.level
 
 
 def _step_sole(
-    law: TouchdownHandling, state: TouchdownState, side: int, plan_z: float, swinging: bool, progress: float,
-    load_share: float, dt: float,
+    law: TouchdownHandling | None, state: TouchdownState, side: int, plan_z: float, swinging: bool,
+    progress: float, load_share: float, dt: float, landing: tuple[float, float],
 ) -> None:  # fmt: skip
     """One tick of the ``side`` sole's phase and offset (see the module docstring)."""
     phase, offset = state.phase[side], state.offset[side]
-    other = state.offset[1 - side]  # the support sole's height: the ground the swing aims for
+    raised, slowest = landing
+    # the height the swing lands at: the support sole's (the ground the robot stands on), or without the
+    # handling the plan's ground; plus the landing command's height
+    ground = state.offset[1 - side] if law is not None else 0.0
+    aim = ground + raised
     sent = state.plan_z[side] + offset  # the height it was sent to at the last tick, over the plan's ground
     falling = plan_z < state.plan_z[side] - 1e-9
     state.plan_z[side] = plan_z
-    state.touching[side] = state.touching[side] + 1 if load_share > law.contact_share else 0
-    touched = state.touching[side] >= law.contact_ticks
+    if law is not None:
+        state.touching[side] = state.touching[side] + 1 if load_share > law.contact_share else 0
+        touched = state.touching[side] >= law.contact_ticks
+    else:
+        touched = False
     if swinging:
         if phase in (SUPPORT, SEARCH):  # lift-off: from the height it stood on
             state.base[side], phase = offset, SWING
         if phase == SWING:
-            if touched and falling and sent - other <= law.max_height:
+            if touched and falling and sent - ground <= law.max_height:
                 phase, state.base[side] = LANDED, sent  # its descent stops where it touched down
             else:
-                offset = state.base[side] * (1.0 - progress) + other * progress
+                height = plan_z + state.base[side] * (1.0 - progress) + aim * progress
+                offset = max(height, sent - slowest * dt) - plan_z
         if phase == LANDED:
             offset = state.base[side] - plan_z
     else:
         if phase == LANDED:
             phase, offset = SUPPORT, state.base[side]
-        elif phase == SWING:  # the plan landed it and it has not touched: search for the ground
-            phase, state.base[side] = SEARCH, offset
+        elif phase == SWING:  # the plan has landed it: if it has not touched, it goes on down
+            phase, state.base[side] = SEARCH, aim
         if phase == SEARCH:
-            if touched or offset <= state.base[side] - law.search_depth:
+            floor = state.base[side] - (law.search_depth if law is not None else 0.0)
+            speed = slowest if offset > state.base[side] else (law.search_speed if law is not None else 0.0)
+            if touched or offset <= floor + 1e-12:
                 phase = SUPPORT
             else:
-                offset = max(offset - law.search_speed * dt, state.base[side] - law.search_depth)
+                offset = max(offset - min(speed, slowest) * dt, floor)
     state.phase[side], state.offset[side] = phase, offset
+
+
+def is_idle(state: TouchdownState) -> bool:
+    """No sole has an offset or a pending descent: the plan's sole heights stand as they are."""
+    return state.offset == [0.0, 0.0] and state.level == 0.0 and SEARCH not in state.phase

@@ -48,7 +48,7 @@ from steadystep.kinematics.biped import describe_robot
 from steadystep.kinematics.robot_description import RobotDescription
 from steadystep.sim.control.com_shifts import MAX_SHIFT, N_ACTIONS, action_to_shift
 from steadystep.sim.control.foot_damping import FootDamping
-from steadystep.sim.control.stabilizer import FOOT_DAMPING, STABILIZERS, sole_heights
+from steadystep.sim.control.stabilizer import FOOT_DAMPING, STABILIZERS, check_load_cells, sole_heights
 from steadystep.sim.physics.terrain import TerrainConfig
 from steadystep.sim.physics.world import PhysicsConfig
 from steadystep.sim.task.action_heads import ActionHeads, TickAction
@@ -81,6 +81,7 @@ class UnevenWalkEnv(gym.Env):
         self.config = cfg = base.replace("UnevenWalkEnv", **overrides) if overrides else base
         self.decisions_per_step = cfg.decisions_per_step
         self.robot = robot = describe_robot(cfg.robot)
+        check_load_cells(cfg.stabilizer, robot)
         self.scale = robot.sole_size[0] / REFERENCE_SOLE[0]
         """The robot's size relative to the project biped's (sole lengths): the terrain scales by it."""
         self.shift_scale = np.asarray(robot.sole_size, dtype=float) / REFERENCE_SOLE
@@ -119,7 +120,8 @@ class UnevenWalkEnv(gym.Env):
         ``decision_period``."""
         if self.tick_mode:
             self.heads = ActionHeads(cfg)
-            self.tick_observation = TickObservation(cfg, self.heads.size)
+            reach = cfg.footstep_step * self.shift_scale if "footstep" in cfg.heads else (0.0, 0.0)
+            self.tick_observation = TickObservation(cfg, self.heads.size, tuple(reach))
             self.action_space = spaces.Discrete(self.heads.n)
             self.observation_space = self.tick_observation.space
             per_step = math.ceil(gait.step_duration / cfg.decision_period)
@@ -215,6 +217,11 @@ class UnevenWalkEnv(gym.Env):
             s.set_ankle_offset(*decoded.ankle, cfg.ankle_rate)
         if decoded.wait:
             s.hold_clock(cfg.wait_ticks)
+        if self.heads.n_landing > 1:
+            height, speed = decoded.landing
+            s.set_landing(height * self.scale, speed * self.scale**0.5)
+        if self.heads.n_footstep > 1:
+            s.set_footstep(np.multiply(decoded.footstep, self.shift_scale), cfg.footstep_rate * self.scale)
         self._last_action = decoded
         return abs(decoded.com[0]) + abs(decoded.com[1])
 

@@ -21,9 +21,11 @@ from steadystep.sim.control.stabilizer import STABILIZERS
 OBSERVATIONS = ("paper", "phase", "extended", "terrain")
 """The per-step policy's state (:mod:`steadystep.sim.task.observations` has each one's entries)."""
 DECISIONS = ("step", "tick")
-SENSORS = ("imu", "feet", "phase", "last_action")
-"""What a policy that decides inside the step observes (:mod:`steadystep.sim.task.observations`)."""
-HEADS = ("com", "ankle", "wait")
+SENSORS = ("imu", "feet", "phase", "last_action", "heights")
+"""What a policy that decides inside the step may observe (:mod:`steadystep.sim.task.observations`)."""
+DEFAULT_SENSORS = SENSORS[:4]
+"""What it observes unless told: all but the foothold heights."""
+HEADS = ("com", "ankle", "wait", "landing", "footstep")
 """What a policy that decides inside the step acts on (:mod:`steadystep.sim.task.action_heads`)."""
 COM_GRIDS = ("grid64", "lateral7")
 REWARDS = ("paper", "shaped")
@@ -135,11 +137,13 @@ class EnvConfig(Settings):
         unit="s", above=0.0, maximum=1.0, cli="--decision-period", group="policy",
     )  # fmt: skip
     sensors: tuple[str, ...] = setting(
-        SENSORS, "what a tick policy observes", choices=SENSORS, cli="--sensors", group="policy"
-    )
+        DEFAULT_SENSORS, "what a tick policy observes (heights: the ground under the next landing)",
+        choices=SENSORS, cli="--sensors", group="policy",
+    )  # fmt: skip
     heads: tuple[str, ...] = setting(
-        ("com",), "what a tick policy acts on: the CoM target shift, ankle offsets, holding the gait's clock",
-        choices=HEADS, cli="--heads", group="policy",
+        ("com",), "what a tick policy acts on: the CoM target shift, ankle offsets, holding the gait's "
+        "clock, the landing's height and descent, the next footstep", choices=HEADS, cli="--heads",
+        group="policy",
     )  # fmt: skip
     com_grid: str = setting(
         "grid64", "the CoM shifts of a tick policy: grid64 (the paper's 8 x 8) or lateral7 (dy only)",
@@ -163,6 +167,27 @@ class EnvConfig(Settings):
     wait_ticks: int = setting(
         5, "control ticks the wait head holds the gait's clock (double support only)", minimum=1,
         maximum=50, group="policy",
+    )  # fmt: skip
+    heights_grid: int = setting(
+        3, "cells per side of the heights sensor's grid over the next landing", minimum=1, maximum=9,
+        cli="--heights-grid", group="policy",
+    )  # fmt: skip
+    landing_step: float = setting(
+        0.002, "the landing head's height offsets are 0, +1, +2 and -1 times this (100 mm sole)", unit="m",
+        above=0.0, maximum=0.004, group="policy", cli="--landing-step-mm", cli_scale=1e-3, cli_unit="mm",
+    )  # fmt: skip
+    landing_speed: float = setting(
+        0.02, "the landing head's slow descent: the swing sole comes down no faster (100 mm sole)",
+        unit="m/s", above=0.0, maximum=0.2, group="policy",
+    )  # fmt: skip
+    footstep_step: float = setting(
+        0.01, "the footstep head's offsets of the next landing are 0 and plus or minus this, per axis "
+        "(100 mm sole)", unit="m", above=0.0, maximum=0.015, group="policy", cli="--footstep-step-mm",
+        cli_scale=1e-3, cli_unit="mm",
+    )  # fmt: skip
+    footstep_rate: float = setting(
+        0.1, "speed limit of the footstep head's landing offset (100 mm sole)", unit="m/s", above=0.0,
+        maximum=1.0, group="policy",
     )  # fmt: skip
     imu_noise: float = setting(
         0.0, "standard deviation of the IMU's roll and pitch (its rates: ten times this per second)",

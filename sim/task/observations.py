@@ -25,8 +25,15 @@ feet          per sole (left, right): normal force / the robot's weight; centre 
               load cells of :mod:`steadystep.sim.physics.sensors`)
 phase         the step's phase (0 at its start, 1 at its end); 1 in single support, else 0; the      3
               support side (+1 left, -1 right)
-last_action   the heads' targets the policy set last, each over its largest value (CoM dx, dy;      2-5
-              ankle roll, pitch; 1 while the gait's clock is held)
+last_action   the heads' targets the policy set last, each over its largest value (CoM dx, dy;      2-9
+              ankle roll, pitch; 1 while the gait's clock is held; the landing's height, 1 if slow;
+              the footstep's dx, dy)
+heights       the ground under the next landing: the tallest height in each cell of a                n x n
+              ``heights_grid`` x ``heights_grid`` grid (rows heel to toe, columns right to left) over
+              the sole at its nominal footprint, in the sole's frame (the plan lands it level, yaw
+              0), widened on each side by the footstep head's reach when it has one; each height
+              over the gait's step height (0: the plan's ground; a box of the default terrain is
+              0.5)
 ============  ==================================================================================  ====
 
 Noise (``imu_noise``, ``force_noise``) is drawn from the env's generator, so a seed repeats; with
@@ -50,6 +57,8 @@ TERRAIN_GRID = 3
 HALF_PI = math.pi / 2
 MAX_RATE = 20.0
 """Largest roll or pitch rate the observation holds (rad/s)."""
+MAX_HEIGHT = 2.0
+"""Largest ground height the heights sensor holds, over the step height."""
 
 
 def bounded(obs, space: spaces.Box) -> np.ndarray:
@@ -141,16 +150,22 @@ class SensorReadings:
 
 
 class TickObservation:
-    """The sensor blocks of ``config.sensors`` (the table above), for a policy deciding inside the step."""
+    """The sensor blocks of ``config.sensors`` (the table above), for a policy deciding inside the step.
+    ``landing_margin`` (m, fore-aft and lateral) widens the heights grid on each side: the footstep
+    head's reach."""
 
-    def __init__(self, config: EnvConfig, heads_size: int):
+    def __init__(self, config: EnvConfig, heads_size: int, landing_margin: tuple[float, float] = (0.0, 0.0)):
         self.sensors = config.sensors
+        self.grid = config.heights_grid
+        self.landing_margin = (float(landing_margin[0]), float(landing_margin[1]))
         low, high = [], []
+        cells = self.grid * self.grid
         blocks = {
             "imu": ([-HALF_PI, -HALF_PI, -MAX_RATE, -MAX_RATE], [HALF_PI, HALF_PI, MAX_RATE, MAX_RATE]),
             "feet": ([0.0, -1.0, -1.0] * 2, [3.0, 1.0, 1.0] * 2),
             "phase": ([0.0, 0.0, -1.0], [1.0, 1.0, 1.0]),
             "last_action": ([-1.0] * heads_size, [1.0] * heads_size),
+            "heights": ([0.0] * cells, [MAX_HEIGHT] * cells),
         }
         for name in self.sensors:
             lo, hi = blocks[name]
@@ -167,9 +182,24 @@ class TickObservation:
                 parts += self._feet(s, readings.loads)
             elif name == "phase":
                 parts += self._phase(s)
+            elif name == "heights":
+                parts += self.heights(s).ravel().tolist()
             else:
                 parts += last_action.tolist()
         return bounded(parts, self.space)
+
+    def heights(self, s: WalkSession) -> np.ndarray:
+        """The ``heights`` block: (grid, grid) ground heights under the next landing, over the step
+        height (see the table above)."""
+        k = min(s.step_index, s.n_decisions - 1)
+        landing = s.plan.nominal_landing(k)
+        length, width = s.plan.foot_size
+        mx, my = self.landing_margin
+        area = (length + 2 * mx, width + 2 * my)
+        samples = (max(12, 4 * self.grid), max(8, 4 * self.grid))
+        boxes = s.world.obstacles
+        heights = sole_height_map(boxes, landing.x, landing.y, 0.0, *area, self.grid, samples)
+        return heights / s.plan.params.step_height
 
     @staticmethod
     def _feet(s: WalkSession, loads: np.ndarray) -> list[float]:

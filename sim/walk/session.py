@@ -11,6 +11,7 @@ metres for the next walking step and runs through it. Units SI, world frame.
 
 from __future__ import annotations
 
+import contextlib
 import json
 import math
 import os
@@ -19,6 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
+from steadystep.core.errors import GaitError
 from steadystep.gait.generator import GaitGenerator, GeneratorState, JointTargets, JointTrajectory
 from steadystep.gait.plan import GaitPlan
 from steadystep.gait.trajectories import swing_progress
@@ -27,13 +29,16 @@ from steadystep.kinematics.biped import describe_robot
 from steadystep.kinematics.robot_description import RobotDescription
 from steadystep.sim.control.foot_damping import FootDamping
 from steadystep.sim.control.force_difference import planned_left_share
-from steadystep.sim.control.touchdown import TouchdownState, step_touchdown
+from steadystep.sim.control.touchdown import LANDED, TouchdownState, is_idle, step_touchdown
 from steadystep.sim.physics.record import EpisodeRecord, Recorder, make_record, save_record
 from steadystep.sim.physics.terrain import TerrainConfig, generate_obstacles
 from steadystep.sim.physics.world import World
 from steadystep.sim.walk.episode_config import EpisodeConfig, SessionSnapshot, StepResult
 from steadystep.sim.walk.schedule import PER_STEP, DecisionSchedule
 from steadystep.sim.walk.tilt import TiltLog
+
+NO_LANDING = (0.0, math.inf)
+"""The landing command that leaves the swing to the plan and the laws (:meth:`WalkSession.set_landing`)."""
 
 _RUN_STATE = (
     "step_index",
@@ -51,6 +56,9 @@ _RUN_STATE = (
     "_touchdown",
     "_last_forces",
     "loads",
+    "landing",
+    "footstep_target",
+    "_footstep_rate",
 )
 """The :class:`WalkSession` attributes that change as a walk runs (a snapshot copies them)."""
 
@@ -142,6 +150,7 @@ class WalkSession:
         for k in range(len(gen.plan.steps)):
             gen.plan.set_support_offset(k, (0.0, 0.0))
             gen.plan.set_com_offset(k, (0.0, 0.0))
+        gen.plan.restore_landing_offsets(np.zeros((len(gen.plan.steps), 2)))
         if self._standing_phase is None:
             gen.reset()
             self._standing_phase = (gen.advance(gen.plan.steps[0].t_start - 1e-9), gen.state())
@@ -180,6 +189,11 @@ class WalkSession:
         a step); zeros when no law reads them."""
         self._last_forces = np.zeros(2)
         """The soles' normal forces (N) the load cells read at the last tick."""
+        self.landing = NO_LANDING
+        """The landing command (height m, fastest descent m/s) of :meth:`set_landing`."""
+        self.footstep_target = np.zeros(2)
+        """The footstep command (dx, dy) m of :meth:`set_footstep`."""
+        self._footstep_rate = 0.0
         # run the initial standing phase so the first decision sees the robot settled
         self._run(self._standing_phase[0])
         return self.observation()
@@ -280,7 +294,7 @@ class WalkSession:
                 stop = min(stop, gen.tick + every - self._since_decision - 1)
             if left is not None:
                 stop = min(stop, gen.tick + left - 1)
-            if self._soles_active:
+            if self._per_tick:
                 ran = self._run_with_soles(stop - gen.tick + 1, k)
             else:
                 traj = gen.advance_targets(stop - gen.tick + 1, plan=self.recorder is not None)
@@ -314,11 +328,42 @@ class WalkSession:
         """A sole-height law runs (the full stabilizer's): the targets are solved tick by tick."""
         return self.config.force_difference is not None or self.config.touchdown is not None
 
+    @property
+    def _per_tick(self) -> bool:
+        """The next ticks' targets depend on the last tick's readings or on a landing or footstep command:
+        they are solved one tick at a time (else in a batch per stretch)."""
+        return (
+            self._soles_active
+            or self.landing != NO_LANDING
+            or self.footstep_target.any()
+            or not is_idle(self._touchdown)
+        )
+
+    def set_landing(self, height: float = 0.0, max_descent: float = math.inf) -> None:
+        """From the next tick on, land the swing sole ``height`` m higher than it would (lower if
+        negative), coming down no faster than ``max_descent`` m/s (:func:`step_touchdown`'s command;
+        0 and inf: as the plan and the laws have it)."""
+        self.landing = (float(height), float(max_descent))
+
+    def set_footstep(self, offset, rate: float) -> None:
+        """Move the landing of the step under way, while its swing has not landed, towards ``offset``
+        (dx, dy) m off its nominal footprint (world frame), at most ``rate`` m/s per axis, from the next
+        tick on; the next step's CoM plan follows the moved sole (:meth:`GaitPlan.set_landing_offset`),
+        and an offset that would put the CoM outside the support sole, or the soles too close, is not
+        taken (the landing stays at the last one that was)."""
+        self.footstep_target = np.asarray(offset, dtype=float).reshape(2).copy()
+        self._footstep_rate = float(rate)
+
     def _run_with_soles(self, n: int, k: int) -> int:
         """Up to ``n`` ticks, each solved after the sole-height laws have read the load cells; returns
         the ticks run (fewer at a fall)."""
         gen, ran = self.generator, 0
         for _ in range(n):
+            if not self._per_tick:  # back to the plan's soles: the rest in one batch
+                traj = gen.advance_targets(n - ran, plan=self.recorder is not None)
+                self._run(traj)
+                return ran + len(traj)
+            self._step_footstep()
             self._step_soles(self.loads)
             traj = gen.advance_targets(1, plan=self.recorder is not None)
             if len(traj) == 0:
@@ -345,7 +390,7 @@ class WalkSession:
         forces = 0.5 * (now + self._last_forces)  # PyBullet's split alternates from one tick to the next
         self._last_forces = now
         offsets = [0.0, 0.0]
-        if cfg.touchdown is not None:
+        if cfg.touchdown is not None or self.landing != NO_LANDING or not is_idle(self._touchdown):
             k = sample.step_index
             progress = 0.0
             if 0 <= k < len(plan.steps) and sample.support != "both":
@@ -355,7 +400,7 @@ class WalkSession:
                 step_touchdown(
                     cfg.touchdown, self._touchdown, (float(sample.left_foot[2]), float(sample.right_foot[2])),
                     (sample.support == "right", sample.support == "left"), progress,
-                    (float(forces[0]) / self._weight, float(forces[1]) / self._weight), dt,
+                    (float(forces[0]) / self._weight, float(forces[1]) / self._weight), dt, self.landing,
                 )
             )  # fmt: skip
         if cfg.force_difference is not None:
@@ -370,6 +415,27 @@ class WalkSession:
             float(sample.left_foot[2]) + offsets[0],
             float(sample.right_foot[2]) + offsets[1],
         )
+
+    def _step_footstep(self) -> None:
+        """Move the landing of the step under way one tick towards the footstep command (:meth:`set_footstep`)
+        while its swing has not landed (in the plan, nor early on its load cells)."""
+        gen = self.generator
+        plan, t = gen.plan, gen.next_plan_time
+        k = plan.step_at(t)
+        if not 0 <= k < len(plan.steps):
+            return
+        step = plan.steps[k]
+        side = 0 if step.swing == "left" else 1
+        if t >= step.t_end - gen.dt / 2 or self._touchdown.phase[side] == LANDED:
+            return
+        current = step.landing_offset
+        limit = self._footstep_rate * gen.dt
+        moved = current + np.clip(self.footstep_target - current, -limit, limit)
+        if np.array_equal(moved, current):
+            return
+        # when the CoM would leave the support sole, or the soles would touch, it stays where it was
+        with contextlib.suppress(GaitError):
+            gen.set_landing_offset(k, moved)
 
     def _last_tick(self, t_plan: float) -> int:
         """The last tick whose plan time is at most ``t_plan`` (s), the ticks the clock was held counted."""

@@ -125,10 +125,9 @@ class JointTrajectory:
 class JointTargets:
     """What a walk's physics needs of the gait at the control rate, one row per tick: ``t`` (s), the joint
     targets ``q`` and ``qd`` (rad, rad/s; ``joint_names`` order), the planned CoM ``com`` (m, world, the
-    in-step offset included) and the ``step`` index (as :class:`JointTrajectory`'s, the same values).
-    With ``plan=True`` (:meth:`GaitGenerator.advance_targets`) also the plan's sole centres
-    ``left_foot`` / ``right_foot`` (m, world, before any sole offset) and its ``support`` code (0 both,
-    1 left, 2 right), what a recorded walk keeps; None otherwise."""
+    in-step offset included) and the ``step`` index (as :class:`JointTrajectory`'s, the same values);
+    for a record, the plan's sole centres ``left_foot``/``right_foot`` (m, world, without sole offsets)
+    and ``support`` code (0 both, 1 left, 2 right), None unless asked for."""
 
     t: np.ndarray
     q: np.ndarray
@@ -151,18 +150,14 @@ class GeneratorState:
     q_prev: np.ndarray
     ik_q: np.ndarray
     ik_qd: np.ndarray
-    com_offsets: np.ndarray
-    """(steps, 2) CoM offsets (m, world) of every step."""
-    support_offsets: np.ndarray
-    """(steps, 2) support offsets (m, world) of every step."""
+    offsets: np.ndarray
+    """(steps, 3, 2) every step's CoM, support and landing offsets (m, world; :meth:`GaitPlan.offsets`)."""
     delay: int = 0
     pause_left: int = 0
     live: tuple = ()
     """(offset, target, rate) of the in-step CoM offset."""
     sole_offsets: tuple = (0.0, 0.0)
     """The (left, right) sole height offsets (m)."""
-    landing_offsets: np.ndarray | None = None
-    """(steps, 2) landing offsets (m, world) of every step (None: all zero)."""
 
 
 RobotLike = RobotDescription | str | os.PathLike | None
@@ -214,22 +209,19 @@ class GaitGenerator:
         self.live_response = 0.0
         self._live_active = False
         """The in-step offset, its target or its rate is not zero: the next tick moves it."""
-        self.sole_offsets = (0.0, 0.0)
-        """(left, right) heights (m) added to the plan's sole targets (a stabilizer's: 0 without one)."""
+        self.sole_offsets = (0.0, 0.0)  # (left, right) m over the plan's sole targets (set_sole_offsets)
         self.q_prev = self.ik.joints()
         self._standing = self.q_prev.copy()
 
     def state(self) -> GeneratorState:
         """A copy of the generator's state: :meth:`restore` makes it produce the same targets again."""
         q, qd = self.ik.configuration()
-        steps = self.plan.steps
         return GeneratorState(
             tick=self.tick,
             q_prev=self.q_prev.copy(),
             ik_q=q,
             ik_qd=qd,
-            com_offsets=np.array([s.com_offset for s in steps]),
-            support_offsets=np.array([s.support_offset for s in steps]),
+            offsets=self.plan.offsets(),
             delay=self.delay,
             pause_left=self.pause_left,
             live=(
@@ -240,14 +232,13 @@ class GaitGenerator:
                 self.live_response,
             ),
             sole_offsets=self.sole_offsets,
-            landing_offsets=self.plan.landing_offsets(),
         )
 
     def restore(self, state: GeneratorState) -> None:
         """Go back to a state from :meth:`state` of this generator."""
-        if len(state.com_offsets) != len(self.plan.steps):
+        if len(state.offsets) != len(self.plan.steps):
             raise GaitError(
-                f"a state of {len(state.com_offsets)} steps does not fit a {len(self.plan.steps)}-step plan"
+                f"a state of {len(state.offsets)} steps does not fit a {len(self.plan.steps)}-step plan"
             )
         self.tick = state.tick
         self.delay, self.pause_left = state.delay, state.pause_left
@@ -259,11 +250,7 @@ class GaitGenerator:
         self.sole_offsets = state.sole_offsets
         self.q_prev = state.q_prev.copy()
         self.ik.set_configuration(state.ik_q, state.ik_qd)
-        for step, com, support in zip(self.plan.steps, state.com_offsets, state.support_offsets, strict=True):
-            step.com_offset = com.copy()
-            step.support_offset = support.copy()
-        landing = state.landing_offsets
-        self.plan.restore_landing_offsets(np.zeros((len(self.plan.steps), 2)) if landing is None else landing)
+        self.plan.restore_offsets(state.offsets)
 
     @property
     def time(self) -> float:
@@ -297,15 +284,14 @@ class GaitGenerator:
         self._update_live_active()
 
     def set_sole_offsets(self, left: float, right: float) -> None:
-        """From the next tick on, put the left and right sole targets ``left`` and ``right`` m higher than
-        the plan puts them (world z; a stabilizer's sole heights, updated every tick)."""
+        """From the next tick on, the left and right sole targets are ``left``/``right`` m over the plan's
+        (world z; a stabilizer's sole heights)."""
         self.sole_offsets = (float(left), float(right))
 
     @property
     def next_plan_time(self) -> float:
         """The plan's clock (s) at the sample the next tick produces (a held clock does not move)."""
-        held = 1 if self.pause_left > 0 else 0
-        return (self.tick - self.delay - held) * self.dt
+        return (self.tick - self.delay - (self.pause_left > 0)) * self.dt
 
     def pause_clock(self, ticks: int) -> None:
         """Hold the plan's clock for the next ``ticks`` samples (the pose stays, the in-step offsets still
@@ -330,14 +316,6 @@ class GaitGenerator:
         if step < len(self.plan.steps) and self.produced_after(self.plan.steps[step].t_start):
             raise GaitError(f"step {step} already started at t={self.plan.steps[step].t_start:.2f} s")
         self.plan.set_com_offset(step, offset)
-
-    def set_landing_offset(self, step: int, offset) -> None:
-        """Move step ``step``'s landing by (dx, dy) m, world frame, from its nominal footprint, while its
-        swing has not landed in the plan (:meth:`GaitPlan.set_landing_offset`: the next step's CoM plan
-        follows the moved sole); the IK tracks the moved swing from the next tick."""
-        if step < len(self.plan.steps) and self.produced_after(self.plan.steps[step].t_end - self.dt):
-            raise GaitError(f"step {step}'s swing already landed at t={self.plan.steps[step].t_end:.2f} s")
-        self.plan.set_landing_offset(step, offset)
 
     def set_support_offset(self, step: int, offset) -> None:
         """Second per-step adjustment (dx, dy) m at the start of single support; see GaitPlan."""
@@ -402,17 +380,13 @@ class GaitGenerator:
         nj = len(self.joint_names)
         t, q, qd = np.empty(n), np.empty((n, nj)), np.empty((n, nj))
         com, step = np.empty((n, 3)), np.empty(n, dtype=np.int16)
-        if not plan:
-            for i in range(n):
-                t[i], s, com[i], q[i], qd[i], _ = self._solve_tick()
-                step[i] = s.step_index
-            return JointTargets(t, q, qd, com, step)
-        left, right, support = np.empty((n, 3)), np.empty((n, 3)), np.empty(n, dtype=np.int8)
+        soles = (np.empty((n, 3)), np.empty((n, 3)), np.empty(n, dtype=np.int8)) if plan else None
         for i in range(n):
             t[i], s, com[i], q[i], qd[i], _ = self._solve_tick()
             step[i] = s.step_index
-            left[i], right[i], support[i] = s.left_foot, s.right_foot, SUPPORT_CODES[s.support]
-        return JointTargets(t, q, qd, com, step, left, right, support)
+            if soles is not None:
+                soles[0][i], soles[1][i], soles[2][i] = s.left_foot, s.right_foot, SUPPORT_CODES[s.support]
+        return JointTargets(t, q, qd, com, step, *(soles or ()))
 
     def _solve_tick(self) -> tuple[float, TaskSample, np.ndarray, np.ndarray, np.ndarray, float]:
         """One control tick: (its time in s, the plan's sample, the CoM target with the in-step offset in m,

@@ -205,17 +205,22 @@ class GaitPlan:
         if all(later.swing != moved.side for later in self.steps[k + 1 :]):
             self.final_feet[moved.side] = moved
 
-    def landing_offsets(self) -> np.ndarray:
-        """(steps, 2) every step's landing offset (m, world)."""
-        return np.array([step.landing_offset for step in self.steps])
+    def offsets(self) -> np.ndarray:
+        """(steps, 3, 2) every step's CoM, support and landing offsets (m, world)."""
+        return np.array([(s.com_offset, s.support_offset, s.landing_offset) for s in self.steps], dtype=float)
 
-    def restore_landing_offsets(self, offsets) -> None:
-        """Put back every step's landing offset ((steps, 2) m, from :meth:`landing_offsets`) unchecked."""
-        for k, offset in enumerate(np.asarray(offsets, dtype=float).reshape(-1, 2)):
-            if np.any(offset != self.steps[k].landing_offset):
+    def restore_offsets(self, offsets) -> None:
+        """Put back every step's offsets ((steps, 3, 2) m, from :meth:`offsets`) unchecked."""
+        for k, (com, support, landing) in enumerate(np.asarray(offsets, dtype=float)):
+            self.steps[k].com_offset, self.steps[k].support_offset = com.copy(), support.copy()
+            if np.any(landing != self.steps[k].landing_offset):
                 nominal = self._nominal[k]
-                moved = Footprint(nominal.x + float(offset[0]), nominal.y + float(offset[1]), nominal.side)
-                self._place_landing(k, moved, offset)
+                moved = Footprint(nominal.x + float(landing[0]), nominal.y + float(landing[1]), nominal.side)
+                self._place_landing(k, moved, landing.copy())
+
+    def clear_offsets(self) -> None:
+        """Every step's CoM, support and landing offsets back to zero (a new walk's plan)."""
+        self.restore_offsets(np.zeros((len(self.steps), 3, 2)))
 
     def steps_or_raise(self, k: int) -> Step:
         if not 0 <= k < len(self.steps):

@@ -147,40 +147,54 @@ def _step_sole(
     raised, slowest = landing
     # the height the swing lands at: the support sole's (the ground the robot stands on), or without the
     # handling the plan's ground; plus the landing command's height
-    ground = state.offset[1 - side] if law is not None else 0.0
-    aim = ground + raised
+    aim = (state.offset[1 - side] if law is not None else 0.0) + raised
     sent = state.plan_z[side] + offset  # the height it was sent to at the last tick, over the plan's ground
     falling = plan_z < state.plan_z[side] - 1e-9
     state.plan_z[side] = plan_z
+    touched = False
     if law is not None:
         state.touching[side] = state.touching[side] + 1 if load_share > law.contact_share else 0
         touched = state.touching[side] >= law.contact_ticks
-    else:
-        touched = False
     if swinging:
         if phase in (SUPPORT, SEARCH):  # lift-off: from the height it stood on
             state.base[side], phase = offset, SWING
         if phase == SWING:
-            if touched and falling and sent - ground <= law.max_height:
+            if touched and falling and sent - aim <= law.max_height:
                 phase, state.base[side] = LANDED, sent  # its descent stops where it touched down
             else:
-                height = plan_z + state.base[side] * (1.0 - progress) + aim * progress
-                offset = max(height, sent - slowest * dt) - plan_z
+                offset = state.base[side] * (1.0 - progress) + aim * progress
+                if slowest < math.inf:  # the landing command's slow descent
+                    offset = max(offset, sent - slowest * dt - plan_z)
         if phase == LANDED:
             offset = state.base[side] - plan_z
     else:
         if phase == LANDED:
             phase, offset = SUPPORT, state.base[side]
-        elif phase == SWING:  # the plan has landed it: if it has not touched, it goes on down
-            phase, state.base[side] = SEARCH, aim
+        elif phase == SWING:  # the plan has landed it and it has not touched: it goes on down
+            phase, state.base[side] = SEARCH, offset if slowest == math.inf else aim
         if phase == SEARCH:
-            floor = state.base[side] - (law.search_depth if law is not None else 0.0)
-            speed = slowest if offset > state.base[side] else (law.search_speed if law is not None else 0.0)
-            if touched or offset <= floor + 1e-12:
-                phase = SUPPORT
-            else:
-                offset = max(offset - min(speed, slowest) * dt, floor)
+            offset = _search(law, state, side, offset, touched, slowest, dt)
+            phase = state.phase[side]
     state.phase[side], state.offset[side] = phase, offset
+
+
+def _search(
+    law: TouchdownHandling | None, state: TouchdownState, side: int, offset: float, touched: bool,
+    slowest: float, dt: float,
+) -> float:  # fmt: skip
+    """A landed sole that has not touched: down at the landing command's speed ``slowest`` (m/s) to the
+    height it aims for (``state.base``), then at the handling's search speed to ``search_depth`` below
+    it (without the handling it stands there); the :data:`SUPPORT` phase once it touches or is as low as
+    it goes. Returns its offset (m)."""
+    base = state.base[side]
+    floor = base - (law.search_depth if law is not None else 0.0)
+    if touched or offset <= floor:
+        state.phase[side] = SUPPORT
+        return offset
+    state.phase[side] = SEARCH
+    if offset > base:
+        return max(offset - slowest * dt, base)
+    return max(offset - law.search_speed * dt, floor)
 
 
 def is_idle(state: TouchdownState) -> bool:

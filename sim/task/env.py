@@ -47,10 +47,10 @@ from steadystep.gait.params import GaitParams, robot_gait
 from steadystep.kinematics.biped import describe_robot
 from steadystep.kinematics.robot_description import RobotDescription
 from steadystep.sim.control.com_shifts import MAX_SHIFT, N_ACTIONS, action_to_shift
-from steadystep.sim.control.foot_damping import FootDamping
+from steadystep.sim.control.scaling import RobotScale, robot_laws
 from steadystep.sim.control.stabilizer import FOOT_DAMPING, STABILIZERS, check_load_cells, sole_heights
+from steadystep.sim.physics.config import robot_physics
 from steadystep.sim.physics.terrain import TerrainConfig
-from steadystep.sim.physics.world import PhysicsConfig
 from steadystep.sim.task.action_heads import ActionHeads, TickAction
 from steadystep.sim.task.env_config import EnvConfig
 from steadystep.sim.task.observations import SensorReadings, StepObservation, TickObservation
@@ -84,7 +84,9 @@ class UnevenWalkEnv(gym.Env):
         check_load_cells(cfg.stabilizer, robot)
         self.scale = robot.sole_size[0] / REFERENCE_SOLE[0]
         """The robot's size relative to the project biped's (sole lengths): the terrain scales by it."""
-        self.shift_scale = np.asarray(robot.sole_size, dtype=float) / REFERENCE_SOLE
+        self.robot_scale = RobotScale.of(robot)
+        """The robot's ratios to the project biped, by which the hand-made laws' gains scale."""
+        self.shift_scale = self.robot_scale.shifts
         """(fore-aft, lateral) scales of the CoM shifts: the sole's length and width over the project
         biped's, so that a shift moves the CoM by the same share of the sole on every robot."""
         self.shift_limit = MAX_SHIFT * self.shift_scale
@@ -99,13 +101,14 @@ class UnevenWalkEnv(gym.Env):
                 kp_roll=gain, step_duration=gait.step_duration, max_shift=float(self.shift_limit[1])
             )
         self.terrain = scaled_terrain(cfg, robot, gait, self.scale)
+        stabilizer, foot_damping = robot_laws(robot)  # the biped's gains scaled, the description's over them
         self.session = WalkSession(
             EpisodeConfig(
                 gait=gait,
                 terrain=self.terrain,
-                physics=PhysicsConfig(gui=bool(gui)).replace(**robot.physics),
-                stabilizer=STABILIZERS[cfg.stabilizer],
-                foot_damping=FootDamping().scaled(self.scale) if cfg.stabilizer in FOOT_DAMPING else None,
+                physics=robot_physics(robot, gait.control_rate, gui=bool(gui)),
+                stabilizer=stabilizer if STABILIZERS[cfg.stabilizer] is not None else None,
+                foot_damping=foot_damping if cfg.stabilizer in FOOT_DAMPING else None,
                 **sole_heights(cfg.stabilizer, self.scale, robot.mass * 9.81),
                 com_bias=cfg.com_bias,
                 extra_steps=cfg.extra_steps,
@@ -219,9 +222,9 @@ class UnevenWalkEnv(gym.Env):
             s.hold_clock(cfg.wait_ticks)
         if self.heads.n_landing > 1:
             height, speed = decoded.landing
-            s.set_landing(height * self.scale, speed * self.scale**0.5)
+            s.soles.set_landing(height * self.scale, speed * self.scale**0.5)
         if self.heads.n_footstep > 1:
-            s.set_footstep(np.multiply(decoded.footstep, self.shift_scale), cfg.footstep_rate * self.scale)
+            s.footstep.set(np.multiply(decoded.footstep, self.shift_scale), cfg.footstep_rate * self.scale)
         self._last_action = decoded
         return abs(decoded.com[0]) + abs(decoded.com[1])
 

@@ -11,8 +11,6 @@ metres for the next walking step and runs through it. Units SI, world frame.
 
 from __future__ import annotations
 
-import contextlib
-import json
 import math
 import os
 from collections.abc import Callable
@@ -20,25 +18,21 @@ from pathlib import Path
 
 import numpy as np
 
-from steadystep.core.errors import GaitError
 from steadystep.gait.generator import GaitGenerator, GeneratorState, JointTargets, JointTrajectory
 from steadystep.gait.plan import GaitPlan
-from steadystep.gait.trajectories import swing_progress
 from steadystep.kinematics.attitude import roll_pitch_from_quaternion_xyzw as roll_pitch
 from steadystep.kinematics.biped import describe_robot
 from steadystep.kinematics.robot_description import RobotDescription
 from steadystep.sim.control.foot_damping import FootDamping
-from steadystep.sim.control.force_difference import planned_left_share
-from steadystep.sim.control.touchdown import LANDED, TouchdownState, is_idle, step_touchdown
 from steadystep.sim.physics.record import EpisodeRecord, Recorder, make_record, save_record
 from steadystep.sim.physics.terrain import TerrainConfig, generate_obstacles
 from steadystep.sim.physics.world import World
 from steadystep.sim.walk.episode_config import EpisodeConfig, SessionSnapshot, StepResult
+from steadystep.sim.walk.footsteps import FootstepCommand
+from steadystep.sim.walk.recording import record_tick, session_record_arrays
 from steadystep.sim.walk.schedule import PER_STEP, DecisionSchedule
+from steadystep.sim.walk.sole_heights import SoleHeightLaws
 from steadystep.sim.walk.tilt import TiltLog
-
-NO_LANDING = (0.0, math.inf)
-"""The landing command that leaves the swing to the plan and the laws (:meth:`WalkSession.set_landing`)."""
 
 _RUN_STATE = (
     "step_index",
@@ -52,13 +46,9 @@ _RUN_STATE = (
     "ankle_target",
     "damping",
     "_since_decision",
-    "_dz",
-    "_touchdown",
-    "_last_forces",
+    "soles",
+    "footstep",
     "loads",
-    "landing",
-    "footstep_target",
-    "_footstep_rate",
 )
 """The :class:`WalkSession` attributes that change as a walk runs (a snapshot copies them)."""
 
@@ -74,10 +64,8 @@ class WalkSession:
         self.config = config or EpisodeConfig()
         self.robot = robot if robot is not None else describe_robot()
         self.urdf_path = Path(self.robot.urdf_path)
-        gait = self.config.gait
-        self.generator = GaitGenerator(
-            gait.replace(n_steps=gait.n_steps + self.config.extra_steps), self.robot
-        )
+        gait, extra = self.config.gait, self.config.extra_steps
+        self.generator = GaitGenerator(gait.replace(n_steps=gait.n_steps + extra), self.robot)
         self.world = World(self.robot, self.generator.joint_names, self.config.physics)
         self.world.set_friction(self.config.terrain.friction)
         self._weight = self.world.total_mass * 9.81
@@ -125,13 +113,9 @@ class WalkSession:
         return not self.fell and self.crossed_goal
 
     def reset(
-        self,
-        seed: int | None = None,
-        record: bool = False,
-        terrain: TerrainConfig | None = None,
-        friction: float | None = None,
-        com_bias: tuple[float, float] | None = None,
-    ) -> np.ndarray:
+        self, seed: int | None = None, record: bool = False, terrain: TerrainConfig | None = None,
+        friction: float | None = None, com_bias: tuple[float, float] | None = None,
+    ) -> np.ndarray:  # fmt: skip
         """New terrain from ``seed``, robot standing at the start; returns the (roll, pitch) observation.
 
         ``terrain``, ``friction`` and ``com_bias`` replace the config's for this episode only (a
@@ -147,10 +131,7 @@ class WalkSession:
         self.world.set_friction(self.config.terrain.friction if friction is None else friction)
         self.world.set_obstacles(boxes)
         gen = self.generator
-        for k in range(len(gen.plan.steps)):
-            gen.plan.set_support_offset(k, (0.0, 0.0))
-            gen.plan.set_com_offset(k, (0.0, 0.0))
-        gen.plan.restore_landing_offsets(np.zeros((len(gen.plan.steps), 2)))
+        gen.plan.clear_offsets()
         if self._standing_phase is None:
             gen.reset()
             self._standing_phase = (gen.advance(gen.plan.steps[0].t_start - 1e-9), gen.state())
@@ -178,22 +159,14 @@ class WalkSession:
         """The foot damping's (left, right) x (roll, pitch) ankle offsets (rad)."""
         self._since_decision = 0
         """Control ticks run since the last decision of a clocked schedule (:meth:`run`)."""
-        self._dz = 0.0
-        """The foot force difference control's height difference z_left - z_right (m)."""
-        self._touchdown = TouchdownState()
-        """The touchdown handling's state of each sole."""
-        self._reads_loads = self.config.foot_damping is not None or self._soles_active
+        self.soles = SoleHeightLaws(self.config.touchdown, self.config.force_difference, self._weight)
+        """The full stabilizer's sole-height laws and the landing command (the landing head's)."""
+        self.footstep = FootstepCommand()
+        """The footstep command (the footstep head's): the landing of the step under way moved."""
+        self._reads_loads = self.config.foot_damping is not None or self.soles.reads_loads
         self.loads = self.world.foot_loads() if self._reads_loads else np.zeros((2, 4))
-        """The corner load cells' readings ((2, 4) N) after the last tick's physics, which the in-step
-        laws read at the next (kept in a snapshot: a restored world reports its contacts anew only after
-        a step); zeros when no law reads them."""
-        self._last_forces = np.zeros(2)
-        """The soles' normal forces (N) the load cells read at the last tick."""
-        self.landing = NO_LANDING
-        """The landing command (height m, fastest descent m/s) of :meth:`set_landing`."""
-        self.footstep_target = np.zeros(2)
-        """The footstep command (dx, dy) m of :meth:`set_footstep`."""
-        self._footstep_rate = 0.0
+        """The load cells ((2, 4) N) after the last tick's physics, which the in-step laws read at the
+        next (a snapshot keeps them: a restored world reports contacts only after a step); else zeros."""
         # run the initial standing phase so the first decision sees the robot settled
         self._run(self._standing_phase[0])
         return self.observation()
@@ -294,14 +267,7 @@ class WalkSession:
                 stop = min(stop, gen.tick + every - self._since_decision - 1)
             if left is not None:
                 stop = min(stop, gen.tick + left - 1)
-            if self._per_tick:
-                ran = self._run_with_soles(stop - gen.tick + 1, k)
-            else:
-                traj = gen.advance_targets(stop - gen.tick + 1, plan=self.recorder is not None)
-                if len(traj) == 0:
-                    raise RuntimeError(f"the gait has no targets left before the end of step {k}")
-                self._run(traj)
-                ran = len(traj)
+            ran = self._run_ticks(stop - gen.tick + 1, k)
             self._since_decision += ran
             if left is not None:
                 left -= ran
@@ -323,119 +289,24 @@ class WalkSession:
         finished = not self.fell and (self.crossed_goal or self.step_index >= self.n_decisions)
         return StepResult(self.observation(), self.fell, self.fall_reason, finished, reached, self.summary())
 
-    @property
-    def _soles_active(self) -> bool:
-        """A sole-height law runs (the full stabilizer's): the targets are solved tick by tick."""
-        return self.config.force_difference is not None or self.config.touchdown is not None
-
-    @property
-    def _per_tick(self) -> bool:
-        """The next ticks' targets depend on the last tick's readings or on a landing or footstep command:
-        they are solved one tick at a time (else in a batch per stretch)."""
-        return (
-            self._soles_active
-            or self.landing != NO_LANDING
-            or self.footstep_target.any()
-            or not is_idle(self._touchdown)
-        )
-
-    def set_landing(self, height: float = 0.0, max_descent: float = math.inf) -> None:
-        """From the next tick on, land the swing sole ``height`` m higher than it would (lower if
-        negative), coming down no faster than ``max_descent`` m/s (:func:`step_touchdown`'s command;
-        0 and inf: as the plan and the laws have it)."""
-        self.landing = (float(height), float(max_descent))
-
-    def set_footstep(self, offset, rate: float) -> None:
-        """Move the landing of the step under way, while its swing has not landed, towards ``offset``
-        (dx, dy) m off its nominal footprint (world frame), at most ``rate`` m/s per axis, from the next
-        tick on; the next step's CoM plan follows the moved sole (:meth:`GaitPlan.set_landing_offset`),
-        and an offset that would put the CoM outside the support sole, or the soles too close, is not
-        taken (the landing stays at the last one that was)."""
-        self.footstep_target = np.asarray(offset, dtype=float).reshape(2).copy()
-        self._footstep_rate = float(rate)
-
-    def _run_with_soles(self, n: int, k: int) -> int:
-        """Up to ``n`` ticks, each solved after the sole-height laws have read the load cells; returns
-        the ticks run (fewer at a fall)."""
+    def _run_ticks(self, n: int, k: int) -> int:
+        """The next ``n`` ticks of step ``k``, one solve at a time after the footstep command and the
+        sole-height laws while they run (else in one batch); returns the ticks run (fewer at a fall or at
+        the end of the gait)."""
         gen, ran = self.generator, 0
-        for _ in range(n):
-            if not self._per_tick:  # back to the plan's soles: the rest in one batch
-                traj = gen.advance_targets(n - ran, plan=self.recorder is not None)
-                self._run(traj)
-                return ran + len(traj)
-            self._step_footstep()
-            self._step_soles(self.loads)
-            traj = gen.advance_targets(1, plan=self.recorder is not None)
-            if len(traj) == 0:
+        while ran < n and not self.fell:
+            per_tick = self.soles.active or self.footstep.active
+            if per_tick:
+                self.footstep.step(gen, self.soles.touchdown)
+                self.soles.step(gen, self.loads)
+            traj = gen.advance_targets(1 if per_tick else n - ran, plan=self.recorder is not None)
+            if len(traj) == 0 and ran == 0:
                 raise RuntimeError(f"the gait has no targets left before the end of step {k}")
-            self._run(traj)
-            ran += 1
-            if self.fell:
+            if len(traj) == 0:
                 break
+            self._run(traj)
+            ran += len(traj)
         return ran
-
-    def _step_soles(self, loads: np.ndarray) -> None:
-        """The next tick's sole heights from the touchdown handling and the foot force difference control
-        (:mod:`steadystep.sim.control.touchdown`, :mod:`steadystep.sim.control.force_difference`), from
-        the load cells' readings ``loads`` ((2, 4) N) and the plan at that tick. The laws read each
-        sole's normal force as the mean of the last two ticks' readings: with both soles on the ground
-        PyBullet's solver hands most of the weight to one sole at one tick and to the other at the
-        next (docs/regime.md, "The full stabilizer")."""
-        gen, cfg = self.generator, self.config
-        dt = gen.dt
-        t = gen.next_plan_time
-        plan = gen.plan
-        sample = plan.sample(t)
-        now = loads.sum(axis=1)
-        forces = 0.5 * (now + self._last_forces)  # PyBullet's split alternates from one tick to the next
-        self._last_forces = now
-        offsets = [0.0, 0.0]
-        if cfg.touchdown is not None or self.landing != NO_LANDING or not is_idle(self._touchdown):
-            k = sample.step_index
-            progress = 0.0
-            if 0 <= k < len(plan.steps) and sample.support != "both":
-                tau = (t - plan.steps[k].t_lift) / plan.params.single_support
-                progress = swing_progress(min(max(tau, 0.0), 1.0), plan.params.swing_move_delay)
-            offsets = list(
-                step_touchdown(
-                    cfg.touchdown, self._touchdown, (float(sample.left_foot[2]), float(sample.right_foot[2])),
-                    (sample.support == "right", sample.support == "left"), progress,
-                    (float(forces[0]) / self._weight, float(forces[1]) / self._weight), dt, self.landing,
-                )
-            )  # fmt: skip
-        if cfg.force_difference is not None:
-            com_y = float(sample.com[1] + gen.live_offset[1])
-            share = planned_left_share(com_y, sample.left_foot[1], sample.right_foot[1], sample.support)
-            both = sample.support == "both"
-            self._dz = cfg.force_difference.update(self._dz, (forces[0], forces[1]), share, both, dt)
-            offsets[0] += self._dz / 2
-            offsets[1] -= self._dz / 2
-        gen.set_sole_offsets(*offsets)
-        self._sent_heights = (
-            float(sample.left_foot[2]) + offsets[0],
-            float(sample.right_foot[2]) + offsets[1],
-        )
-
-    def _step_footstep(self) -> None:
-        """Move the landing of the step under way one tick towards the footstep command (:meth:`set_footstep`)
-        while its swing has not landed (in the plan, nor early on its load cells)."""
-        gen = self.generator
-        plan, t = gen.plan, gen.next_plan_time
-        k = plan.step_at(t)
-        if not 0 <= k < len(plan.steps):
-            return
-        step = plan.steps[k]
-        side = 0 if step.swing == "left" else 1
-        if t >= step.t_end - gen.dt / 2 or self._touchdown.phase[side] == LANDED:
-            return
-        current = step.landing_offset
-        limit = self._footstep_rate * gen.dt
-        moved = current + np.clip(self.footstep_target - current, -limit, limit)
-        if np.array_equal(moved, current):
-            return
-        # when the CoM would leave the support sole, or the soles would touch, it stays where it was
-        with contextlib.suppress(GaitError):
-            gen.set_landing_offset(k, moved)
 
     def _last_tick(self, t_plan: float) -> int:
         """The last tick whose plan time is at most ``t_plan`` (s), the ticks the clock was held counted."""
@@ -576,29 +447,12 @@ class WalkSession:
             tilt.add(times[i], roll, pitch)
             self.last_base = pos
             if self.recorder is not None:
-                self._record_tick(traj, i, base, roll, pitch)
+                record_tick(self.recorder, w, traj, i, base, roll, pitch, self.generator.sole_offsets)
             reason = self._fall_reason(pos, roll, pitch, lin)
             if reason is not None:
                 self.fell = True
                 self.fall_reason = reason
                 return
-
-    def _record_tick(self, traj: JointTargets | JointTrajectory, i: int, base, roll, pitch) -> None:
-        """Tick ``i`` of ``traj`` into the record, with the plan's soles where ``traj`` has them."""
-        plan = None
-        if traj.left_foot is not None:
-            plan = (traj.left_foot[i], traj.right_foot[i], traj.support[i])
-        self.recorder.add_tick(
-            self.world,
-            traj.t[i],
-            base,
-            roll,
-            pitch,
-            traj.com[i],
-            traj.step[i],
-            plan,
-            self.generator.sole_offsets,
-        )
 
     def _fall_reason(self, pos, roll, pitch, lin) -> str | None:
         cfg = self.config
@@ -639,25 +493,7 @@ class WalkSession:
 
     def record_arrays(self, meta: dict | None = None) -> dict:
         """The record's arrays (:mod:`steadystep.sim.physics.record`), ``meta`` added to its metadata."""
-        if self.recorder is None:
-            raise RuntimeError("this episode was not recorded: reset(record=True)")
-        arrays = self.recorder.arrays()
-        arrays["joint_names"] = np.array(self.generator.joint_names)
-        arrays["footsteps"] = self.generator.plan.footsteps()
-        arrays["obstacles"] = self.world.obstacles
-        arrays["urdf"] = np.array(str(self.urdf_path))
-        info = {
-            "seed": self.seed,
-            "terrain": self.config.terrain.kind,
-            "robot": self.robot.key,
-            "weight_n": self.world.total_mass * 9.81,
-            "sole_size_m": list(self.robot.sole_size),
-            "step_height_m": self.config.gait.step_height,
-            **self.summary(),
-        }
-        info.update(meta or {})
-        arrays["meta_json"] = np.array(json.dumps(info))
-        return arrays
+        return session_record_arrays(self, meta)
 
     def close(self) -> None:
         self.world.close()

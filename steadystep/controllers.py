@@ -104,7 +104,10 @@ def policy_env_config(policy) -> EnvConfig:
 
 
 def check_policy_fits(policy, env) -> None:
-    """CheckpointError unless the policy's network takes ``env``'s observation and gives its actions."""
+    """CheckpointError unless the policy's network takes ``env``'s observation and gives its actions, and,
+    for a policy deciding inside the step, unless ``env`` has the sensors (in the same order) and the
+    heads it was trained with (two sets of heads or sensors can give networks of the same shape: the
+    footstep head and the ankle head have nine values each)."""
     obs_dim, n_actions = math.prod(env.observation_space.shape), int(env.action_space.n)
     if (policy.obs_dim, policy.n_actions) != (obs_dim, n_actions):
         raise CheckpointError(
@@ -112,6 +115,17 @@ def check_policy_fits(policy, env) -> None:
             f"the policy takes {policy.obs_dim} observations and gives {policy.n_actions} actions; this env "
             f"has {obs_dim} and {n_actions} (a policy of another architecture or env)",
         )
+    trained = policy_env_config(policy) if "env" in policy.metadata else None
+    if trained is None or trained.decision != "tick":
+        return
+    for name, same in (("sensors", tuple.__eq__), ("heads", lambda a, b: set(a) == set(b))):
+        theirs, ours = getattr(trained, name), getattr(env.config, name)
+        if env.config.decision != "tick" or not same(tuple(theirs), tuple(ours)):
+            raise CheckpointError(
+                policy.path,
+                f"the policy was trained with {name} {','.join(theirs)}; this env has "
+                f"{','.join(ours) if env.config.decision == 'tick' else 'none (it decides per step)'}",
+            )
 
 
 def same_training(paths) -> list:

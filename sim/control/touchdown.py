@@ -171,7 +171,7 @@ def _step_sole(
         if phase == LANDED:
             phase, offset = SUPPORT, state.base[side]
         elif phase == SWING:  # the plan has landed it and it has not touched: it goes on down
-            phase, state.base[side] = SEARCH, offset if slowest == math.inf else aim
+            phase, state.base[side] = SEARCH, offset if law is not None and slowest == math.inf else aim
         if phase == SEARCH:
             offset = _search(law, state, side, offset, touched, slowest, dt)
             phase = state.phase[side]
@@ -184,10 +184,14 @@ def _search(
 ) -> float:  # fmt: skip
     """A landed sole that has not touched: down at the landing command's speed ``slowest`` (m/s) to the
     height it aims for (``state.base``), then at the handling's search speed to ``search_depth`` below
-    it (without the handling it stands there); the :data:`SUPPORT` phase once it touches or is as low as
-    it goes. Returns its offset (m)."""
+    it; the :data:`SUPPORT` phase once it touches or is as low as it goes. Without the handling it goes
+    to the height it aims for and stands there. Returns its offset (m)."""
     base = state.base[side]
-    floor = base - (law.search_depth if law is not None else 0.0)
+    if law is None:
+        offset = max(offset - slowest * dt, base) if offset > base else base
+        state.phase[side] = SUPPORT if offset == base else SEARCH
+        return offset
+    floor = base - law.search_depth
     if touched or offset <= floor:
         state.phase[side] = SUPPORT
         return offset

@@ -57,12 +57,18 @@ def files(tmp_path_factory) -> dict[str, Path]:
     write("env_bad_value.toml", "[env]\nfriction = 50.0\n")
     write("env_noise.toml", '[env]\ndecision = "tick"\nimu_noise = 1.0\n')
     write("env_path.toml", '[env]\ngait_preset = "../../etc/passwd"\n')
+    write("env_footstep_rate.toml", "[env]\nfootstep_rate = 5.0\n")
+    write("env_landing_speed.toml", "[env]\nlanding_speed = 0.0\n")
+    write("env_heads.toml", '[env]\nheads = ["com", "jump"]\n')
+    write("env_heights.toml", '[env]\ndecision = "tick"\nsensors = ["imu", "heights"]\nheights_grid = 10\n')
     write("not_toml.toml", "[dqn\n")
     write("top_level.toml", "learning_rate = 0.01\n")
     biped = (ROBOTS_DIR / "biped.toml").read_text().replace("../steadystep_biped.urdf", str(BIPED_URDF))
     write("robot_bad_key.toml", biped.replace("[robot]\n", "[robot]\ncolour = 'red'\n"))
     write("robot_bad_joint.toml", biped.replace('"left_knee"', '"left_kne"'))
     write("robot_no_urdf.toml", biped.replace(str(BIPED_URDF), "missing.urdf"))
+    write("robot_no_cells.toml", biped.replace("[robot]\n", "[robot]\nfoot_load_cells = false\n"))
+    write("robot_cells_text.toml", biped.replace("[robot]\n", "[robot]\nfoot_load_cells = 'no'\n"))
     physics = {
         "robot_neg_gain.toml": 'servo = "pd"\n[physics.knee]\nkp = -100.0',
         "robot_odd_rate.toml": "physics_rate = 750.0",
@@ -170,6 +176,11 @@ CLI_CASES = [
     (["walk", "--robot", "@robot_bad_servo.toml"], "physics.servo='stepper': must be one of position, pd"),
     (["walk", "--robot", "@robot_text_gain.toml"], "physics.ankle.kd='stiff': must be a finite number"),
     (["walk", "--robot", "@robot_bad_control.toml"], "control.foot_damping.leak=0.0: must be > 0"),
+    (["walk", "--robot", "@robot_cells_text.toml"], "robot.foot_load_cells='no': must be true or false"),
+    (
+        ["walk", "--robot", "@robot_no_cells.toml", "--stabilizer", "full"],
+        "stabilizer='full': its foot damping and sole-height laws read the soles' load cells",
+    ),
     # eval
     (["eval"], "one of the arguments --policy --controller --constant-action is required"),
     (["eval", "--controller", "open-loop", "--robot", "atlas"], "unknown robot 'atlas'"),
@@ -219,7 +230,18 @@ CLI_CASES = [
         "decision_period=0.015: must be a positive multiple of the control tick (0.01 s)",
     ),
     (["train", "--sensors", "imu,lidar"], "--sensors: 'imu,lidar': each must be one of imu, feet, phase"),
+    (["train", "--sensors", "imu,sonar"], "each must be one of imu, feet, phase, last_action, heights"),
     (["train", "--heads", "com,jump"], "--heads: 'com,jump': each must be one of com, ankle, wait"),
+    (["train", "--heads", "landing,step"], "each must be one of com, ankle, wait, landing, footstep"),
+    (["train", "--config", "@env_heads.toml"], "env_heads.toml [env]: heads=['com', 'jump']: each must be"),
+    (["train", "--heights-grid", "0"], "--heights-grid: 0: must be in [1, 9]"),
+    (["train", "--config", "@env_heights.toml"], "env_heights.toml [env]: heights_grid=10: must be in"),
+    (["train", "--landing-step-mm", "9"], "--landing-step-mm: 9: must be <= 4"),
+    (["train", "--landing-step-mm", "0"], "--landing-step-mm: 0: must be > 0"),
+    (["train", "--config", "@env_landing_speed.toml"], "landing_speed=0.0: must be > 0"),
+    (["train", "--footstep-step-mm", "20"], "--footstep-step-mm: 20: must be <= 15"),
+    (["train", "--footstep-step-mm", "-1"], "--footstep-step-mm: -1: must be > 0"),
+    (["train", "--config", "@env_footstep_rate.toml"], "footstep_rate=5.0: must be <= 1"),
     (["train", "--com-grid", "hex"], "--com-grid: invalid choice: 'hex'"),
     (["train", "--config", "@env_noise.toml"], "env_noise.toml [env]: imu_noise=1.0: must be in [0, 0.1]"),
     (["train", "--set", "gamma=2"], "DQNConfig.replace: gamma=2: must be in [0, 1]"),

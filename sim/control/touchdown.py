@@ -18,7 +18,12 @@ planned height at every control tick, from its load cells:
   so it aims for the ground the robot stands on;
 - **drift**: the soles' common height (the mean of their offsets) is taken off both with the time
   constant ``drift_time``: their difference stays, their mean returns to the plan's ground (the
-  vertical drift compensation of mc_rtc's stabilizer).
+  vertical drift compensation of mc_rtc's stabilizer);
+- **landing command** (the landing head of :mod:`steadystep.sim.task.action_heads`; ``landing`` of
+  :func:`step_touchdown`): the swing aims that many metres higher (lower if negative) than the above,
+  and comes down no faster than a speed (m/s); once the plan has landed the sole it goes on down at
+  that speed to the height it aims for. Without the handling (``law`` None) only the command acts: the
+  swing aims for the plan's ground plus its height and stands where it gets to.
 
 Each sole's offset (m, world z, added to the plan's sole target) is its state; the walk applies it
 through the IK's sole targets. Heights in m, speeds in m/s, forces as shares of the robot's weight.

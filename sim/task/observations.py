@@ -33,7 +33,7 @@ heights       the ground under the next landing: the tallest height in each cell
               the sole at its nominal footprint, in the sole's frame (the plan lands it level, yaw
               0), widened on each side by the footstep head's reach when it has one; each height
               over the gait's step height (0: the plan's ground; a box of the default terrain is
-              0.5)
+              0.5; at most 2), read from the world's obstacle list
 ============  ==================================================================================  ====
 
 Noise (``imu_noise``, ``force_noise``) is drawn from the env's generator, so a seed repeats; with

@@ -219,6 +219,28 @@ def test_the_env_walks_as_without_heads_at_index_0_and_each_head_moves_its_landi
         plain.close()
 
 
+def test_a_walk_with_a_moved_landing_and_a_landing_command_restores_bit_for_bit():
+    env = UnevenWalkEnv(decision="tick", heads=("com", "landing", "footstep"), n_steps=3, extra_steps=0)
+    s = env.session
+    act = env.heads.encode(landing=3, footstep=6)  # 2 mm up and slow; dx +10 mm, dy -10 mm
+    try:
+        env.reset(seed=3)
+        while s.plan_time < s.plan.steps[0].t_lift + 0.01:
+            env.step(act)
+        assert s.plan.steps[0].landing_offset == pytest.approx([0.005, -0.005])  # half-way to its target
+        assert s.footstep.active and s.soles.active
+        snap = s.snapshot()
+        first = [env.step(act)[0].tolist() for _ in range(40)]  # on through step 1's swing
+        offsets = s.plan.offsets()
+        assert offsets[1, 2] == pytest.approx([0.01, -0.01])  # the left sole moved too (world frame: inwards)
+        s.restore(snap)
+        again = [env.step(act)[0].tolist() for _ in range(40)]
+        s.discard(snap)
+    finally:
+        env.close()
+    assert first == again and np.array_equal(s.plan.offsets(), offsets)
+
+
 # --- policy files -----------------------------------------------------------------------------------------
 
 

@@ -150,10 +150,8 @@ class GeneratorState:
     q_prev: np.ndarray
     ik_q: np.ndarray
     ik_qd: np.ndarray
-    com_offsets: np.ndarray
-    """(steps, 2) CoM offsets (m, world) of every step."""
-    support_offsets: np.ndarray
-    """(steps, 2) support offsets (m, world) of every step."""
+    offsets: np.ndarray
+    """(steps, 3, 2) every step's CoM, support and landing offsets (m, world; :meth:`GaitPlan.offsets`)."""
     delay: int = 0
     pause_left: int = 0
     live: tuple = ()
@@ -218,14 +216,12 @@ class GaitGenerator:
     def state(self) -> GeneratorState:
         """A copy of the generator's state: :meth:`restore` makes it produce the same targets again."""
         q, qd = self.ik.configuration()
-        steps = self.plan.steps
         return GeneratorState(
             tick=self.tick,
             q_prev=self.q_prev.copy(),
             ik_q=q,
             ik_qd=qd,
-            com_offsets=np.array([s.com_offset for s in steps]),
-            support_offsets=np.array([s.support_offset for s in steps]),
+            offsets=self.plan.offsets(),
             delay=self.delay,
             pause_left=self.pause_left,
             live=(
@@ -240,9 +236,9 @@ class GaitGenerator:
 
     def restore(self, state: GeneratorState) -> None:
         """Go back to a state from :meth:`state` of this generator."""
-        if len(state.com_offsets) != len(self.plan.steps):
+        if len(state.offsets) != len(self.plan.steps):
             raise GaitError(
-                f"a state of {len(state.com_offsets)} steps does not fit a {len(self.plan.steps)}-step plan"
+                f"a state of {len(state.offsets)} steps does not fit a {len(self.plan.steps)}-step plan"
             )
         self.tick = state.tick
         self.delay, self.pause_left = state.delay, state.pause_left
@@ -254,9 +250,7 @@ class GaitGenerator:
         self.sole_offsets = state.sole_offsets
         self.q_prev = state.q_prev.copy()
         self.ik.set_configuration(state.ik_q, state.ik_qd)
-        for step, com, support in zip(self.plan.steps, state.com_offsets, state.support_offsets, strict=True):
-            step.com_offset = com.copy()
-            step.support_offset = support.copy()
+        self.plan.restore_offsets(state.offsets)
 
     @property
     def time(self) -> float:

@@ -180,6 +180,7 @@ class Biped(StandingPoses):
             control=dict(self.spec.control),
             source=str(self.spec.source or ""),
             key=self.key,
+            foot_load_cells=self.spec.foot_load_cells,
         )
 
     # -- names ------------------------------------------------------------------------------------------

@@ -65,6 +65,8 @@ class RobotSpec:
             ``foot_damping`` tables), as written; ``steadystep.sim.control.scaling`` checks them.
         aliases: other names of the robot.
         source: the description file (None: built in code).
+        foot_load_cells: the soles carry the four corner load cells the in-step laws read (the CoP
+            foot damping, the foot force difference control, the touchdown handling).
     """
 
     name: str
@@ -87,13 +89,14 @@ class RobotSpec:
     control: Mapping[str, Any] = field(default_factory=dict)
     aliases: tuple[str, ...] = ()
     source: Path | None = None
+    foot_load_cells: bool = True
 
 
 # --- reading a description ----------------------------------------------------------------------------
 
 _ROBOT_KEYS = {
     "name", "aliases", "urdf", "trunk", "imu", "standing_hip_height", "strict_inertia", "sole_size",
-    "soles", "add_soles", "legs", "hold",
+    "soles", "add_soles", "legs", "hold", "foot_load_cells",
 }  # fmt: skip
 _TABLES = {"robot", "physics", "gait", "control"}
 
@@ -148,7 +151,16 @@ def load_description(path: str | os.PathLike) -> RobotSpec:
         control=_table(data, "control", path) if "control" in data else {},
         aliases=tuple(robot.get("aliases", ())),
         source=path.resolve(),
+        foot_load_cells=_flag(robot, "foot_load_cells", path),
     )
+
+
+def _flag(robot: dict, key: str, path: Path, default: bool = True) -> bool:
+    """The boolean ``robot.<key>`` (``default`` when absent); ConfigError naming it otherwise."""
+    value = robot.get(key, default)
+    if not isinstance(value, bool):
+        raise ConfigError(path, f"robot.{key}", value, "must be true or false")
+    return value
 
 
 def _table(data: dict, key: str, path: Path) -> dict:

@@ -18,7 +18,12 @@ planned height at every control tick, from its load cells:
   so it aims for the ground the robot stands on;
 - **drift**: the soles' common height (the mean of their offsets) is taken off both with the time
   constant ``drift_time``: their difference stays, their mean returns to the plan's ground (the
-  vertical drift compensation of mc_rtc's stabilizer).
+  vertical drift compensation of mc_rtc's stabilizer);
+- **landing command** (the landing head of :mod:`steadystep.sim.task.action_heads`; ``landing`` of
+  :func:`step_touchdown`): the swing aims that many metres higher (lower if negative) than the above,
+  and comes down no faster than a speed (m/s); once the plan has landed the sole it goes on down at
+  that speed to the height it aims for. Without the handling (``law`` None) only the command acts: the
+  swing aims for the plan's ground plus its height and stands where it gets to.
 
 Each sole's offset (m, world z, added to the plan's sole target) is its state; the walk applies it
 through the IK's sole targets. Heights in m, speeds in m/s, forces as shares of the robot's weight.
@@ -28,6 +33,7 @@ The values are the project biped's; :meth:`TouchdownHandling.scaled` gives a rob
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 from steadystep.core.settings import Settings, setting
@@ -111,54 +117,95 @@ class TouchdownState:
 
 
 def step_touchdown(
-    law: TouchdownHandling,
+    law: TouchdownHandling | None,
     state: TouchdownState,
     plan_z: tuple[float, float],
     swinging: tuple[bool, bool],
     progress: float,
     load_share: tuple[float, float],
     dt: float,
+    landing: tuple[float, float] = (0.0, math.inf),
 ) -> tuple[float, float]:
     """One tick: the (left, right) sole offsets (m) for the next tick, from the plan's heights of the
     soles then (``plan_z``, m), whether the plan swings each, how far a swing has moved horizontally
-    (``progress``, 0 to 1) and the shares of the weight the soles carried at the last tick."""
+    (``progress``, 0 to 1) and the shares of the weight the soles carried at the last tick.
+
+    ``landing`` is a command for the swing (the landing head of :mod:`steadystep.sim.task.action_heads`):
+    a height (m) the swing sole lands that much higher (lower if negative) than it would, and the
+    fastest it may come down (m/s; after the plan has landed it, it goes on down at that speed to the
+    height it aims for). With ``law`` None only the command acts: the swing aims for the plan's ground
+    plus the command's height, nothing is detected, and there is no drift compensation."""
     for side in (0, 1):
-        _step_sole(law, state, side, plan_z[side], swinging[side], progress, load_share[side], dt)
-    mean = 0.5 * (state.offset[0] + state.offset[1])
-    state.level += dt * (mean - state.level) / law.drift_time
+        _step_sole(law, state, side, plan_z[side], swinging[side], progress, load_share[side], dt, landing)
+    if law is not None:
+        mean = 0.5 * (state.offset[0] + state.offset[1])
+        state.level += dt * (mean - state.level) / law.drift_time
     return state.offset[0] - state.level, state.offset[1] - state.level
 
 
 def _step_sole(
-    law: TouchdownHandling, state: TouchdownState, side: int, plan_z: float, swinging: bool, progress: float,
-    load_share: float, dt: float,
+    law: TouchdownHandling | None, state: TouchdownState, side: int, plan_z: float, swinging: bool,
+    progress: float, load_share: float, dt: float, landing: tuple[float, float],
 ) -> None:  # fmt: skip
     """One tick of the ``side`` sole's phase and offset (see the module docstring)."""
     phase, offset = state.phase[side], state.offset[side]
-    other = state.offset[1 - side]  # the support sole's height: the ground the swing aims for
+    raised, slowest = landing
+    # the height the swing lands at: the support sole's (the ground the robot stands on), or without the
+    # handling the plan's ground; plus the landing command's height
+    aim = (state.offset[1 - side] if law is not None else 0.0) + raised
     sent = state.plan_z[side] + offset  # the height it was sent to at the last tick, over the plan's ground
     falling = plan_z < state.plan_z[side] - 1e-9
     state.plan_z[side] = plan_z
-    state.touching[side] = state.touching[side] + 1 if load_share > law.contact_share else 0
-    touched = state.touching[side] >= law.contact_ticks
+    touched = False
+    if law is not None:
+        state.touching[side] = state.touching[side] + 1 if load_share > law.contact_share else 0
+        touched = state.touching[side] >= law.contact_ticks
     if swinging:
         if phase in (SUPPORT, SEARCH):  # lift-off: from the height it stood on
             state.base[side], phase = offset, SWING
         if phase == SWING:
-            if touched and falling and sent - other <= law.max_height:
+            if touched and falling and sent - aim <= law.max_height:
                 phase, state.base[side] = LANDED, sent  # its descent stops where it touched down
             else:
-                offset = state.base[side] * (1.0 - progress) + other * progress
+                offset = state.base[side] * (1.0 - progress) + aim * progress
+                if slowest < math.inf:  # the landing command's slow descent
+                    offset = max(offset, sent - slowest * dt - plan_z)
         if phase == LANDED:
             offset = state.base[side] - plan_z
     else:
         if phase == LANDED:
             phase, offset = SUPPORT, state.base[side]
-        elif phase == SWING:  # the plan landed it and it has not touched: search for the ground
-            phase, state.base[side] = SEARCH, offset
+        elif phase == SWING:  # the plan has landed it and it has not touched: it goes on down
+            phase, state.base[side] = SEARCH, offset if law is not None and slowest == math.inf else aim
         if phase == SEARCH:
-            if touched or offset <= state.base[side] - law.search_depth:
-                phase = SUPPORT
-            else:
-                offset = max(offset - law.search_speed * dt, state.base[side] - law.search_depth)
+            offset = _search(law, state, side, offset, touched, slowest, dt)
+            phase = state.phase[side]
     state.phase[side], state.offset[side] = phase, offset
+
+
+def _search(
+    law: TouchdownHandling | None, state: TouchdownState, side: int, offset: float, touched: bool,
+    slowest: float, dt: float,
+) -> float:  # fmt: skip
+    """A landed sole that has not touched: down at the landing command's speed ``slowest`` (m/s) to the
+    height it aims for (``state.base``), then at the handling's search speed to ``search_depth`` below
+    it; the :data:`SUPPORT` phase once it touches or is as low as it goes. Without the handling it goes
+    to the height it aims for and stands there. Returns its offset (m)."""
+    base = state.base[side]
+    if law is None:
+        offset = max(offset - slowest * dt, base) if offset > base else base
+        state.phase[side] = SUPPORT if offset == base else SEARCH
+        return offset
+    floor = base - law.search_depth
+    if touched or offset <= floor:
+        state.phase[side] = SUPPORT
+        return offset
+    state.phase[side] = SEARCH
+    if offset > base:
+        return max(offset - slowest * dt, base)
+    return max(offset - law.search_speed * dt, floor)
+
+
+def is_idle(state: TouchdownState) -> bool:
+    """No sole has an offset or a pending descent: the plan's sole heights stand as they are."""
+    return state.offset == [0.0, 0.0] and state.level == 0.0 and SEARCH not in state.phase

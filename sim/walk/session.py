@@ -28,6 +28,7 @@ from steadystep.sim.physics.record import EpisodeRecord, Recorder, make_record, 
 from steadystep.sim.physics.terrain import TerrainConfig, generate_obstacles
 from steadystep.sim.physics.world import World
 from steadystep.sim.walk.episode_config import EpisodeConfig, SessionSnapshot, StepResult
+from steadystep.sim.walk.footsteps import FootstepCommand
 from steadystep.sim.walk.recording import record_tick, session_record_arrays
 from steadystep.sim.walk.schedule import PER_STEP, DecisionSchedule
 from steadystep.sim.walk.sole_heights import SoleHeightLaws
@@ -46,6 +47,7 @@ _RUN_STATE = (
     "damping",
     "_since_decision",
     "soles",
+    "footstep",
     "loads",
 )
 """The :class:`WalkSession` attributes that change as a walk runs (a snapshot copies them)."""
@@ -62,10 +64,8 @@ class WalkSession:
         self.config = config or EpisodeConfig()
         self.robot = robot if robot is not None else describe_robot()
         self.urdf_path = Path(self.robot.urdf_path)
-        gait = self.config.gait
-        self.generator = GaitGenerator(
-            gait.replace(n_steps=gait.n_steps + self.config.extra_steps), self.robot
-        )
+        gait, extra = self.config.gait, self.config.extra_steps
+        self.generator = GaitGenerator(gait.replace(n_steps=gait.n_steps + extra), self.robot)
         self.world = World(self.robot, self.generator.joint_names, self.config.physics)
         self.world.set_friction(self.config.terrain.friction)
         self._weight = self.world.total_mass * 9.81
@@ -113,13 +113,9 @@ class WalkSession:
         return not self.fell and self.crossed_goal
 
     def reset(
-        self,
-        seed: int | None = None,
-        record: bool = False,
-        terrain: TerrainConfig | None = None,
-        friction: float | None = None,
-        com_bias: tuple[float, float] | None = None,
-    ) -> np.ndarray:
+        self, seed: int | None = None, record: bool = False, terrain: TerrainConfig | None = None,
+        friction: float | None = None, com_bias: tuple[float, float] | None = None,
+    ) -> np.ndarray:  # fmt: skip
         """New terrain from ``seed``, robot standing at the start; returns the (roll, pitch) observation.
 
         ``terrain``, ``friction`` and ``com_bias`` replace the config's for this episode only (a
@@ -135,9 +131,7 @@ class WalkSession:
         self.world.set_friction(self.config.terrain.friction if friction is None else friction)
         self.world.set_obstacles(boxes)
         gen = self.generator
-        for k in range(len(gen.plan.steps)):
-            gen.plan.set_support_offset(k, (0.0, 0.0))
-            gen.plan.set_com_offset(k, (0.0, 0.0))
+        gen.plan.clear_offsets()
         if self._standing_phase is None:
             gen.reset()
             self._standing_phase = (gen.advance(gen.plan.steps[0].t_start - 1e-9), gen.state())
@@ -166,8 +160,10 @@ class WalkSession:
         self._since_decision = 0
         """Control ticks run since the last decision of a clocked schedule (:meth:`run`)."""
         self.soles = SoleHeightLaws(self.config.touchdown, self.config.force_difference, self._weight)
-        """The full stabilizer's sole-height laws and their state."""
-        self._reads_loads = self.config.foot_damping is not None or self.soles.active
+        """The full stabilizer's sole-height laws and the landing command (the landing head's)."""
+        self.footstep = FootstepCommand()
+        """The footstep command (the footstep head's): the landing of the step under way moved."""
+        self._reads_loads = self.config.foot_damping is not None or self.soles.reads_loads
         self.loads = self.world.foot_loads() if self._reads_loads else np.zeros((2, 4))
         """The load cells ((2, 4) N) after the last tick's physics, which the in-step laws read at the
         next (a snapshot keeps them: a restored world reports contacts only after a step); else zeros."""
@@ -294,13 +290,16 @@ class WalkSession:
         return StepResult(self.observation(), self.fell, self.fall_reason, finished, reached, self.summary())
 
     def _run_ticks(self, n: int, k: int) -> int:
-        """The next ``n`` ticks of step ``k``, one solve at a time after the sole-height laws when they run;
-        returns the ticks run (fewer at a fall or at the end of the gait)."""
-        gen, chunk, ran = self.generator, 1 if self.soles.active else n, 0
+        """The next ``n`` ticks of step ``k``, one solve at a time after the footstep command and the
+        sole-height laws while they run (else in one batch); returns the ticks run (fewer at a fall or at
+        the end of the gait)."""
+        gen, ran = self.generator, 0
         while ran < n and not self.fell:
-            if self.soles.active:
+            per_tick = self.soles.active or self.footstep.active
+            if per_tick:
+                self.footstep.step(gen, self.soles.touchdown)
                 self.soles.step(gen, self.loads)
-            traj = gen.advance_targets(chunk, plan=self.recorder is not None)
+            traj = gen.advance_targets(1 if per_tick else n - ran, plan=self.recorder is not None)
             if len(traj) == 0 and ran == 0:
                 raise RuntimeError(f"the gait has no targets left before the end of step {k}")
             if len(traj) == 0:

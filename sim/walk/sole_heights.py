@@ -6,6 +6,10 @@ difference ``dz = z_left - z_right`` (:mod:`steadystep.sim.control.force_differe
 the corner load cells after the last tick's physics and the plan at the coming tick, and sets the
 generator's sole offsets (m, world z, added to the plan's sole targets).
 
+A landing command (:meth:`SoleHeightLaws.set_landing`, the landing head of
+:mod:`steadystep.sim.task.action_heads`) runs through the same touchdown state with or without the laws:
+the swing sole lands higher or lower by its height and comes down no faster than its speed.
+
 The laws read each sole's normal force as the mean of the last two ticks' readings: with both soles on the
 ground PyBullet's solver hands most of the weight to one sole at one tick and to the other at the next
 (docs/regime.md, "The full stabilizer").
@@ -14,13 +18,18 @@ ground PyBullet's solver hands most of the weight to one sole at one tick and to
 from __future__ import annotations
 
 import copy
+import math
 
 import numpy as np
 
+from steadystep.core.errors import InvalidParameter
 from steadystep.gait.generator import GaitGenerator
 from steadystep.gait.trajectories import swing_progress
 from steadystep.sim.control.force_difference import FootForceDifference, planned_left_share
-from steadystep.sim.control.touchdown import TouchdownHandling, TouchdownState, step_touchdown
+from steadystep.sim.control.touchdown import TouchdownHandling, TouchdownState, is_idle, step_touchdown
+
+NO_LANDING = (0.0, math.inf)
+"""The landing command that leaves the swing to the plan and the laws: no height, no speed limit."""
 
 
 class SoleHeightLaws:
@@ -40,11 +49,27 @@ class SoleHeightLaws:
         self.touchdown = TouchdownState()
         self.last_forces = np.zeros(2)
         """The soles' normal forces (N) the load cells read at the last tick."""
+        self.landing = NO_LANDING
+        """The landing command: (height m, fastest descent m/s) of :meth:`set_landing`."""
+
+    @property
+    def reads_loads(self) -> bool:
+        """A law runs: it reads the load cells."""
+        return self.touchdown_config is not None or self.force_difference is not None
 
     @property
     def active(self) -> bool:
-        """A law runs: the gait's targets are then solved tick by tick, each after :meth:`step`."""
-        return self.touchdown_config is not None or self.force_difference is not None
+        """A law runs, a landing command is set or a sole still stands off the plan's height: the gait's
+        targets are then solved tick by tick, each after :meth:`step`."""
+        return self.reads_loads or self.landing != NO_LANDING or not is_idle(self.touchdown)
+
+    def set_landing(self, height: float = 0.0, max_descent: float = math.inf) -> None:
+        """From the next tick on, land the swing sole ``height`` m higher than it would (lower if negative),
+        coming down no faster than ``max_descent`` m/s (0 and inf: as the plan and the laws have it)."""
+        if not (math.isfinite(height) and max_descent > 0.0):
+            reason = "needs a finite height (m) and a speed (m/s) above 0"
+            raise InvalidParameter("landing", (height, max_descent), reason)
+        self.landing = (float(height), float(max_descent))
 
     def copy(self) -> SoleHeightLaws:
         """An independent copy of the laws' state (a snapshot's)."""
@@ -59,7 +84,7 @@ class SoleHeightLaws:
         forces = 0.5 * (now + self.last_forces)
         self.last_forces = now
         offsets = [0.0, 0.0]
-        if self.touchdown_config is not None:
+        if self.touchdown_config is not None or self.landing != NO_LANDING or not is_idle(self.touchdown):
             k, progress = sample.step_index, 0.0
             if 0 <= k < len(plan.steps) and sample.support != "both":
                 tau = (t - plan.steps[k].t_lift) / plan.params.single_support
@@ -67,9 +92,8 @@ class SoleHeightLaws:
             heights = (float(sample.left_foot[2]), float(sample.right_foot[2]))
             swinging = (sample.support == "right", sample.support == "left")
             shares = (float(forces[0]) / self.weight, float(forces[1]) / self.weight)
-            offsets = list(
-                step_touchdown(self.touchdown_config, self.touchdown, heights, swinging, progress, shares, dt)
-            )
+            law, state = self.touchdown_config, self.touchdown
+            offsets = list(step_touchdown(law, state, heights, swinging, progress, shares, dt, self.landing))
         if self.force_difference is not None:
             com_y = float(sample.com[1] + gen.live_offset[1])
             share = planned_left_share(com_y, sample.left_foot[1], sample.right_foot[1], sample.support)

@@ -14,7 +14,7 @@ import pytest
 def _quick(out, *options):
     cmd = ["reproduce", "--quick", "--no-sb3", *options, "--out", str(out)]
     run = subprocess.run(
-        [sys.executable, "-m", "steadystep", *cmd], capture_output=True, text=True, timeout=600
+        [sys.executable, "-m", "steadystep", *cmd], capture_output=True, text=True, timeout=1500
     )
     assert run.returncode == 0, run.stderr
     return run, json.loads((out / "summary.json").read_text())

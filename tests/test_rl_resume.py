@@ -99,7 +99,13 @@ KILLS = {
 }
 
 
-@pytest.mark.parametrize("moment", list(KILLS))
+SLOW_KILLS = {"after two episodes, before the first checkpoint", "between a metrics row and its checkpoint"}
+"""Moments whose kind of kill another moment covers (a kill between episodes): run with the slow tests."""
+
+
+@pytest.mark.parametrize(
+    "moment", [pytest.param(m, marks=pytest.mark.slow) if m in SLOW_KILLS else m for m in KILLS]
+)
 def test_a_killed_run_resumes_to_the_unbroken_result(unbroken, tmp_path, moment):
     run = tmp_path / "run"
     how, rows_left, checkpointed = KILLS[moment]
@@ -114,6 +120,7 @@ def test_a_killed_run_resumes_to_the_unbroken_result(unbroken, tmp_path, moment)
     assert a.keys() == b.keys() and all(torch.equal(a[k], b[k]) for k in a)
 
 
+@pytest.mark.slow
 def test_a_killed_pipelined_run_resumes_to_its_unbroken_result(tmp_path):
     """With a pipeline of workers the episodes in flight at the checkpoint are played again with the
     weights they were started with: the resumed run still equals the unbroken one."""

@@ -78,6 +78,7 @@ def test_reproduce_quick_writes_the_report(quick_in_one_process):
     assert any(s.startswith(walked) for s in stages), stages
 
 
+@pytest.mark.slow
 def test_baselines_walked_in_the_background_give_the_same_figures(quick_in_one_process, tmp_path):
     """With 2 workers the baselines walk in a low-priority process beside training: same results
     (here without the statistics at 3 mm)."""

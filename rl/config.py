@@ -136,6 +136,11 @@ class DQNConfig(Settings):
         0.0, "score (success rate less fall rate) a round must gain over the zero action's to be kept",
         minimum=0.0, maximum=2.0,
     )  # fmt: skip
+    validation_alpha: float = setting(
+        1.0, "level of the paired sign test a round must pass against the zero action's walks on the same "
+        "validation seeds to be kept (one-sided exact p at most this; 1: no test)",
+        above=0.0, maximum=1.0,
+    )  # fmt: skip
 
     # --- run --------------------------------------------------------------------------------------
     seed: int = setting(

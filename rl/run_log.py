@@ -28,7 +28,9 @@ METRICS_COLUMNS = (
 METRICS_FILE, TB_DIR = "metrics.csv", "tb"
 
 
-def _format_cell(value: object) -> str:
+def _format_cell(value: object, none: str = "None") -> str:
+    if value is None:
+        return none
     return repr(value) if isinstance(value, float) else str(value)  # repr: shortest exact float
 
 
@@ -89,6 +91,7 @@ VALIDATION_COLUMNS = (
     "score",  # success_rate - fall_rate: what the best policy is chosen by
     "best",  # the best round so far (its policy is the one kept)
     "baseline",  # this row is the baseline's: the zero action held (the base behaviour)
+    "p_vs_baseline",  # the paired sign test's one-sided p against the baseline's walks (empty: the baseline)
 )
 VALIDATION_FILE = "validation.csv"
 
@@ -107,7 +110,7 @@ class ValidationLog:
             s = r.summary()
             rows.append({**s, "best": r is best, "baseline": r is baseline})
         lines = [",".join(VALIDATION_COLUMNS)]
-        lines += [",".join(_format_cell(row[c]) for c in VALIDATION_COLUMNS) for row in rows]
+        lines += [",".join(_format_cell(row[c], none="") for c in VALIDATION_COLUMNS) for row in rows]
         atomic_write(self._path, lambda fh: fh.write(("\n".join(lines) + "\n").encode()))
         if new_round is not None and self._tb is not None:
             k = new_round.episode

@@ -318,7 +318,9 @@ def _new_run(
                 "validation_seed", None, "validation_every > 0 needs the first validation seed"
             )
         seeds = validation_seeds(validation_seed, config.validation_episodes)
-        run.validator = Validator(seeds, config.validation_every, zero, config.validation_margin)
+        run.validator = Validator(
+            seeds, config.validation_every, zero, config.validation_margin, config.validation_alpha
+        )
     if ckpt is not None:
         assert ckpt_path is not None
         restore(ckpt_path, ckpt, run.learner, run.act_rng)

@@ -13,18 +13,21 @@ When the agent starts at the env's zero action (``DQNConfig.zero_action_margin >
 all through, the base behaviour, is validated once on the same seeds: it is the run's **baseline**, and
 also its first candidate (the untrained network acts exactly so), so the policy kept is never one that
 did worse than the base on the validation seeds. A later round replaces it only when it scores at least
-``DQNConfig.validation_margin`` higher (a margin against the luck of the best of several noisy rounds);
-the run then *beats its baseline*.
+``DQNConfig.validation_margin`` higher and, seed by seed against the base's walks on the same seeds, does
+better on enough of them: an exact one-sided sign test (a binomial test at one half of the seeds where
+it scored higher, out of those where the two differ) with p at most ``DQNConfig.validation_alpha``.
+Both guard against the luck of the best of several noisy rounds; the run then *beats its baseline*.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 from typing import Any
 
 import numpy as np
 import torch
+from scipy.stats import binomtest
 
 from steadystep.core.errors import InvalidParameter
 from steadystep.core.validate import is_int
@@ -96,6 +99,8 @@ class ValidationRound:
     mean_return: float
     outcomes: tuple[dict, ...]
     """Each seed's :func:`play_greedy` result, in seed order."""
+    p_vs_baseline: float | None = None
+    """The paired sign test's p against the baseline's walks (:func:`paired_sign_test`; None: none)."""
 
     @classmethod
     def of(cls, episode: int, global_step: int, outcomes: Sequence[dict]) -> ValidationRound:
@@ -125,6 +130,24 @@ class ValidationRound:
         return {**out, "score": self.score, "episodes": len(self.outcomes)}
 
 
+def outcome_score(outcome: Mapping[str, Any]) -> int:
+    """One walk's part of a round's score: +1 succeeded, -1 fell, 0 stopped short."""
+    return int(bool(outcome["success"])) - int(bool(outcome["fell"]))
+
+
+def paired_sign_test(outcomes: Sequence[Mapping], base: Sequence[Mapping]) -> tuple[int, int, float]:
+    """(seeds where ``outcomes`` scored higher, seeds where lower, one-sided exact p that it does better):
+    the sign test of two controllers' :func:`outcome_score` on the same seeds, in the same order
+    (SciPy's ``binomtest`` at one half; p = 1 when they never differ)."""
+    if [o.get("seed") for o in outcomes] != [o.get("seed") for o in base]:
+        raise ValueError("a paired test needs both sets of walks on the same seeds, in the same order")
+    diff = [outcome_score(a) - outcome_score(b) for a, b in zip(outcomes, base, strict=True)]
+    better, worse = sum(d > 0 for d in diff), sum(d < 0 for d in diff)
+    if better + worse == 0:
+        return 0, 0, 1.0
+    return better, worse, float(binomtest(better, better + worse, 0.5, alternative="greater").pvalue)
+
+
 def validation_seeds(first: int, count: int) -> tuple[int, ...]:
     """The validation seeds ``first``, ``first + 1``, ... (``count`` of them)."""
     if not is_int(first) or first < 0:
@@ -135,7 +158,14 @@ def validation_seeds(first: int, count: int) -> tuple[int, ...]:
 class Validator:
     """The validation plan of a run (its seeds, how often, its baseline action) and what it found."""
 
-    def __init__(self, seeds: Sequence[int], every: int, baseline_action: int | None, margin: float = 0.0):
+    def __init__(
+        self,
+        seeds: Sequence[int],
+        every: int,
+        baseline_action: int | None,
+        margin: float = 0.0,
+        alpha: float = 1.0,
+    ):
         if every < 1 or not seeds:
             raise InvalidParameter("validation_every", every, "validation needs every >= 1 and seeds")
         self.seeds = tuple(int(s) for s in seeds)
@@ -143,6 +173,8 @@ class Validator:
         self.baseline_action = baseline_action
         self.margin = float(margin)
         """The score a round must gain over the baseline's to replace it (none without a baseline)."""
+        self.alpha = float(alpha)
+        """The paired sign test's level a round must pass against the baseline (1: no test)."""
         self.history: list[ValidationRound] = []
         self.baseline: ValidationRound | None = None
         self.best: ValidationRound | None = None
@@ -161,13 +193,22 @@ class Validator:
 
     def record(self, round_: ValidationRound, weights: Mapping[str, torch.Tensor]) -> bool:
         """Add a round; True when it is the best so far (its weights are then kept)."""
+        if self.baseline is not None:
+            p = paired_sign_test(round_.outcomes, self.baseline.outcomes)[2]
+            round_ = replace(round_, p_vs_baseline=p)
         self.history.append(round_)
-        if self.baseline is not None and round_.score < self.baseline.score + self.margin:
+        if self.baseline is not None and not self._clearly_better(round_):
             return False  # not clearly better than the base: the base's walk stays the candidate to beat
         if self.best is None or round_.key() > self.best.key():
             self.best, self.best_weights = round_, _copy(weights)
             return True
         return False
+
+    def _clearly_better(self, round_: ValidationRound) -> bool:
+        assert self.baseline is not None and round_.p_vs_baseline is not None
+        if round_.score < self.baseline.score + self.margin:
+            return False
+        return self.alpha >= 1.0 or round_.p_vs_baseline <= self.alpha
 
     @property
     def beats_baseline(self) -> bool | None:
@@ -248,6 +289,8 @@ def validation_line(summary: Mapping[str, Any] | None) -> str:
             f"never beat its base on {seeds} ({format_round(base)}): policy.pt walks as the base does{curve}"
         )
     found = f"best on {seeds} after {best['episode']} episodes: {format_round(best)}"
+    if best.get("p_vs_baseline") is not None:
+        found += f" (paired sign test against the base: p {best['p_vs_baseline']:.3f})"
     return f"{found}; its base {format_round(base)}{curve} (the base's first)"
 
 

@@ -82,9 +82,12 @@ RESIDUAL = {
     "loss": "mse",
     "reward_scale": 0.01,
     "validation_margin": 0.1,
+    "validation_alpha": 0.1,
 }
 """Start at the base, explore around it, fit the mean return (the paper's squared error, on rewards of
-order one: docs/regime.md, "Why training went backwards"), and keep the best validated policy."""
+order one: docs/regime.md, "Why training went backwards"), and keep the best validated policy, but only
+one that beats the base's walks on the same validation seeds by 0.1 of score and a paired sign test at
+p <= 0.1 (docs/regime.md, "Reliable learning")."""
 
 TASKS: Mapping[str, Task] = MappingProxyType(
     {

@@ -17,7 +17,13 @@ from steadystep.core.errors import InvalidParameter
 from steadystep.rl import DQNConfig, load_policy, train
 from steadystep.rl.config import with_overrides
 from steadystep.rl.dqn import DQNAgent
-from steadystep.rl.validation import ValidationRound, Validator, validation_line
+from steadystep.rl.validation import (
+    ValidationRound,
+    Validator,
+    paired_sign_test,
+    validation_line,
+    validation_summary,
+)
 
 
 class Gate(gym.Env):
@@ -221,3 +227,40 @@ def test_a_round_must_beat_the_base_by_the_margin():
     assert v.best is v.baseline and v.beats_baseline is False
     assert v.record(ValidationRound.of(10, 100, outcomes(12)), {"w": torch.full((1,), 2.0)})  # 0.6
     assert v.beats_baseline is True and torch.equal(v.best_weights["w"], torch.full((1,), 2.0))
+
+
+def _walks(codes: str, first: int = 0) -> list[dict]:
+    """Outcomes from a string: S succeeded, F fell, s stopped short; seeds from ``first``."""
+    return [
+        {"seed": first + i, "fell": c == "F", "success": c == "S", "return": 0.0} for i, c in enumerate(codes)
+    ]
+
+
+def test_the_paired_sign_test_matches_a_worked_example():
+    # seed by seed: 6 better (F->S, F->s, s->S ...), 1 worse, 3 the same; p = P(X >= 6 | n=7, 1/2) = 8/128
+    base = _walks("FFFsFFSSSS")
+    policy = _walks("SsSSSSSsSS")
+    assert paired_sign_test(policy, base) == (6, 1, 8 / 128)
+    assert paired_sign_test(_walks("SSSSSSSSSS"), base) == (6, 0, 1 / 64)
+    assert paired_sign_test(base, policy) == (1, 6, 127 / 128)
+    assert paired_sign_test(base, base) == (0, 0, 1.0)
+    with pytest.raises(ValueError, match="same seeds"):
+        paired_sign_test(policy, _walks("FFFsFFSSSS", first=1))
+
+
+def test_a_round_that_scores_higher_by_luck_does_not_replace_the_base():
+    weights = {"w": torch.zeros(1)}
+    base, lucky, clear = _walks("SSSFSSSSFS"), _walks("SSSSSSSSSS"), _walks("SSSSSSSSSS")
+    loose = Validator(range(10), 1, baseline_action=0, margin=0.1)
+    strict = Validator(range(10), 1, baseline_action=0, margin=0.1, alpha=0.1)
+    for v in (loose, strict):
+        v.set_baseline(base, weights)
+        v.record(ValidationRound.of(5, 50, lucky), {"w": torch.ones(1)})
+    # two seeds better, none worse: p = 1/4, a score 0.2 higher
+    assert loose.beats_baseline and loose.best.episode == 5
+    assert not strict.beats_baseline and strict.best.episode == 0
+    assert strict.history[0].p_vs_baseline == 0.25
+    many = Validator(range(10), 1, baseline_action=0, alpha=0.1)
+    many.set_baseline(_walks("FFFsSSSSFS"), weights)
+    assert many.record(ValidationRound.of(5, 50, clear), {"w": torch.ones(1)})  # five better: p 1/32
+    assert many.best.p_vs_baseline == 1 / 32 and "p 0.031" in validation_line(validation_summary(many))

@@ -30,6 +30,7 @@ _EXPORTS = {
     "polygon_margin": "support",
     "roll_pitch_from_quaternion_xyzw": "attitude",
     "roll_pitch_from_rotation": "attitude",
+    "yaw_from_quaternion_xyzw": "attitude",
     "solve_frame_ik": "numerical_ik",
     "support_polygon": "support",
 }

@@ -4,8 +4,9 @@ Convention: Z-Y-X Tait-Bryan angles (yaw-pitch-roll), the aerospace convention a
 ``rpy``. A rotation is ``R = Rz(yaw) @ Ry(pitch) @ Rx(roll)``: it maps body coordinates to world
 coordinates. Roll is the rotation about the body x axis (positive: left side up), pitch about the
 intermediate y axis (positive: nose down, since +x turns towards -z). Angles in radians, roll in
-(-pi, pi], pitch in [-pi/2, pi/2]. Yaw is not returned: the steadiness of the trunk does not depend on
-where it is heading.
+(-pi, pi], pitch in [-pi/2, pi/2]. Yaw, the heading (positive: turned left, about world z), has its own
+function: the steadiness of the trunk does not depend on it, but how far a walk gets along its course
+does.
 """
 
 from __future__ import annotations
@@ -51,4 +52,14 @@ def roll_pitch_from_quaternion_xyzw(q: Sequence[float] | np.ndarray) -> tuple[fl
     return math.atan2(r21, r22), math.atan2(-r20, math.hypot(r21, r22))
 
 
-__all__ = ["roll_pitch_from_quaternion_xyzw", "roll_pitch_from_rotation"]
+def yaw_from_quaternion_xyzw(q: Sequence[float] | np.ndarray) -> float:
+    """Yaw (rad, in (-pi, pi]) of the quaternion ``q = (x, y, z, w)``, Z-Y-X convention: the angle of the
+    body x axis projected on the world's horizontal plane (positive: turned left)."""
+    if len(q) != 4:
+        raise InvalidParameter("q", q, "a quaternion has 4 components (x, y, z, w)")
+    x, y, z, w = map(float, q)
+    # first column of the rotation matrix: (r00, r10) = the body x axis in world x and y, scaled by |q|^2
+    return math.atan2(2.0 * (x * y + w * z), w * w + x * x - y * y - z * z)
+
+
+__all__ = ["roll_pitch_from_quaternion_xyzw", "roll_pitch_from_rotation", "yaw_from_quaternion_xyzw"]

@@ -42,8 +42,8 @@ def test_figures_unchanged(name, capsys):
     expected = json.loads((DATA / f"{name}.json").read_text())
     out.pop("wall_time_s", None)
     # keys added since (walk: its robot, its plan's travel; eval: how the decisions varied, each seed's
-    # outcome for paired comparisons, the falls counted by cause)
-    for key in ("robot", "planned_distance_m", "actions", "per_seed", "fall_causes"):
+    # outcome for paired comparisons, the falls counted by cause, the heading at the end)
+    for key in ("robot", "planned_distance_m", "actions", "per_seed", "fall_causes", "heading_deg"):
         out.pop(key, None)
     expected.pop("wall_time_s", None)
     assert out == expected

@@ -7,7 +7,11 @@ import pinocchio as pin
 import pytest
 
 from steadystep.core.errors import InvalidParameter
-from steadystep.kinematics import roll_pitch_from_quaternion_xyzw, roll_pitch_from_rotation
+from steadystep.kinematics import (
+    roll_pitch_from_quaternion_xyzw,
+    roll_pitch_from_rotation,
+    yaw_from_quaternion_xyzw,
+)
 
 
 def test_recovers_roll_and_pitch_of_zyx_rotations():
@@ -19,6 +23,15 @@ def test_recovers_roll_and_pitch_of_zyx_rotations():
         quat = pin.Quaternion(R).coeffs()  # x, y, z, w
         assert roll_pitch_from_quaternion_xyzw(quat) == pytest.approx((roll, pitch), abs=1e-9)
         assert roll_pitch_from_quaternion_xyzw(-3.0 * quat) == pytest.approx((roll, pitch), abs=1e-9)
+        assert yaw_from_quaternion_xyzw(-3.0 * quat) == pytest.approx(yaw, abs=1e-9)
+
+
+def test_yaw_is_the_heading_of_the_body_x_axis():
+    turned_left = pin.Quaternion(pin.rpy.rpyToMatrix(0.0, 0.0, 0.3)).coeffs()
+    assert yaw_from_quaternion_xyzw(turned_left) == pytest.approx(0.3)
+    assert yaw_from_quaternion_xyzw((0.0, 0.0, 1.0, 0.0)) == pytest.approx(np.pi)  # turned round
+    with pytest.raises(InvalidParameter, match="4 components"):
+        yaw_from_quaternion_xyzw((0.0, 0.0, 1.0))
 
 
 def test_signs():

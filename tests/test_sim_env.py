@@ -203,6 +203,7 @@ def test_walk_cli_flat_json_and_bad_input(tmp_path):
     assert set(summary) == {*SUMMARY_KEYS, "robot", "planned_distance_m"}
     assert summary["robot"] == "steadystep_biped" and summary["planned_distance_m"] == pytest.approx(0.06)
     assert not summary["fell"] and summary["max_abs_roll_deg"] < 2.0 and summary["max_abs_pitch_deg"] < 0.5
+    assert abs(summary["heading_deg"]) < 1.0  # flat ground: the walk goes straight
     data = np.load(rec)
     assert {"t", "q_joints", "roll", "pitch", "com", "contacts", "actions", "obstacles"} <= set(data.files)
     for bad in (["--obstacle-height-mm", "-3"], ["--terrain", "lava"], ["--seed", "1.5"], ["--density", "x"]):

@@ -24,6 +24,7 @@ SUMMARY_KEYS = (
     "steps_completed",
     "reached_goal",
     "distance_m",
+    "heading_deg",
     "max_abs_roll_deg",
     "max_abs_pitch_deg",
     "rms_roll_deg",

@@ -21,6 +21,7 @@ import numpy as np
 from steadystep.gait.generator import GaitGenerator, GeneratorState, JointTargets, JointTrajectory
 from steadystep.gait.plan import GaitPlan
 from steadystep.kinematics.attitude import roll_pitch_from_quaternion_xyzw as roll_pitch
+from steadystep.kinematics.attitude import yaw_from_quaternion_xyzw
 from steadystep.kinematics.biped import describe_robot
 from steadystep.kinematics.robot_description import RobotDescription
 from steadystep.sim.control.foot_damping import FootDamping
@@ -42,6 +43,7 @@ _RUN_STATE = (
     "crossed_goal",
     "_last_tilt",
     "last_base",
+    "last_quat",
     "ankle_offset",
     "ankle_target",
     "damping",
@@ -149,6 +151,7 @@ class WalkSession:
         """The trunk's roll and pitch at every control tick."""
         self._last_tilt = (0.0, 0.0)
         self.last_base = self._standing[0].copy()  # until the first tick (a diverged one keeps it)
+        self.last_quat = self._standing[1]
         self.recorder = Recorder() if record else None
         self.ankle_offset = np.zeros(2)
         """The in-step (roll, pitch) offsets (rad) added to both legs' ankle targets at every tick."""
@@ -445,7 +448,7 @@ class WalkSession:
             roll, pitch = roll_pitch(quat)
             self._last_tilt = (roll, pitch)
             tilt.add(times[i], roll, pitch)
-            self.last_base = pos
+            self.last_base, self.last_quat = pos, quat
             if self.recorder is not None:
                 record_tick(self.recorder, w, traj, i, base, roll, pitch, self.generator.sole_offsets)
             reason = self._fall_reason(pos, roll, pitch, lin)
@@ -469,6 +472,12 @@ class WalkSession:
         """Forward distance of the trunk from its start (m)."""
         return float(self.last_base[0] - self._standing[0][0])
 
+    def heading(self) -> float:
+        """The trunk's heading (rad, world yaw, positive: turned left) at the last tick, from its start
+        (the course runs along +x: a walk that turned covers less of it per step)."""
+        start = yaw_from_quaternion_xyzw(self._standing[1])
+        return math.remainder(yaw_from_quaternion_xyzw(self.last_quat) - start, math.tau)
+
     def summary(self) -> dict:
         """The walk so far: its outcome, the steps done, the distance (m), the trunk's attitude (deg) and
         the simulated time (s)."""
@@ -478,6 +487,7 @@ class WalkSession:
             "steps_completed": self.step_index,
             "reached_goal": self.reached_goal(),
             "distance_m": self.distance(),
+            "heading_deg": math.degrees(self.heading()),
             **self.tilt.summary(),
             "sim_time_s": len(self.tilt) * self.generator.dt,
         }

@@ -147,9 +147,13 @@ def _print(args: argparse.Namespace, results: list, baseline: dict | None, out: 
         r, p = result["roll_deg"], result["pitch_deg"]
         print(f"  |roll| mean {r['mean']:.2f} p95 {r['p95']:.2f} max {r['max']:.2f} deg")
         print(f"  |pitch| mean {p['mean']:.2f} p95 {p['p95']:.2f} max {p['max']:.2f} deg")
-        print(
+        walked = (
             f"  {result['mean_distance_m'] * 1000:.0f} mm walked in {result['mean_steps']:.1f} steps (mean)"
         )
+        if result.get("heading_deg"):
+            h = result["heading_deg"]
+            walked += f"; |heading| at the end mean {h['mean']:.1f} p95 {h['p95']:.1f} max {h['max']:.1f} deg"
+        print(walked)
         if result.get("fall_causes") and any(result["fall_causes"].values()):
             print(f"  falls by cause: {_causes_text(result['fall_causes'])}")
         if "paired" in result:

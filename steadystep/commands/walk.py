@@ -100,7 +100,8 @@ def run(args: argparse.Namespace) -> int:
             state += ", at the end of the course" if out["reached_goal"] else ", short of the course's end"
         print(
             f"{out['robot']} on {config.terrain} seed {args.seed}: {state} after {out['steps_completed']} "
-            f"steps, {out['distance_m'] * 1000:.0f} mm walked of {planned * 1000:.0f} mm planned"
+            f"steps, {out['distance_m'] * 1000:.0f} mm walked of {planned * 1000:.0f} mm planned, "
+            f"heading {out['heading_deg']:+.1f} deg"
         )
         print(
             f"  |roll| max {out['max_abs_roll_deg']:.2f} deg (rms {out['rms_roll_deg']:.2f}), "

@@ -12,10 +12,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-PER_SEED_KEYS = ("seed", "fell", "success", "distance_m", "max_abs_roll_deg", "max_abs_pitch_deg")
+PER_SEED_KEYS = (
+    "seed", "fell", "success", "distance_m", "max_abs_roll_deg", "max_abs_pitch_deg", "heading_deg"
+)  # fmt: skip
 """What ``per_seed`` keeps of each walk: its terrain seed, whether it fell, whether it succeeded (crossed
-the goal line and stood), its distance (m) and its peak |roll| and |pitch| (deg); a diagnosed fall adds
-``fall_cause``, ``fall_started_s`` and ``fall_side``."""
+the goal line and stood), its distance (m), its peak |roll| and |pitch| (deg) and its heading at the end
+(deg from its start, positive: turned left); a diagnosed fall adds ``fall_cause``, ``fall_started_s`` and
+``fall_side``."""
 
 
 @dataclass
@@ -35,11 +38,15 @@ class Stats:
     """How the decisions varied (:func:`action_stats`)."""
     fall_causes: dict | None = None
     """The falls counted by cause (:func:`cause_counts`), when the walks were diagnosed."""
+    heading_deg: dict | None = None
+    """{mean, p95, max} of the walks' |heading| at their end (deg from the start; None: not reported)."""
 
     def as_dict(self) -> dict:
         extra = {} if self.actions is None else {"actions": self.actions}
         if self.fall_causes is not None:
             extra["fall_causes"] = self.fall_causes
+        if self.heading_deg is not None:
+            extra["heading_deg"] = self.heading_deg
         return {
             "episodes": self.episodes,
             "fall_rate": self.fall_rate,
@@ -126,7 +133,15 @@ def summarise(episodes: Sequence[dict]) -> Stats:
         mean_steps=float(np.mean([e["steps_completed"] for e in episodes])) if n else float("nan"),
         actions=action_stats(episodes),
         fall_causes=cause_counts(episodes),
+        heading_deg=heading_stats(episodes),
     )
+
+
+def heading_stats(episodes: Sequence[dict]) -> dict | None:
+    """{mean, p95, max} of |heading| (deg) at the end of ``episodes``; None when a walk has none."""
+    if not episodes or any(e.get("heading_deg") is None for e in episodes):
+        return None
+    return angle_stats(np.radians([e["heading_deg"] for e in episodes]))
 
 
 def per_seed(episodes: Sequence[dict]) -> list[dict]:

@@ -21,7 +21,6 @@ import numpy as np
 from steadystep.gait.generator import GaitGenerator, GeneratorState, JointTargets, JointTrajectory
 from steadystep.gait.plan import GaitPlan
 from steadystep.kinematics.attitude import roll_pitch_from_quaternion_xyzw as roll_pitch
-from steadystep.kinematics.attitude import yaw_from_quaternion_xyzw
 from steadystep.kinematics.biped import describe_robot
 from steadystep.kinematics.robot_description import RobotDescription
 from steadystep.sim.control.foot_damping import FootDamping
@@ -33,7 +32,7 @@ from steadystep.sim.walk.footsteps import FootstepCommand
 from steadystep.sim.walk.recording import record_tick, session_record_arrays
 from steadystep.sim.walk.schedule import PER_STEP, DecisionSchedule
 from steadystep.sim.walk.sole_heights import SoleHeightLaws
-from steadystep.sim.walk.tilt import TiltLog
+from steadystep.sim.walk.tilt import TiltLog, heading
 
 _RUN_STATE = (
     "step_index",
@@ -142,16 +141,13 @@ class WalkSession:
         base, quat, q = self._standing
         # drop from 1 mm to avoid initial penetration of the soles
         self.world.reset_robot(base + np.array([0, 0, 0.001]), quat, q)
-        self.step_index = 0
-        self.in_single_support = False
-        self.fell = False
-        self.fall_reason: str | None = None
-        self.crossed_goal = False
+        self.step_index, self.in_single_support, self.crossed_goal = 0, False, False
+        self.fell, self.fall_reason = False, None
         self.tilt = TiltLog()
         """The trunk's roll and pitch at every control tick."""
         self._last_tilt = (0.0, 0.0)
-        self.last_base = self._standing[0].copy()  # until the first tick (a diverged one keeps it)
-        self.last_quat = self._standing[1]
+        # until the first tick (a diverged one keeps them)
+        self.last_base, self.last_quat = self._standing[0].copy(), self._standing[1]
         self.recorder = Recorder() if record else None
         self.ankle_offset = np.zeros(2)
         """The in-step (roll, pitch) offsets (rad) added to both legs' ankle targets at every tick."""
@@ -472,12 +468,6 @@ class WalkSession:
         """Forward distance of the trunk from its start (m)."""
         return float(self.last_base[0] - self._standing[0][0])
 
-    def heading(self) -> float:
-        """The trunk's heading (rad, world yaw, positive: turned left) at the last tick, from its start
-        (the course runs along +x: a walk that turned covers less of it per step)."""
-        start = yaw_from_quaternion_xyzw(self._standing[1])
-        return math.remainder(yaw_from_quaternion_xyzw(self.last_quat) - start, math.tau)
-
     def summary(self) -> dict:
         """The walk so far: its outcome, the steps done, the distance (m), the trunk's attitude (deg) and
         the simulated time (s)."""
@@ -487,7 +477,7 @@ class WalkSession:
             "steps_completed": self.step_index,
             "reached_goal": self.reached_goal(),
             "distance_m": self.distance(),
-            "heading_deg": math.degrees(self.heading()),
+            "heading_deg": math.degrees(heading(self._standing[1], self.last_quat)),
             **self.tilt.summary(),
             "sim_time_s": len(self.tilt) * self.generator.dt,
         }

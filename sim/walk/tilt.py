@@ -1,4 +1,5 @@
-"""The trunk's attitude over an episode: roll and pitch at every control tick, and their statistics.
+"""The trunk's attitude over an episode: roll and pitch at every control tick, and their statistics;
+the heading (:func:`heading`) at the walk's end.
 
 Angles in rad (the summary in degrees), times in s. The log is cheap and always kept: the stabilizer
 reads the last ticks' roll from it, the env the peak of the current step, the evaluations the series.
@@ -8,6 +9,8 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+
+from steadystep.kinematics.attitude import yaw_from_quaternion_xyzw
 
 
 @dataclass(frozen=True)
@@ -75,3 +78,10 @@ class TiltLog:
             "rms_roll_deg": math.degrees(math.sqrt(self.sum_sq_roll / n)),
             "rms_pitch_deg": math.degrees(math.sqrt(self.sum_sq_pitch / n)),
         }
+
+
+def heading(start_quat, quat) -> float:
+    """The trunk's heading (rad, world yaw, positive: turned left) at ``quat`` from ``start_quat`` (both
+    (x, y, z, w)), in (-pi, pi]: the course runs along +x, and a walk that turned covers less of it."""
+    turned = yaw_from_quaternion_xyzw(quat) - yaw_from_quaternion_xyzw(start_quat)
+    return math.remainder(turned, math.tau)

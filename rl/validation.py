@@ -208,7 +208,7 @@ class Validator:
         assert self.baseline is not None and round_.p_vs_baseline is not None
         if round_.score < self.baseline.score + self.margin:
             return False
-        return self.alpha >= 1.0 or round_.p_vs_baseline <= self.alpha
+        return round_.p_vs_baseline <= self.alpha  # alpha 1: no test (p is at most 1)
 
     @property
     def beats_baseline(self) -> bool | None:

@@ -16,9 +16,8 @@ def test_the_heading_at_the_end_of_each_walk_is_summarised_and_kept_per_seed():
 
     walks = [walk(0, -30.0), walk(1, 10.0), walk(2, 20.0)]
     stats = summarise(walks).as_dict()
-    assert stats["heading_deg"]["mean"] == pytest.approx(20.0) and stats["heading_deg"][
-        "max"
-    ] == pytest.approx(30.0)
+    assert stats["heading_deg"]["mean"] == pytest.approx(20.0)
+    assert stats["heading_deg"]["max"] == pytest.approx(30.0)
     assert [row["heading_deg"] for row in per_seed(walks)] == [-30.0, 10.0, 20.0]
     assert heading_stats([walk(0, 5.0), {**walk(1, 0.0), "heading_deg": None}]) is None
     assert "heading_deg" not in summarise([{**w, "heading_deg": None} for w in walks]).as_dict()

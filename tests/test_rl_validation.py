@@ -250,17 +250,17 @@ def test_the_paired_sign_test_matches_a_worked_example():
 
 def test_a_round_that_scores_higher_by_luck_does_not_replace_the_base():
     weights = {"w": torch.zeros(1)}
-    base, lucky, clear = _walks("SSSFSSSSFS"), _walks("SSSSSSSSSS"), _walks("SSSSSSSSSS")
+    base, all_succeed = _walks("SSSFSSSSFS"), _walks("SSSSSSSSSS")
     loose = Validator(range(10), 1, baseline_action=0, margin=0.1)
     strict = Validator(range(10), 1, baseline_action=0, margin=0.1, alpha=0.1)
     for v in (loose, strict):
         v.set_baseline(base, weights)
-        v.record(ValidationRound.of(5, 50, lucky), {"w": torch.ones(1)})
+        v.record(ValidationRound.of(5, 50, all_succeed), {"w": torch.ones(1)})
     # two seeds better, none worse: p = 1/4, a score 0.2 higher
     assert loose.beats_baseline and loose.best.episode == 5
     assert not strict.beats_baseline and strict.best.episode == 0
     assert strict.history[0].p_vs_baseline == 0.25
     many = Validator(range(10), 1, baseline_action=0, alpha=0.1)
     many.set_baseline(_walks("FFFsSSSSFS"), weights)
-    assert many.record(ValidationRound.of(5, 50, clear), {"w": torch.ones(1)})  # five better: p 1/32
+    assert many.record(ValidationRound.of(5, 50, all_succeed), {"w": torch.ones(1)})  # five better: p 1/32
     assert many.best.p_vs_baseline == 1 / 32 and "p 0.031" in validation_line(validation_summary(many))

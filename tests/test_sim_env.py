@@ -98,14 +98,16 @@ def test_same_seed_same_actions_bitwise_identical(env):
 
 
 def test_reward_terms_sum_and_terminated_vs_truncated():
-    e = UnevenWalkEnv(n_steps=2, terrain="flat", reward="shaped", shift_weight=200.0)
+    e = UnevenWalkEnv(n_steps=2, terrain="flat", reward="shaped", shift_weight=200.0, goal_reward=7.0)
     e.reset(seed=0)
-    done, names = False, ("reward_survive", "reward_fall", "reward_progress", "reward_tilt", "reward_shift")
+    names = ("reward_survive", "reward_fall", "reward_progress", "reward_goal", "reward_tilt", "reward_shift")
+    done = False
     for action in (18, 0, 0):  # 18: dx, dy = +10, +10 mm (sim/control/com_shifts.py), then no shift
         _, reward, terminated, truncated, info = e.step(action)
         assert reward == pytest.approx(sum(info[k] for k in names))
         assert info["reward_shift"] == pytest.approx(-200.0 * 0.02 if action == 18 else 0.0)
         done = terminated or truncated
+        assert info["reward_goal"] == (7.0 if done and info["success"] else 0.0)
         if done:
             break
     assert truncated and not terminated and info["success"]

@@ -19,12 +19,14 @@ law's (:class:`steadystep.sim.control.feedback.FeedbackController`, from the rol
 the action's, clipped to +-15 mm per axis. ``info["action_shift_m"]`` is the shift applied.
 
 Reward (paper, Eq. 4): -10 when the robot falls (|roll| or |pitch| >= 60 deg, or the trunk drops),
-+50 otherwise. ``reward="shaped"`` adds a forward-progress term (``progress_weight`` per metre), a tilt
-penalty (``tilt_weight`` per radian of the decision's peak |roll| + |pitch|) and an action cost
-(``shift_weight`` per metre of the action's |dx| + |dy|). Inside the step the survival reward, the tilt
-penalty and the action cost are scaled by ``decision_period`` over the step's duration, so that a step
-earns what it earns in the paper's mode. ``info`` holds every term (``reward_survive``, ``reward_fall``,
-``reward_progress``, ``reward_tilt``, ``reward_shift``), which sum to the reward.
++50 otherwise. ``reward="shaped"`` adds a forward-progress term (``progress_weight`` per metre), a goal
+term (``goal_reward`` at the decision the walk reaches the goal line: without it a walk that stops short
+earns no less, since the value bootstraps at the end), a tilt penalty (``tilt_weight`` per radian of the
+decision's peak |roll| + |pitch|) and an action cost (``shift_weight`` per metre of the action's |dx| +
+|dy|). Inside the step the survival reward, the tilt penalty and the action cost are scaled by
+``decision_period`` over the step's duration, so that a step earns what it earns in the paper's mode.
+``info`` holds every term (``reward_survive``, ``reward_fall``, ``reward_progress``, ``reward_goal``,
+``reward_tilt``, ``reward_shift``), which sum to the reward.
 
 A fall is ``terminated``; reaching the end of the course, or running out of steps, is ``truncated``
 (the walk could go on: the value bootstraps, so finishing early never costs the +50s of later steps).
@@ -47,6 +49,7 @@ from steadystep.gait.params import GaitParams, robot_gait
 from steadystep.kinematics.biped import describe_robot
 from steadystep.kinematics.robot_description import RobotDescription
 from steadystep.sim.control.com_shifts import MAX_SHIFT, N_ACTIONS, action_to_shift
+from steadystep.sim.control.heading import HeadingHold
 from steadystep.sim.control.scaling import RobotScale, robot_laws
 from steadystep.sim.control.stabilizer import FOOT_DAMPING, STABILIZERS, check_load_cells, sole_heights
 from steadystep.sim.physics.config import robot_physics
@@ -59,7 +62,14 @@ from steadystep.sim.walk.session import EpisodeConfig, StepResult, WalkSession
 
 REFERENCE_SOLE = np.array([0.10, 0.06])
 """The project biped's sole (length, width) in m: the terrain's and the actions' sizes are given for it."""
-REWARD_TERMS = ("reward_survive", "reward_fall", "reward_progress", "reward_tilt", "reward_shift")
+REWARD_TERMS = (
+    "reward_survive",
+    "reward_fall",
+    "reward_progress",
+    "reward_goal",
+    "reward_tilt",
+    "reward_shift",
+)
 SURVIVE, FALL = 50.0, -10.0
 """The paper's rewards: per step survived, and for a fall."""
 
@@ -110,6 +120,7 @@ class UnevenWalkEnv(gym.Env):
                 stabilizer=stabilizer if STABILIZERS[cfg.stabilizer] is not None else None,
                 foot_damping=foot_damping if cfg.stabilizer in FOOT_DAMPING else None,
                 **sole_heights(cfg.stabilizer, self.scale, robot.mass * 9.81),
+                heading_hold=HeadingHold() if cfg.heading_hold else None,
                 com_bias=cfg.com_bias,
                 extra_steps=cfg.extra_steps,
             ),
@@ -264,6 +275,7 @@ class UnevenWalkEnv(gym.Env):
         if self.config.reward == "shaped":
             distance = self.session.distance()
             terms["reward_progress"] = self.config.progress_weight * (distance - self._prev_distance)
+            terms["reward_goal"] = self.config.goal_reward if result.reached_goal else 0.0
             terms["reward_tilt"] = -self.config.tilt_weight * peak * self.step_share
             terms["reward_shift"] = -self.config.shift_weight * size * self.step_share
             self._prev_distance = distance

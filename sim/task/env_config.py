@@ -89,6 +89,10 @@ class EnvConfig(Settings):
         choices=tuple(STABILIZERS),
         cli="--stabilizer", group="control",
     )  # fmt: skip
+    heading_hold: bool = setting(
+        False, "hip-yaw feedback that turns the walk back along the course (sim/control/heading.py)",
+        cli="--heading-hold", group="control",
+    )  # fmt: skip
     base_controller: str = setting(
         "none", "a hand-made law the policy's action adds to (a residual policy)",
         choices=BASE_CONTROLLERS, cli="--base-controller", group="policy",
@@ -110,6 +114,10 @@ class EnvConfig(Settings):
     progress_weight: float = setting(
         100.0, "shaped reward per metre of forward progress", unit="1/m", cli="--progress-weight",
         group="policy",
+    )  # fmt: skip
+    goal_reward: float = setting(
+        0.0, "shaped reward at the decision the walk reaches the goal line (0: none)", minimum=0.0,
+        cli="--goal-reward", group="policy",
     )  # fmt: skip
     tilt_weight: float = setting(
         10.0, "shaped penalty per radian of a step's peak |roll| + |pitch|", unit="1/rad",

@@ -14,6 +14,7 @@ from steadystep.gait.params import GaitParams
 from steadystep.sim.control.com_shifts import MAX_COM_BIAS
 from steadystep.sim.control.foot_damping import FootDamping
 from steadystep.sim.control.force_difference import FootForceDifference
+from steadystep.sim.control.heading import HeadingHold
 from steadystep.sim.control.stabilizer import AnkleStabilizer
 from steadystep.sim.control.touchdown import TouchdownHandling
 from steadystep.sim.physics.terrain import TerrainConfig
@@ -34,9 +35,9 @@ class EpisodeConfig(Settings):
     (:class:`~steadystep.sim.physics.world.PhysicsConfig`), ``stabilizer``
     (:class:`~steadystep.sim.control.stabilizer.AnkleStabilizer`), ``foot_damping``
     (:class:`~steadystep.sim.control.foot_damping.FootDamping`), ``force_difference``
-    (:class:`~steadystep.sim.control.force_difference.FootForceDifference`) and ``touchdown``
-    (:class:`~steadystep.sim.control.touchdown.TouchdownHandling`), each an instance or a table of its
-    fields.
+    (:class:`~steadystep.sim.control.force_difference.FootForceDifference`), ``touchdown``
+    (:class:`~steadystep.sim.control.touchdown.TouchdownHandling`) and ``heading_hold``
+    (:class:`~steadystep.sim.control.heading.HeadingHold`), each an instance or a table of its fields.
     """
 
     TABLE = "episode"
@@ -73,6 +74,9 @@ class EpisodeConfig(Settings):
     )
     touchdown: TouchdownHandling | None = setting(
         None, "in-step touchdown handling: a swing sole lands where its load cells find the ground (none)"
+    )
+    heading_hold: HeadingHold | None = setting(
+        None, "in-step heading hold on the hip-yaw targets: the walk turned back along +x (none: none)"
     )
     com_bias: tuple[float, float] = setting(
         (0.0, 0.0), "a constant (dx, dy) added to every step's CoM offset: a perturbation probe", unit="m",

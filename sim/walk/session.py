@@ -29,28 +29,17 @@ from steadystep.sim.physics.terrain import TerrainConfig, generate_obstacles
 from steadystep.sim.physics.world import World
 from steadystep.sim.walk.episode_config import EpisodeConfig, SessionSnapshot, StepResult
 from steadystep.sim.walk.footsteps import FootstepCommand
+from steadystep.sim.walk.hip_yaw import HipYawOffsets, axis_signs
 from steadystep.sim.walk.recording import record_tick, session_record_arrays
 from steadystep.sim.walk.schedule import PER_STEP, DecisionSchedule
 from steadystep.sim.walk.sole_heights import SoleHeightLaws
 from steadystep.sim.walk.tilt import TiltLog, heading
 
 _RUN_STATE = (
-    "step_index",
-    "in_single_support",
-    "fell",
-    "fall_reason",
-    "crossed_goal",
-    "_last_tilt",
-    "last_base",
-    "last_quat",
-    "ankle_offset",
-    "ankle_target",
-    "damping",
-    "_since_decision",
-    "soles",
-    "footstep",
-    "loads",
-)
+    "step_index", "in_single_support", "fell", "fall_reason", "crossed_goal", "_last_tilt", "last_base",
+    "last_quat", "ankle_offset", "ankle_target", "damping", "_since_decision", "soles", "footstep", "loads",
+    "hip_yaw",
+)  # fmt: skip
 """The :class:`WalkSession` attributes that change as a walk runs (a snapshot copies them)."""
 
 
@@ -74,6 +63,9 @@ class WalkSession:
         names = self.generator.joint_names
         self._ankle_rolls = [names.index(name) for name in self.robot.joints_of("ankle_roll")]
         self._ankle_pitches = [names.index(name) for name in self.robot.joints_of("ankle_pitch")]
+        hips = [names.index(name) for name in self.robot.joints_of("hip_yaw")]
+        self._hip_yaws = (hips, axis_signs(self.world.joint_axes[hips]))
+        """The (left, right) hip-yaw joints' indices and their axes' signs (the heading hold's)."""
         self._ankle_rate = 0.0
         self.com_bias = np.asarray(self.config.com_bias, dtype=float)
         """The (dx, dy) m added to every step's CoM offset this episode (:attr:`EpisodeConfig.com_bias`)."""
@@ -162,6 +154,9 @@ class WalkSession:
         """The full stabilizer's sole-height laws and the landing command (the landing head's)."""
         self.footstep = FootstepCommand()
         """The footstep command (the footstep head's): the landing of the step under way moved."""
+        hold = self.config.heading_hold
+        self.hip_yaw = None if hold is None else HipYawOffsets(hold, *self._hip_yaws, self._standing[1])
+        """The heading hold's hip-yaw offsets (None without it)."""
         self._reads_loads = self.config.foot_damping is not None or self.soles.reads_loads
         self.loads = self.world.foot_loads() if self._reads_loads else np.zeros((2, 4))
         """The load cells ((2, 4) N) after the last tick's physics, which the in-step laws read at the
@@ -430,6 +425,8 @@ class WalkSession:
                 q = self._with_ankle_offset(q, tick)
             if damping is not None:
                 q = self._with_damping(q, damping, tick)
+            if self.hip_yaw is not None:
+                q = self.hip_yaw.apply(q, self.generator.plan, times[i], self.last_quat, tick)
             w.command(q, qd_rows[i])
             w.step(substeps)
             if self._reads_loads:

@@ -22,12 +22,7 @@ import numpy as np
 import pinocchio as pin
 
 from steadystep.core.c_stderr import capture_c_stderr
-from steadystep.core.errors import (
-    FrameNotFound,
-    InvalidParameter,
-    MalformedURDF,
-    NotABiped,
-)
+from steadystep.core.errors import FrameNotFound, InvalidParameter, MalformedURDF, NotABiped
 from steadystep.kinematics.attitude import roll_pitch_from_quaternion_xyzw, roll_pitch_from_rotation
 from steadystep.kinematics.leg_ik import LegGeometry
 from steadystep.kinematics.prepared_urdf import prepared_urdf
@@ -164,6 +159,7 @@ class Biped(StandingPoses):
             foot_links=dict(self.foot_links),
             leg_joints={s: tuple(self.spec.leg_joints[s]) for s in SIDES},
             joint_roles={s: self.joint_roles(s) for s in SIDES},
+            leg_axes={s: tuple(tuple(float(v) for v in axis) for axis in self.leg_axes(s)) for s in SIDES},
             sole_size=self.foot_size,
             sole_centre=self.foot_center,
             mass=self.mass,
@@ -232,20 +228,24 @@ class Biped(StandingPoses):
         quat = pin.Quaternion(offset.rotation).coeffs()  # x, y, z, w
         return tuple(float(v) for v in offset.translation), tuple(float(v) for v in quat)
 
-    def joint_roles(self, side: str) -> dict[str, str]:
-        """The leg joints of ``side`` by role ("hip_yaw", "hip_roll", "hip_pitch", "knee", "ankle_pitch",
-        "ankle_roll"), from their axes in the trunk frame at the neutral pose: a leg is three hip joints,
-        the knee, then two ankle joints, but robots order the hip's three differently."""
+    def leg_axes(self, side: str) -> np.ndarray:
+        """(6, 3) the axes of ``side``'s leg joints, hip to ankle, in the trunk frame at the neutral pose."""
         q = pin.neutral(self.model)
         pin.computeJointJacobians(self.model, self.data, q)
         pin.updateFramePlacements(self.model, self.data)
         to_trunk = self.data.oMf[self.frame_id(self.spec.trunk)].rotation.T
-        names = list(self.spec.leg_joints[_side(side)])
         axes = []
-        for name in names:
+        for name in self.spec.leg_joints[_side(side)]:
             jid = self.model.getJointId(name)
             J = pin.getJointJacobian(self.model, self.data, jid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
             axes.append(to_trunk @ J[3:, self.model.joints[jid].idx_v])
+        return np.array(axes)
+
+    def joint_roles(self, side: str) -> dict[str, str]:
+        """The leg joints of ``side`` by role ("hip_yaw", "hip_roll", "hip_pitch", "knee", "ankle_pitch",
+        "ankle_roll"), from their axes in the trunk frame at the neutral pose: a leg is three hip joints,
+        the knee, then two ankle joints, but robots order the hip's three differently."""
+        names, axes = list(self.spec.leg_joints[_side(side)]), self.leg_axes(side)
         roles = {"knee": names[3]}
         for group, labels in (
             (range(3), ("hip_roll", "hip_pitch", "hip_yaw")),

@@ -47,6 +47,9 @@ class RobotDescription:
     """Hip centre to sole with the leg straight."""
     sole_offsets: Mapping[str, tuple[tuple[float, ...], tuple[float, ...]]] = field(default_factory=dict)
     """Per side, the sole frame's pose in its foot link's frame: position (m) and quaternion (x, y, z, w)."""
+    leg_axes: Mapping[str, tuple[tuple[float, float, float], ...]] = field(default_factory=dict)
+    """Per side, the six leg joints' axes (unit vectors, hip to ankle) in the trunk frame at the neutral
+    pose."""
     hip_spacing: float = 0.0
     """Lateral distance between the two hip centres."""
     hold: Mapping[str, float] = field(default_factory=dict)
@@ -72,6 +75,11 @@ class RobotDescription:
         """The joints the gait drives, in the order of its joint vectors: the left leg, then the right,
         each hip to ankle."""
         return [name for side in SIDES for name in self.leg_joints[side]]
+
+    def axis_of(self, side: str, role: str) -> tuple[float, float, float]:
+        """The axis (trunk frame, neutral pose) of ``side``'s leg joint of a role; +z when not known."""
+        axes = self.leg_axes.get(side)
+        return axes[self.leg_joints[side].index(self.joint_roles[side][role])] if axes else (0.0, 0.0, 1.0)
 
     def joints_of(self, role: str) -> list[str]:
         """The (left, right) joints of a role, e.g. "ankle_roll"."""

@@ -178,6 +178,11 @@ CLI_CASES = [
     (["walk", "--robot", "@robot_bad_control.toml"], "control.foot_damping.leak=0.0: must be > 0"),
     (["walk", "--robot", "@robot_cells_text.toml"], "robot.foot_load_cells='no': must be true or false"),
     (
+        ["walk", "--robot", "g1", "--heading-hold", "true"],
+        "heading_hold=True: it turns the legs at their hip yaw",
+    ),
+    (["train", "--goal-reward", "-1"], "argument --goal-reward: -1: must be >= 0"),
+    (
         ["walk", "--robot", "@robot_no_cells.toml", "--stabilizer", "full"],
         "stabilizer='full': its foot damping and sole-height laws read the soles' load cells",
     ),

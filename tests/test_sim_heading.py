@@ -6,10 +6,11 @@ import math
 import numpy as np
 import pytest
 
-from steadystep.core.errors import InvalidParameter
+from steadystep.core.errors import ConfigError, InvalidParameter
 from steadystep.gait.params import GaitParams
+from steadystep.kinematics.biped import describe_robot
 from steadystep.sim.control.heading import HeadingHold
-from steadystep.sim.walk.hip_yaw import axis_signs
+from steadystep.sim.walk.hip_yaw import axis_signs, check_hip_yaw_first
 from steadystep.sim.walk.session import EpisodeConfig, WalkSession
 
 
@@ -40,6 +41,14 @@ def test_bad_gains_name_the_field(field, bad):
 
 def test_axis_signs_follow_the_up_component():
     assert axis_signs([[0, 0, 1], [0.1, 0, -0.99]]) == [1.0, -1.0]
+    assert describe_robot().axis_of("left", "hip_yaw") == pytest.approx((0.0, 0.0, 1.0))
+
+
+def test_a_hip_yaw_below_the_hips_pitch_and_roll_is_refused():
+    check_hip_yaw_first(describe_robot())
+    check_hip_yaw_first(describe_robot("talos"))
+    with pytest.raises(ConfigError, match=r"robot g1.*heading_hold=True: .*left leg has below its hip pitch"):
+        check_hip_yaw_first(describe_robot("g1"))
 
 
 def test_only_the_hip_yaw_targets_move_and_only_in_single_support():

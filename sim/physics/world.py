@@ -99,9 +99,6 @@ class World:
         if missing:
             raise SimulationError(f"{self.urdf_path}: joints {missing} not in the URDF")
         self.joint_ids = [by_name[n][0] for n in names]
-        self.joint_axes = np.array([_axis_in_parent(by_name[n][1]) for n in names])
-        """(joints, 3) each driven joint's axis in its parent link's frame at the zero pose (unit vectors,
-        ``joint_names`` order)."""
         self.effort = [by_name[n][1][10] for n in names]
         self.velocity_limit = np.array([by_name[n][1][11] for n in names])
         robot = self.robot_description
@@ -319,10 +316,3 @@ class World:
     def __del__(self):
         with contextlib.suppress(Exception):
             self.close()
-
-
-def _axis_in_parent(info) -> np.ndarray:
-    """A joint's axis in its parent's frame, from PyBullet's ``getJointInfo`` (which gives it in the
-    joint's frame)."""
-    rotation = np.array(pb.getMatrixFromQuaternion(info[15])).reshape(3, 3)
-    return rotation @ np.asarray(info[13], dtype=float)

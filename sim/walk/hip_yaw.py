@@ -12,7 +12,9 @@ import math
 
 import numpy as np
 
+from steadystep.core.errors import ConfigError
 from steadystep.gait.plan import SIDES, GaitPlan
+from steadystep.kinematics.robot_description import RobotDescription
 from steadystep.sim.control.heading import HeadingHold
 from steadystep.sim.walk.tilt import heading
 
@@ -47,6 +49,20 @@ def _stance(plan: GaitPlan, t: float) -> int | None:
     if not 0 <= k < len(plan.steps) or t < plan.steps[k].t_lift:
         return None
     return SIDES.index(plan.steps[k].support)
+
+
+def check_hip_yaw_first(robot: RobotDescription) -> None:
+    """ConfigError naming the field ``heading_hold`` unless each leg's hip yaw is its first joint: only
+    then does its axis run down through the hip, so that turning it turns the sole about the hip without
+    moving it (a yaw below the hip's pitch and roll, as on G1, swings a bent leg's sole sideways)."""
+    for side in SIDES:
+        joints = robot.leg_joints[side]
+        if joints.index(robot.joint_roles[side]["hip_yaw"]) != 0:
+            raise ConfigError(
+                f"robot {robot.name}", "heading_hold", True,
+                f"it turns the legs at their hip yaw, which the {side} leg has below its hip pitch and roll "
+                "(it needs the hip yaw first)",
+            )  # fmt: skip
 
 
 def axis_signs(axes) -> list[float]:

@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from steadystep.gait.generator import GaitGenerator, GeneratorState, JointTargets, JointTrajectory
-from steadystep.gait.plan import GaitPlan
+from steadystep.gait.plan import SIDES, GaitPlan
 from steadystep.kinematics.attitude import roll_pitch_from_quaternion_xyzw as roll_pitch
 from steadystep.kinematics.biped import describe_robot
 from steadystep.kinematics.robot_description import RobotDescription
@@ -29,7 +29,7 @@ from steadystep.sim.physics.terrain import TerrainConfig, generate_obstacles
 from steadystep.sim.physics.world import World
 from steadystep.sim.walk.episode_config import EpisodeConfig, SessionSnapshot, StepResult
 from steadystep.sim.walk.footsteps import FootstepCommand
-from steadystep.sim.walk.hip_yaw import HipYawOffsets, axis_signs
+from steadystep.sim.walk.hip_yaw import HipYawOffsets, axis_signs, check_hip_yaw_first
 from steadystep.sim.walk.recording import record_tick, session_record_arrays
 from steadystep.sim.walk.schedule import PER_STEP, DecisionSchedule
 from steadystep.sim.walk.sole_heights import SoleHeightLaws
@@ -63,8 +63,10 @@ class WalkSession:
         names = self.generator.joint_names
         self._ankle_rolls = [names.index(name) for name in self.robot.joints_of("ankle_roll")]
         self._ankle_pitches = [names.index(name) for name in self.robot.joints_of("ankle_pitch")]
+        if self.config.heading_hold is not None:
+            check_hip_yaw_first(self.robot)
         hips = [names.index(name) for name in self.robot.joints_of("hip_yaw")]
-        self._hip_yaws = (hips, axis_signs(self.world.joint_axes[hips]))
+        self._hip_yaws = (hips, axis_signs([self.robot.axis_of(side, "hip_yaw") for side in SIDES]))
         """The (left, right) hip-yaw joints' indices and their axes' signs (the heading hold's)."""
         self._ankle_rate = 0.0
         self.com_bias = np.asarray(self.config.com_bias, dtype=float)

@@ -6,8 +6,8 @@ loaded by name with overrides (after mujoco_playground's registry). ``steadystep
 task       what the policy does
 =========  ===========================================================================================
 paper      the paper's per-step DQN: one of the 64 CoM shifts at the start of each walking step, from
-           the trunk's roll and pitch and the side of the coming support sole; its base is the bare
-           gait (the zero shift)
+           the trunk's roll and pitch and the side of the coming support sole, rewarded also for
+           reaching the goal line; its base is the bare gait (the zero shift)
 in-step    a lateral CoM-target shift (0, +-5, +-10, +-15 mm) every 0.1 s through a 0.2 s filter, from
            the IMU, the soles' load cells, the gait phase and its last action, on top of the CoP ankle
            stabilizer; its base is that stabilizer alone (the zero shift)
@@ -89,12 +89,18 @@ order one: docs/regime.md, "Why training went backwards"), and keep the best val
 one that beats the base's walks on the same validation seeds by 0.1 of score and a paired sign test at
 p <= 0.1 (docs/regime.md, "Reliable learning")."""
 
+GOAL_REWARD = 500.0
+"""The per-step task's reward at the goal line: about the value of a walk's survival rewards (+50 a step
+over a 13.3 s horizon). Without it a walk that stops short earns as much as one that arrives, and the
+learned shifts kept walks upright by slowing them (docs/regime.md, "Why the per-step policies stopped
+short")."""
+
 TASKS: Mapping[str, Task] = MappingProxyType(
     {
         "paper": Task(
             name="paper",
             summary="the paper's per-step DQN: a CoM shift at each step's start",
-            env={},
+            env={"goal_reward": GOAL_REWARD},
             dqn={**SCHEDULE, **RESIDUAL, "validation_every": 60, "validation_episodes": 13},
             episodes=360,
             base="the bare gait (open loop)",

@@ -39,6 +39,9 @@ def test_reproduce_quick_writes_the_report(quick_in_one_process):
     runs = summary["training"]["runs"]
     assert runs["in-step"][0]["episodes"] == 2 and runs["paper"][0]["episodes"] == 4
     assert runs["paper"][0]["validation"]["baseline"] is not None  # each task validates against its base
+    trained_on = {task: (out / "runs" / task / "seed0" / "env.toml").read_text() for task in runs}
+    assert "goal_reward = 500.0" in trained_on["paper"]  # each task trains on its own settings
+    assert 'decision = "tick"' in trained_on["in-step"] and "goal_reward = 0.0" in trained_on["in-step"]
     for task, base in (("paper", "open_loop"), ("in-step", "cop")):
         learner = summary["learners"][task]
         assert learner["base"] == base and learner["runs"][0]["seed"] == 0

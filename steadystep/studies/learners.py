@@ -33,7 +33,7 @@ def train_learners(
         if not episodes:
             continue
         task = get_task(name)
-        env = options.env if name == "paper" else task.env_config(options.env)
+        env = task.env_config(options.env)  # the task's own settings (the per-step task's goal reward)
         plans = [
             RunPlan(name, env, options.dqn_of(name).replace(seed=s, workers=options.workers), episodes,
                     run_directory(out / "runs" / name, s), resume=True, progress=sys.stderr.isatty())

@@ -52,3 +52,31 @@ def talos():
 def g1():
     """Unitree G1 from example-robot-data: a leg the closed-form IK cannot solve (pitch-roll-yaw hip)."""
     return load_biped("g1")
+
+
+@pytest.fixture
+def target_changes():
+    """``walk(config, seed, steps)``: a walk of ``steps`` per-step decisions (no CoM shift) on ``seed``;
+    returns (joint names, the joint targets sent less the gait's (ticks, joints) rad, each tick's plan
+    time s, the walk's plan): what the in-step laws added to the gait's targets, and when."""
+
+    def walk(config, seed: int, steps: int):
+        import numpy as np
+
+        from steadystep.sim.walk.session import WalkSession
+
+        session = WalkSession(config)
+        sent, planned, times = [], [], []
+        command, run = session.world.command, session._run
+        try:
+            session.reset(seed)
+            session.world.command = lambda q, qd: (sent.append(np.array(q)), command(q, qd))
+            session._run = lambda traj: (planned.extend(traj.q), times.extend(traj.t), run(traj))
+            for _ in range(steps):
+                session.step((0.0, 0.0))
+        finally:
+            session.close()
+        delta = np.array(sent) - np.array(planned)
+        return session.generator.joint_names, delta, np.array(times), session.plan
+
+    return walk

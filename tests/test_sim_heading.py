@@ -51,27 +51,15 @@ def test_a_hip_yaw_below_the_hips_pitch_and_roll_is_refused():
         check_hip_yaw_first(describe_robot("g1"))
 
 
-def test_only_the_hip_yaw_targets_move_and_only_in_single_support():
+def test_only_the_hip_yaw_targets_move_and_only_in_single_support(target_changes):
     config = EpisodeConfig(gait=GaitParams(n_steps=3), heading_hold=HeadingHold(max_rate=1.0))
-    session = WalkSession(config)
-    sent, planned, times = [], [], []
-    command, run = session.world.command, session._run
-    try:
-        session.reset(10003)
-        session.world.command = lambda q, qd: (sent.append(np.array(q)), command(q, qd))
-        session._run = lambda traj: (planned.extend(traj.q), times.extend(traj.t), run(traj))
-        for _ in range(3):
-            session.step((0.0, 0.0))
-    finally:
-        session.close()
-    names = session.generator.joint_names
+    names, delta, times, plan = target_changes(config, 10003, 3)
     hips = [names.index("left_hip_yaw"), names.index("right_hip_yaw")]
     others = [i for i in range(len(names)) if i not in hips]
-    delta = np.array(sent) - np.array(planned)
     assert np.all(delta[:, others] == 0.0)
     assert np.abs(delta[:, hips]).max() > 1e-3  # the trunk turned on these boxes, and the hips answered
     changes = np.abs(np.diff(delta[:, hips], axis=0)).max(axis=1)
-    plan, t = session.plan, np.array(times[1:])
+    t = times[1:]
     double = np.zeros(len(t), dtype=bool)
     for step in plan.steps:
         double |= (t >= step.t_start) & (t < step.t_lift)

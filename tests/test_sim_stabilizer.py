@@ -10,7 +10,7 @@ from steadystep.gait.params import GaitParams
 from steadystep.sim.control.stabilizer import AnkleStabilizer
 from steadystep.sim.task.env import UnevenWalkEnv
 from steadystep.sim.task.rollout import run_episode
-from steadystep.sim.walk.session import EpisodeConfig, WalkSession
+from steadystep.sim.walk.session import EpisodeConfig
 
 
 def test_offset_is_proportional_plus_rate_and_limited():
@@ -29,21 +29,11 @@ def test_bad_gains_name_the_field(field, bad):
         EpisodeConfig(stabilizer=AnkleStabilizer(**{field: bad}))
 
 
-def test_only_the_ankle_roll_targets_move_and_both_alike():
-    session = WalkSession(EpisodeConfig(gait=GaitParams(n_steps=2), stabilizer=AnkleStabilizer()))
-    sent, planned = [], []
-    command, run = session.world.command, session._run
-    try:
-        session.reset(10003)
-        session.world.command = lambda q, qd: (sent.append(np.array(q)), command(q, qd))
-        session._run = lambda traj: (planned.extend(traj.q), run(traj))
-        session.step((0.0, 0.0))
-    finally:
-        session.close()
-    names = session.generator.joint_names
+def test_only_the_ankle_roll_targets_move_and_both_alike(target_changes):
+    config = EpisodeConfig(gait=GaitParams(n_steps=2), stabilizer=AnkleStabilizer())
+    names, delta, _, _ = target_changes(config, 10003, 1)
     ankles = [names.index("left_ankle_roll"), names.index("right_ankle_roll")]
     others = [i for i in range(len(names)) if i not in ankles]
-    delta = np.array(sent) - np.array(planned)
     assert np.all(delta[:, others] == 0.0)
     assert np.allclose(delta[:, ankles[0]], delta[:, ankles[1]], rtol=0, atol=1e-12)
     assert np.abs(delta[:, ankles[0]]).max() > 1e-3  # the trunk rolled on these boxes, and it answered

@@ -11,7 +11,6 @@ from pathlib import Path
 from steadystep.controllers import ControllerSpec, policy_env_config
 from steadystep.evaluation.walks import evaluate_spec
 from steadystep.sim.task.env_config import EnvConfig
-from steadystep.tasks import get_task
 
 BASE_ROWS = {"paper": "open_loop", "in-step": "cop"}
 """Each task's base among the hand-made rows: what its zero action walks as."""
@@ -32,10 +31,9 @@ def train_learners(
     for name, episodes in budgets.items():
         if not episodes:
             continue
-        task = get_task(name)
-        env = task.env_config(options.env)  # the task's own settings (the per-step task's goal reward)
+        dqn, env = options.dqn_of(name), options.env_of(name)
         plans = [
-            RunPlan(name, env, options.dqn_of(name).replace(seed=s, workers=options.workers), episodes,
+            RunPlan(name, env, dqn.replace(seed=s, workers=options.workers), episodes,
                     run_directory(out / "runs" / name, s), resume=True, progress=sys.stderr.isatty())
             for s in options.seeds
         ]  # fmt: skip

@@ -87,6 +87,10 @@ class ReproduceOptions:
         """The first training seed: the scenario course's and the constant search's."""
         return self.seeds[0]
 
+    def env_of(self, task: str) -> EnvConfig:
+        """A task's training env in this reproduction: ``env`` with the task's own settings."""
+        return get_task(task).env_config(self.env)
+
     def dqn_of(self, task: str) -> DQNConfig:
         """A task's DQN settings in this reproduction."""
         from steadystep.rl.config import with_overrides
@@ -366,12 +370,11 @@ def _sb3_baseline(
 
     out = options.out / "sb3"
     if algorithm == "ppo":
-        in_step = get_task("in-step")
-        trained_on, evaluated_on = in_step.env_config(options.env), in_step.env_config(env)
+        trained_on, evaluated_on = options.env_of("in-step"), get_task("in-step").env_config(env)
         say(f"training Stable-Baselines3's PPO in the step for {options.episodes_tick} episodes")
         path, wall = train_sb3_ppo(trained_on, options.episodes_tick, options.seed, out)
     else:
-        trained_on, evaluated_on = options.env, env
+        trained_on, evaluated_on = options.env_of("paper"), env  # the same reward as our DQN's
         say(
             f"training Stable-Baselines3's DQN for {options.episodes_train} episodes (paper hyper-parameters)"
         )

@@ -1,5 +1,5 @@
-"""The heading hold: its law, that it moves the hip-yaw targets only and only in single support, and that a
-walk under it keeps its course."""
+"""The heading hold: its law and limits, the hip-yaw axes' signs, the robots it refuses, that it moves the
+hip-yaw targets only and only in single support, and that a snapshot keeps its offsets."""
 
 import math
 

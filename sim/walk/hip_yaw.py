@@ -14,9 +14,10 @@ import numpy as np
 
 from steadystep.core.errors import ConfigError
 from steadystep.gait.plan import SIDES, GaitPlan
+from steadystep.kinematics.attitude import yaw_from_quaternion_xyzw
 from steadystep.kinematics.robot_description import RobotDescription
 from steadystep.sim.control.heading import HeadingHold
-from steadystep.sim.walk.tilt import heading
+from steadystep.sim.walk.tilt import heading_from_yaw
 
 
 class HipYawOffsets:
@@ -26,6 +27,7 @@ class HipYawOffsets:
 
     def __init__(self, law: HeadingHold, joints: list[int], signs: list[float], start_quat) -> None:
         self.law, self.joints, self.signs, self.start_quat = law, list(joints), list(signs), start_quat
+        self._start_yaw = yaw_from_quaternion_xyzw(start_quat)
         self.offsets = np.zeros(2)
         """(left, right) rad: the legs' yaw from the trunk's, + turned left."""
 
@@ -37,7 +39,7 @@ class HipYawOffsets:
     def apply(self, q: list[float], plan: GaitPlan, t: float, quat, tick: float) -> list[float]:
         """``q`` (changed in place) with the offsets, first moved one ``tick`` (s) on from the trunk's
         attitude ``quat`` (x, y, z, w) and the plan's support at plan time ``t`` (s)."""
-        self.law.update(self.offsets, heading(self.start_quat, quat), _stance(plan, t), tick)
+        self.law.update(self.offsets, heading_from_yaw(self._start_yaw, quat), _stance(plan, t), tick)
         for j, sign, offset in zip(self.joints, self.signs, self.offsets.tolist(), strict=True):
             q[j] += sign * offset
         return q
@@ -66,5 +68,5 @@ def check_hip_yaw_first(robot: RobotDescription) -> None:
 
 
 def axis_signs(axes) -> list[float]:
-    """+1 or -1 per joint axis ((n, 3), the parent frame): the sign of its up component."""
+    """+1 or -1 per joint axis ((n, 3), trunk frame): the sign of its up component."""
     return [math.copysign(1.0, float(axis[2])) for axis in np.asarray(axes, dtype=float)]

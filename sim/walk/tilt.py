@@ -83,5 +83,9 @@ class TiltLog:
 def heading(start_quat, quat) -> float:
     """The trunk's heading (rad, world yaw, positive: turned left) at ``quat`` from ``start_quat`` (both
     (x, y, z, w)), in (-pi, pi]: the course runs along +x, and a walk that turned covers less of it."""
-    turned = yaw_from_quaternion_xyzw(quat) - yaw_from_quaternion_xyzw(start_quat)
-    return math.remainder(turned, math.tau)
+    return heading_from_yaw(yaw_from_quaternion_xyzw(start_quat), quat)
+
+
+def heading_from_yaw(start_yaw: float, quat) -> float:
+    """:func:`heading` from the start's yaw (rad), computed once, to ``quat`` (x, y, z, w)."""
+    return math.remainder(yaw_from_quaternion_xyzw(quat) - start_yaw, math.tau)

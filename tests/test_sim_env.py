@@ -82,6 +82,22 @@ def test_phase_observation_tells_the_next_support_side():
     e.close()
 
 
+def test_course_observation_tells_heading_steps_and_travel():
+    e = UnevenWalkEnv(n_steps=2, terrain="flat", observation="course")
+    check_env(e, skip_render_check=True)
+    obs, _ = e.reset(seed=0)
+    assert obs.shape == (6,) and obs[2] == 1.0 and obs[4] == 0.0 and abs(obs[5]) < 0.05  # at the start
+    terminated = truncated = False
+    while not (terminated or truncated):
+        obs, _, terminated, truncated, info = e.step(0)
+    session = e.session
+    assert info["success"] and obs[4] == session.step_index / session.n_decisions > 0
+    travel = session.distance() / session.goal_distance  # past the goal line, held within the space's 2
+    assert travel >= 1.0 and obs[5] == pytest.approx(min(travel, 2.0))
+    assert obs[3] == pytest.approx(np.radians(session.summary()["heading_deg"]), abs=1e-6)
+    e.close()
+
+
 def test_same_seed_same_actions_bitwise_identical(env):
     def rollout(seed, actions):
         obs, _ = env.reset(seed=seed)

@@ -18,7 +18,7 @@ from steadystep.gait.params import PRESETS, GaitParams
 from steadystep.sim.control.com_shifts import MAX_COM_BIAS
 from steadystep.sim.control.stabilizer import STABILIZERS
 
-OBSERVATIONS = ("paper", "phase", "extended", "terrain")
+OBSERVATIONS = ("paper", "phase", "extended", "terrain", "course")
 """The per-step policy's state (:mod:`steadystep.sim.task.observations` has each one's entries)."""
 DECISIONS = ("step", "tick")
 SENSORS = ("imu", "feet", "phase", "last_action", "heights")

@@ -10,6 +10,8 @@ paper      trunk roll, pitch (rad; roll + lifts the left side, pitch + leans for
 phase      paper + the next support side (+1 left, -1 right)                                      3
 terrain    phase + the tallest ground height (mm) under each cell of a 3 x 3 grid over the         21
            support sole, then over the next landing (heel to toe, right to left in a row)
+course     phase + the trunk's heading from the start (rad, + turned left), the steps done over the   6
+           walk's step budget, the trunk's forward travel over the goal line's distance
 extended   paper + roll, pitch rates (rad/s), the next support side, progress (steps done /         9
            steps), the next support sole's contact centre (x, y, m), its share of the weight
 =========  ==================================================================================  ========
@@ -57,6 +59,8 @@ TERRAIN_GRID = 3
 HALF_PI = math.pi / 2
 MAX_RATE = 20.0
 """Largest roll or pitch rate the observation holds (rad/s)."""
+MAX_TRAVEL = 2.0
+"""Largest forward travel of the "course" state, over the goal line's distance."""
 MAX_HEIGHT = 2.0
 """Largest ground height the heights sensor holds, over the step height."""
 
@@ -78,6 +82,8 @@ class StepObservation:
             low = np.array([-HALF_PI, -HALF_PI, -1], dtype=np.float32)
         elif self.mode == "terrain":
             low = np.array([-HALF_PI, -HALF_PI, -1] + [0.0] * 2 * TERRAIN_GRID**2, dtype=np.float32)
+        elif self.mode == "course":
+            low = np.array([-HALF_PI, -HALF_PI, -1, -math.pi, 0.0, -MAX_TRAVEL], dtype=np.float32)
         else:
             low = np.array([-HALF_PI, -HALF_PI, -MAX_RATE, -MAX_RATE, -1, 0, -0.1, -0.1, 0], dtype=np.float32)
         high = -low
@@ -85,6 +91,8 @@ class StepObservation:
             high[3:] = 1000.0 * config.obstacle_height if config.terrain == "uneven" else 0.0
         if self.mode == "extended":
             high[5], high[8] = 1.0, 1.0
+        if self.mode == "course":
+            high[4] = 1.0
         self.space = spaces.Box(low, high, dtype=np.float32)
 
     def observe(self, s: WalkSession) -> np.ndarray:
@@ -95,6 +103,9 @@ class StepObservation:
         side = 0 if k % 2 == 0 else 1
         if self.mode == "phase":
             return np.array([roll, pitch, 1.0 if side == 0 else -1.0], dtype=np.float32)
+        if self.mode == "course":
+            done, travel = s.step_index / s.n_decisions, s.distance() / s.goal_distance
+            return bounded([roll, pitch, 1.0 if side == 0 else -1.0, s.heading(), done, travel], self.space)
         if self.mode == "terrain":
             return self._terrain(s, roll, pitch, side, k)
         _, _, _, ang = s.world.base_state()

@@ -82,14 +82,12 @@ class WalkSession:
 
     # --- episode ---------------------------------------------------------------------------------------
     def _standing_state(self):
-        gen = self.generator
-        q = gen.standing_joints()
-        trunk = gen.ik.trunk_pose()
-        # the IK state after reset is the standing pose; the trunk upright, pitched as the gait holds it
         from pybullet import getQuaternionFromEuler
 
-        pitch = self.config.gait.trunk_pitch
-        return trunk[:3, 3].copy(), getQuaternionFromEuler([0.0, pitch, 0.0]), q
+        q = self.generator.standing_joints()
+        # the IK state after reset is the standing pose; the trunk upright, pitched as the gait holds it
+        upright = getQuaternionFromEuler([0.0, self.config.gait.trunk_pitch, 0.0])
+        return self.generator.ik.trunk_pose()[:3, 3].copy(), upright, q
 
     @property
     def course_length(self) -> float:
@@ -467,6 +465,10 @@ class WalkSession:
         """Forward distance of the trunk from its start (m)."""
         return float(self.last_base[0] - self._standing[0][0])
 
+    def heading(self) -> float:
+        """The trunk's heading now (rad, world yaw from the start's, positive: turned left)."""
+        return heading(self._standing[1], self.last_quat)
+
     def summary(self) -> dict:
         """The walk so far: its outcome, the steps done, the distance (m), the trunk's attitude (deg) and
         the simulated time (s)."""
@@ -476,7 +478,7 @@ class WalkSession:
             "steps_completed": self.step_index,
             "reached_goal": self.reached_goal(),
             "distance_m": self.distance(),
-            "heading_deg": math.degrees(heading(self._standing[1], self.last_quat)),
+            "heading_deg": math.degrees(self.heading()),
             **self.tilt.summary(),
             "sim_time_s": len(self.tilt) * self.generator.dt,
         }

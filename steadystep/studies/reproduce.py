@@ -237,6 +237,13 @@ def evaluation_seeds(options: ReproduceOptions) -> list[int]:
     return list(range(EVAL_SEED, EVAL_SEED + options.episodes_eval))
 
 
+def task_settings(options: ReproduceOptions, task: str) -> dict:
+    """The settings a task's learners trained with beyond the reproduction's env (``options.env``):
+    ``{field: value}`` (for example the per-step task's goal reward, which evaluation does not pay)."""
+    base, own = options.env.to_dict(), options.env_of(task).to_dict()
+    return {k: v for k, v in own.items() if v != base[k]}
+
+
 def paper_terrain_seeds(options: ReproduceOptions) -> list[int]:
     """The unseen seeds of the statistics at the paper's 3 mm (the first of the same courses)."""
     return list(range(EVAL_SEED, EVAL_SEED + options.paper_terrain_seeds))
@@ -261,7 +268,7 @@ def _evaluate(
     env = options.env.for_evaluation()  # the walk's step budget, not training's
     first_task = next(iter(learners))
     dqn = ControllerSpec("policy", path=str(learners[first_task][0]["policy"]))
-    summary["dqn_observation"] = options.env.observation
+    summary["dqn_observation"] = policy_env(learners[first_task][0]["policy"]).observation
     course, uneven3, _ = _scenario_course(options, env)
     seeds = evaluation_seeds(options)
 
@@ -309,6 +316,7 @@ def _evaluate(
         "course_steps": env.n_steps,
         "extra_steps": env.extra_steps,
         "training_extra_steps": options.env.extra_steps,
+        "task_settings": {task: task_settings(options, task) for task in learners},
         "goal_hold_s": EpisodeConfig().goal_hold,
         "results": stats,
     }

@@ -250,7 +250,7 @@ CLI_CASES = [
     (["train", "--com-grid", "hex"], "--com-grid: invalid choice: 'hex'"),
     (["train", "--config", "@env_noise.toml"], "env_noise.toml [env]: imu_noise=1.0: must be in [0, 0.1]"),
     (["train", "--set", "gamma=2"], "DQNConfig.replace: gamma=2: must be in [0, 1]"),
-    (["train", "--set", "nonsense"], "--set: nonsense=None: expected FIELD=VALUE"),
+    (["train", "--set", "nonsense"], "--set: 'nonsense': expected FIELD=VALUE"),
     (["train", "--set", "hidden_sizes=[0]"], "hidden_sizes=[0]: every width must be >= 1"),
     (["train", "--seed", "-1"], "--seed: -1 must be >= 0"),
     (["train", "--episodes", "0"], "--episodes: 0 must be >= 1"),
@@ -268,6 +268,19 @@ CLI_CASES = [
     (["train", "--set", "validation_every=-1"], "validation_every=-1: must be >= 0"),
     (["train", "--seeds", "0-1", "--out", "@study"], "holds a study of task 'in-step', not 'paper'"),
     (["train", "--robot", "@robot_bad_key.toml"], "robot.colour='red': unknown key"),
+    (["eval", "--controller", "open-loop", "--baseline-env", "heading_hold=false"], "--baseline-env: needs"),
+    (
+        ["eval", "--controller", "open-loop", "--baseline", "open-loop", "--baseline-env", "warp=1"],
+        "--baseline-env: warp=1: unknown field",
+    ),
+    (
+        ["eval", "--controller", "open-loop", "--baseline", "open-loop", "--baseline-env", "friction=-1"],
+        "--baseline-env: friction=-1: must be",
+    ),
+    (
+        ["eval", "--controller", "open-loop", "--baseline", "open-loop", "--baseline-env", "nonsense"],
+        "--baseline-env: 'nonsense': expected FIELD=VALUE",
+    ),
     # reproduce
     (["reproduce", "--workers", "0"], "--workers: 0 must be >= 1"),
     (["reproduce", "--seed", "-1"], "--seed: -1 must be >= 0"),

@@ -181,6 +181,32 @@ def test_eval_cli_evaluates_a_baseline_without_a_policy(who, capsys):
     assert out["mean_steps"] == 2.0  # flat: the course's steps reach its end, no extra ones
 
 
+def test_eval_cli_pairs_one_controller_across_two_settings_of_the_env(capsys):
+    """``--baseline-env`` walks the baseline on the env with that field changed: its walks are those of
+    an evaluation of that env, seed for seed, and the comparison is paired on the same seeds."""
+    from steadystep.cli import main
+
+    common = ["--controller", "open-loop", "--steps", "3", "--episodes", "3", "--workers", "1", "--json"]
+    argv = [
+        "eval",
+        *common,
+        "--stabilizer",
+        "cop",
+        "--baseline",
+        "open-loop",
+        "--baseline-env",
+        "stabilizer=none",
+    ]
+    assert main(argv) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["baseline"]["env_changes"] == {"stabilizer": "none"}
+    assert main(["eval", *common]) == 0
+    plain = json.loads(capsys.readouterr().out)
+    assert out["baseline"]["per_seed"] == plain["per_seed"]  # the baseline walked without the stabilizer
+    fell = out["paired"]["fell"]
+    assert fell["only_policy"] + fell["only_baseline"] + fell["both"] + fell["neither"] == 3
+
+
 def test_walk_cli_takes_the_policys_stabilizer(tmp_path, capsys):
     """A policy trained with the stabilizer walks with it; --stabilizer overrides the file's choice."""
     from steadystep.cli import main

@@ -173,3 +173,20 @@ def env_changes(args: argparse.Namespace, groups: tuple[str, ...]) -> dict:
     from steadystep.sim.task.env_config import EnvConfig
 
     return options_given(args, EnvConfig, groups)
+
+
+def parse_overrides(items: list[str], flag: str, none_is_null: bool = True) -> dict:
+    """``field=value`` strings (of the option ``flag``) to a dict, each value read as a TOML value (bare
+    words as strings; with ``none_is_null``, ``none`` is None, which switches a DQN schedule in seconds
+    off; without it, the string "none", a choice of several env fields)."""
+    from steadystep.core.errors import ConfigError
+    from steadystep.core.toml_io import parse_toml_value
+
+    out = {}
+    for item in items:
+        if "=" not in item:
+            raise ConfigError(flag, None, reason=f"{item!r}: expected FIELD=VALUE")
+        key, text = item.split("=", 1)
+        value = parse_toml_value(text)
+        out[key.strip()] = None if none_is_null and value == "none" else value
+    return out

@@ -12,6 +12,7 @@ from steadystep.commands.common import (
     add_env_options,
     mm_pair,
     non_negative_int,
+    parse_overrides,
     positive_int,
     print_json,
 )
@@ -44,6 +45,11 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
         "open-loop is its base: the stabilizer it was trained over, without its shifts",
     )  # fmt: skip
     p.add_argument(
+        "--baseline-env", action="append", default=[], metavar="FIELD=VALUE",
+        help="walk the baseline with this [env] field changed (repeatable), e.g. heading_hold=false: one "
+        "controller paired across two settings of the env",
+    )  # fmt: skip
+    p.add_argument(
         "--sensitivity-mm",
         type=mm_pair,
         default=None,
@@ -74,6 +80,17 @@ def _subjects(args: argparse.Namespace):
     return config, [(spec, f"constant action {args.constant_action}", None)]
 
 
+def _baseline_config(args: argparse.Namespace, config):
+    """The env the baseline walks: ``config`` with ``--baseline-env``'s changes (ConfigError names the
+    option and the field when one is unknown or out of range, or when there is no ``--baseline``)."""
+    from steadystep.core.errors import ConfigError
+
+    changes = parse_overrides(args.baseline_env, "--baseline-env", none_is_null=False)
+    if changes and not args.baseline:
+        raise ConfigError("--baseline-env", None, reason="needs --baseline")
+    return config.replace("--baseline-env", **changes) if changes else config
+
+
 def run(args: argparse.Namespace) -> int:
     from steadystep.controllers import ControllerSpec, check_policy_fits
     from steadystep.evaluation.aggregate import study_summary
@@ -83,6 +100,7 @@ def run(args: argparse.Namespace) -> int:
     from steadystep.sim.task.env import UnevenWalkEnv
 
     config, subjects = _subjects(args)
+    base_config = _baseline_config(args, config)
     env = UnevenWalkEnv(config)  # bad terrain values and a policy that does not fit fail here, at once
     try:
         for _, _, policy in subjects:
@@ -97,7 +115,9 @@ def run(args: argparse.Namespace) -> int:
         base_walks = None
         if args.baseline:
             say(f"{args.baseline}: {len(seeds)} seeds\n")
-            base_walks = run_many(ControllerSpec(args.baseline), config, seeds, args.workers, diagnose=True)
+            base_walks = run_many(
+                ControllerSpec(args.baseline), base_config, seeds, args.workers, diagnose=True
+            )
         for spec, name, _ in subjects:
             say(f"{name}: {len(seeds)} episodes in {args.workers} processes\n")
             walks = run_many(spec, config, seeds, args.workers, diagnose=True)
@@ -115,6 +135,7 @@ def run(args: argparse.Namespace) -> int:
     if base_walks is not None:
         baseline = {
             "name": args.baseline,
+            "env_changes": parse_overrides(args.baseline_env, "--baseline-env", none_is_null=False),
             **summarise(base_walks).as_dict(),
             "per_seed": per_seed(base_walks),
         }
@@ -169,7 +190,9 @@ def _print(args: argparse.Namespace, results: list, baseline: dict | None, out: 
     if baseline is not None:
         b = baseline
         causes = f"; falls by cause: {_causes_text(b['fall_causes'])}" if b.get("fall_causes") else ""
-        print(f"baseline {b['name']}: falls {b['fall_rate']:.1%}, success {b['success_rate']:.1%}{causes}")
+        on = ", ".join(f"{k} = {v}" for k, v in b["env_changes"].items())
+        name = f"{b['name']} ({on})" if on else b["name"]
+        print(f"baseline {name}: falls {b['fall_rate']:.1%}, success {b['success_rate']:.1%}{causes}")
     if "aggregate" in out:
         for figure, label in (("fall_rate", "falls"), ("success_rate", "success")):
             a = out["aggregate"][figure]

@@ -18,11 +18,11 @@ from steadystep.commands.common import (
     add_env_options,
     add_seed_options,
     env_changes,
+    parse_overrides,
     positive_int,
     print_json,
 )
 from steadystep.core.errors import ConfigError
-from steadystep.core.toml_io import parse_toml_value
 
 ENV_GROUPS = ("terrain", "course", "control", "policy")
 
@@ -67,19 +67,6 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
     return p
 
 
-def parse_overrides(items: list[str]) -> dict:
-    """``field=value`` strings to a dict, each value read as a TOML value (bare words as strings; ``none``
-    is None, which switches a schedule in seconds off)."""
-    out = {}
-    for item in items:
-        if "=" not in item:
-            raise ConfigError("--set", item, reason="expected FIELD=VALUE")
-        key, text = item.split("=", 1)
-        value = parse_toml_value(text)
-        out[key.strip()] = None if value == "none" else value
-    return out
-
-
 def resolve(args: argparse.Namespace, seed: int, out: Path):
     """The DQN config, env config and directory of one run from the arguments (a resumed run's env from
     its own env.toml)."""
@@ -96,7 +83,7 @@ def resolve(args: argparse.Namespace, seed: int, out: Path):
     config = task.dqn_config(args.dqn_preset)
     if args.config:
         config = load_config(args.config, base=config)
-    overrides = parse_overrides(args.set)
+    overrides = parse_overrides(args.set, "--set")
     overrides["seed"] = seed
     if args.workers is not None:
         overrides["workers"] = args.workers

@@ -36,6 +36,7 @@ def test_every_task_builds_a_residual_validated_learner(name):
 def test_the_tasks_differ_where_they_should():
     paper, in_step = get_task("paper").env_config(), get_task("in-step").env_config()
     assert paper.decision == "step" and paper.stabilizer == "none" and paper.goal_reward == 500.0
+    assert paper.observation == "course" and in_step.observation == "phase"  # per step only
     assert in_step.goal_reward == 0.0
     assert in_step.decision == "tick" and in_step.stabilizer == "cop" and in_step.com_grid == "lateral7"
     # a step is 1.4 s and a decision inside it 0.1 s: the same horizon is 14 times the decisions
@@ -74,6 +75,20 @@ def test_train_runs_a_task_and_says_how_it_validated(tmp_path, capsys):
     policy = load_policy(out / "policy.pt")
     assert policy.metadata["task"] == "in-step" and policy.metadata["env"]["decision"] == "tick"
     assert (out / "last_policy.pt").exists()
+
+
+def test_a_config_files_env_goes_over_the_tasks_as_its_dqn_does(tmp_path):
+    """``train --config``: the fields a file's [env] and [dqn] tables set win over the task's own; the
+    fields it does not set stay the task's."""
+    from steadystep.cli import build_parser
+    from steadystep.commands.train import resolve
+
+    config = tmp_path / "run.toml"
+    config.write_text('[env]\nobservation = "phase"\n[dqn]\nvalidation_episodes = 5\n')
+    args = build_parser().parse_args(["train", "--task", "paper", "--config", str(config)])
+    dqn, env, _ = resolve(args, 0, tmp_path / "run")
+    assert env.observation == "phase" and env.goal_reward == 500.0  # the file's, the task's
+    assert dqn.validation_episodes == 5 and dqn.validation_every == 60
 
 
 @pytest.mark.parametrize("name", list(TASKS))

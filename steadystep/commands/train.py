@@ -67,6 +67,16 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
     return p
 
 
+def file_env_fields(path: str) -> dict:
+    """The fields a TOML file's ``[env]`` table sets, validated: they go over the task's own, as the
+    file's ``[dqn]`` fields go over the task's DQN settings."""
+    from steadystep.core.toml_io import read_toml
+    from steadystep.sim.task.env_config import EnvConfig
+
+    settings = EnvConfig.load(path)  # unknown fields and bad values fail here, naming the file
+    return {key: getattr(settings, key) for key in read_toml(Path(path)).get(EnvConfig.TABLE, {})}
+
+
 def resolve(args: argparse.Namespace, seed: int, out: Path):
     """The DQN config, env config and directory of one run from the arguments (a resumed run's env from
     its own env.toml)."""
@@ -79,7 +89,7 @@ def resolve(args: argparse.Namespace, seed: int, out: Path):
     if args.resume and (out / ENV_FILE).exists():
         settings = EnvConfig.load(out / ENV_FILE)
     else:
-        settings = task.env_config(EnvConfig.load(args.config) if args.config else None)
+        settings = task.env_config(None, **(file_env_fields(args.config) if args.config else {}))
     config = task.dqn_config(args.dqn_preset)
     if args.config:
         config = load_config(args.config, base=config)

@@ -70,8 +70,8 @@ class ReproduceOptions:
     constant_candidates: tuple[int, ...] | None = None
     """Actions the constant search considers (None: all 64)."""
     env: EnvConfig | None = None
-    """The training env; None: the defaults (the "phase" observation and the shaped reward, measured
-    best) or, with ``policy``, the policy's own (:func:`resolved_env`)."""
+    """The baselines' env, and the one each task's settings go over to train it (:meth:`env_of`); None:
+    the defaults or, with ``policy``, the policy's own (:func:`resolved_env`)."""
     dqn_preset: str | None = None
     """None: each task's own DQN settings (steadystep.tasks); "paper": the paper's Table 2 for both."""
     dqn_changes: dict = field(default_factory=dict)

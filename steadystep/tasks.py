@@ -6,9 +6,8 @@ loaded by name with overrides (after mujoco_playground's registry). ``steadystep
 task       what the policy does
 =========  ===========================================================================================
 paper      the paper's per-step DQN: one of the 64 CoM shifts at the start of each walking step, from
-           the trunk's roll and pitch, the side of the coming support sole and where the walk is on
-           its course (heading, steps used, travel), rewarded also for reaching the goal line; its
-           base is the bare gait (the zero shift)
+           the trunk's roll and pitch and the side of the coming support sole, rewarded also for
+           reaching the goal line; its base is the bare gait (the zero shift)
 in-step    a lateral CoM-target shift (0, +-5, +-10, +-15 mm) every 0.1 s through a 0.2 s filter, from
            the IMU, the soles' load cells, the gait phase and its last action, on top of the CoP ankle
            stabilizer; its base is that stabilizer alone (the zero shift)
@@ -101,7 +100,7 @@ TASKS: Mapping[str, Task] = MappingProxyType(
         "paper": Task(
             name="paper",
             summary="the paper's per-step DQN: a CoM shift at each step's start",
-            env={"goal_reward": GOAL_REWARD, "observation": "course"},
+            env={"goal_reward": GOAL_REWARD},
             dqn={**SCHEDULE, **RESIDUAL, "validation_every": 60, "validation_episodes": 13},
             episodes=360,
             base="the bare gait (open loop)",

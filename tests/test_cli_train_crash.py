@@ -73,6 +73,6 @@ def test_sigkilled_training_resumes_and_finishes(tmp_path):
     steps = [int(r["global_step"]) for r in rows]
     assert steps == sorted(steps) and steps[-1] == summary["env_steps"]
     policy = load_policy(run_dir / "policy.pt")
-    # the paper task's "course" observation: trunk roll, pitch, the next support side, heading, steps, travel
-    assert policy.metadata["episodes"] == EPISODES and policy.obs_dim == 6
+    # the default "phase" observation: trunk roll, pitch and the next support side
+    assert policy.metadata["episodes"] == EPISODES and policy.obs_dim == 3
     assert load_torch_file(checkpoint, "checkpoint")["counters"]["episode"] == EPISODES

@@ -60,8 +60,8 @@ def test_reproduce_quick_writes_the_report(quick_in_one_process):
         assert "The in-step DQN's greedy actions" in report
     assert f"standing {summary['evaluation']['goal_hold_s']:g} s without falling" in report
     settings = summary["evaluation"]["task_settings"]  # what each task trained with beyond the terrain
-    assert settings["paper"] == {"goal_reward": 500.0, "observation": "course"}
-    assert settings["in-step"]["decision"] == "tick" and "The DQN observes `course`" in report
+    assert settings["paper"] == {"goal_reward": 500.0}
+    assert settings["in-step"]["decision"] == "tick" and "The DQN observes `phase`" in report
     assert "'goal_reward': 0.0" in report.split("Terrain:")[1] and "goal_reward = 500.0; in-step:" in report
     assert "| lookahead reference" in report and "(3 mm), DQN, over 2 seeds" in report
     assert "(3 mm), in-step DQN, over 2 seeds" in report

@@ -36,7 +36,6 @@ def test_every_task_builds_a_residual_validated_learner(name):
 def test_the_tasks_differ_where_they_should():
     paper, in_step = get_task("paper").env_config(), get_task("in-step").env_config()
     assert paper.decision == "step" and paper.stabilizer == "none" and paper.goal_reward == 500.0
-    assert paper.observation == "course" and in_step.observation == "phase"  # per step only
     assert in_step.goal_reward == 0.0
     assert in_step.decision == "tick" and in_step.stabilizer == "cop" and in_step.com_grid == "lateral7"
     # a step is 1.4 s and a decision inside it 0.1 s: the same horizon is 14 times the decisions
@@ -84,11 +83,13 @@ def test_a_config_files_env_goes_over_the_tasks_as_its_dqn_does(tmp_path):
     from steadystep.commands.train import resolve
 
     config = tmp_path / "run.toml"
-    config.write_text('[env]\nobservation = "phase"\n[dqn]\nvalidation_episodes = 5\n')
-    args = build_parser().parse_args(["train", "--task", "paper", "--config", str(config)])
+    config.write_text("[env]\ngoal_reward = 100.0\n[dqn]\nvalidation_episodes = 5\n")
+    args = build_parser().parse_args(["train", "--task", "in-step", "--config", str(config)])
     dqn, env, _ = resolve(args, 0, tmp_path / "run")
-    assert env.observation == "phase" and env.goal_reward == 500.0  # the file's, the task's
-    assert dqn.validation_episodes == 5 and dqn.validation_every == 60
+    assert env.goal_reward == 100.0 and env.decision == "tick"  # the file's, the task's
+    args = build_parser().parse_args(["train", "--task", "paper", "--config", str(config)])
+    assert resolve(args, 0, tmp_path / "run")[1].goal_reward == 100.0  # over the paper task's 500
+    assert dqn.validation_episodes == 5 and dqn.validation_every == 50
 
 
 @pytest.mark.parametrize("name", list(TASKS))

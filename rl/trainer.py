@@ -76,6 +76,9 @@ from steadystep.rl.validation import (
 )
 
 CONFIG_FILE, POLICY_FILE, LAST_POLICY_FILE = "config.toml", "policy.pt", "last_policy.pt"
+ROUNDS_DIR = "rounds"
+"""Where a run directory keeps the greedy policy of each validation round, ``episode_<N>.pt``: what a
+different rule of selection, or an evaluation of the learning curve on more seeds, walks."""
 
 Callback = Callable[[dict[str, Any], DQNAgent], "bool | None"]
 """Called after every episode with its metrics row and the agent; returning ``False`` stops training."""
@@ -132,6 +135,8 @@ class _Run:
         self.validator: Validator | None = None
         self.play_validation: Callable[[Any, Sequence[int], int | None], list[dict]] | None = None
         """(weights or None, seeds, constant action or None) -> outcomes, in the workers or here."""
+        self.policy_metadata: Mapping[str, Any] = {}
+        """What the run's policy files carry beside its counters (its env, its task)."""
 
     def clock(self) -> float:
         return self.wall_before + (time.perf_counter() - self.t0)
@@ -169,8 +174,18 @@ class _Run:
         validator.wall_s += time.perf_counter() - t0
         round_ = ValidationRound.of(len(self.metrics), self.learner.global_step, outcomes)
         validator.record(round_, weights)
-        if self.log is not None:
+        if self.log is not None and self.checkpoint_path is not None:  # a run directory
             self.log.validation.write(validator, round_)
+            self.save_round(weights)
+
+    def save_round(self, weights: Mapping[str, Any]) -> None:
+        """The policy a validation round walked, as ``rounds/episode_<N>.pt`` in the run directory."""
+        network = QNetwork.from_architecture(self.learner.agent.online.architecture())
+        network.load_state_dict(weights)
+        meta = {"episodes": len(self.metrics), "global_step": self.learner.global_step, "selected": "round"}
+        path = self.checkpoint_path.parent / ROUNDS_DIR / f"episode_{len(self.metrics)}.pt"
+        path.parent.mkdir(exist_ok=True)
+        save_policy(path, network, {**meta, "config": self.config.to_dict(), **self.policy_metadata})
 
     def validate_baseline(self) -> None:
         """The baseline's round (the zero action held), before the first episode."""
@@ -447,6 +462,7 @@ def train(
                     start_method=config.worker_start_method, torch_threads=config.torch_threads,
                 )
             )  # fmt: skip
+        run.policy_metadata = policy_metadata or {}
         if run_path is not None:
             _open_run_dir(run, run_path, run_files or {}, resumed=ckpt is not None)
             cleanup.callback(run.log.close)

@@ -106,6 +106,12 @@ def test_a_run_whose_last_policy_is_worse_keeps_the_better_one(tmp_path):
     kept, last = load_policy(tmp_path / "policy.pt"), load_policy(tmp_path / "last_policy.pt")
     assert kept.act(np.array([1.0, 0.0])) == 0 and last.act(np.array([1.0, 0.0])) == 2
     assert kept.metadata["selected_episode"] == 0 and last.metadata["selected"] == "last"
+    rounds = {p.name: load_policy(p) for p in (tmp_path / "rounds").iterdir()}  # each round's policy
+    assert sorted(rounds) == ["episode_4.pt", "episode_8.pt"]
+    assert all(
+        r.act(np.array([1.0, 0.0])) == 2 and r.metadata["selected"] == "round" for r in rounds.values()
+    )
+    assert rounds["episode_4.pt"].metadata["episodes"] == 4
     rows = list(csv.DictReader((tmp_path / "validation.csv").open()))
     assert [(r["episode"], r["best"], r["baseline"]) for r in rows] == [
         ("0", "True", "True"), ("4", "False", "False"), ("8", "False", "False")

@@ -7,7 +7,11 @@ An outcome counts three ways: it fell (``terminated``), it succeeded (``info["su
 when the env reports it, else it ran to its time limit without terminating), or neither (it stopped
 short). A validation round's **score** is its success rate less its fall rate: a fall counts against it
 twice (no success, and a fall), a walk that stops short is in between. Rounds are ordered by score, then
-by mean return; the earlier round wins a tie.
+by success rate, then by mean return; the earlier round wins a tie. Between two rounds of one score, the
+one that reached the end more often stopped short less often: a walk that stops short on a validation
+seed is the sign of a slow policy, which stops short more often still on other courses, and the mean
+return, which pays for every step a walk stays up, would prefer it (docs/regime.md, "Every validation
+round on the tuning seeds").
 
 When the agent starts at the env's zero action (``DQNConfig.zero_action_margin > 0``), that action held
 all through, the base behaviour, is validated once on the same seeds: it is the run's **baseline**, and
@@ -118,11 +122,13 @@ class ValidationRound:
 
     @property
     def score(self) -> float:
-        """Success rate less fall rate, in [-1, 1]."""
-        return self.success_rate - self.fall_rate
+        """Success rate less fall rate, in [-1, 1]; rounded, so that rounds of the same counts tie
+        exactly (11/13 - 1/13 and 10/13 - 0 differ in the last bit as floats)."""
+        return round(self.success_rate - self.fall_rate, 12)
 
-    def key(self) -> tuple[float, float]:
-        return (self.score, self.mean_return)
+    def key(self) -> tuple[float, float, float]:
+        """What orders rounds: score, then success rate, then mean return."""
+        return (self.score, self.success_rate, self.mean_return)
 
     def summary(self) -> dict[str, Any]:
         """The round without its outcomes (what the log and the policy's metadata keep)."""

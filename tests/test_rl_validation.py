@@ -212,6 +212,21 @@ def test_a_round_is_scored_by_success_less_falls():
     assert not v.record(worse, {"w": torch.ones(1)}) and torch.equal(v.best_weights["w"], torch.zeros(1))
 
 
+def test_of_two_rounds_with_one_score_the_one_that_arrives_more_often_is_kept():
+    """Seed 1 of the per-step study: 11 of 13 arrived and 1 fell (episode 180), then 10 arrived, none
+    fell and 3 stopped short with a higher mean return (240, its walks slower); the first is kept."""
+    arrives = _walks("S" * 11 + "F" + "s")
+    slower = [{**o, "return": o["return"] + 5.0} for o in _walks("S" * 10 + "sss")]
+    first, second = ValidationRound.of(180, 1800, arrives), ValidationRound.of(240, 2400, slower)
+    assert first.score == second.score == round(10 / 13, 12)  # a tie, not a last-bit difference
+    assert second.mean_return > first.mean_return and first.success_rate > second.success_rate
+    v = Validator(seeds=tuple(range(13)), every=60, baseline_action=None)
+    assert v.record(first, {"w": torch.zeros(1)}) and not v.record(second, {"w": torch.ones(1)})
+    assert v.best is first
+    same = ValidationRound.of(300, 3000, _walks("s" + "S" * 11 + "F"))  # the same counts and return
+    assert same.key() == first.key() and not v.record(same, {"w": torch.ones(1)})  # the earlier stays
+
+
 def test_rewards_enter_the_replay_memory_scaled():
     from steadystep.rl.learner import Learner
     from steadystep.rl.replay_buffer import ReplayBuffer

@@ -385,9 +385,12 @@ def _resolve_run(run_dir, resume: bool, config: DQNConfig | None, default_config
     return run_path, ckpt, config.in_steps(dt)
 
 
-def _open_run_dir(run: _Run, run_path: Path, run_files: Mapping[str, str], resumed: bool) -> None:
+def _open_run_dir(
+    run: _Run, run_path: Path, run_files: Mapping[str, str], resumed: bool, policy_metadata: Mapping[str, Any]
+) -> None:
     """Make the run directory: config.toml, the caller's files, the log (metrics.csv cut back to the
-    checkpoint's rows on resume)."""
+    checkpoint's rows on resume); ``policy_metadata`` goes into the policy file of each validation round."""
+    run.policy_metadata = policy_metadata
     run_path.mkdir(parents=True, exist_ok=True)
     save_config(run.config, run_path / CONFIG_FILE)
     for name, text in run_files.items():
@@ -462,9 +465,8 @@ def train(
                     start_method=config.worker_start_method, torch_threads=config.torch_threads,
                 )
             )  # fmt: skip
-        run.policy_metadata = policy_metadata or {}
         if run_path is not None:
-            _open_run_dir(run, run_path, run_files or {}, resumed=ckpt is not None)
+            _open_run_dir(run, run_path, run_files or {}, ckpt is not None, policy_metadata or {})
             cleanup.callback(run.log.close)
             if run.validator is not None:
                 run.log.validation.write(run.validator)  # a resumed run's rounds after its checkpoint go

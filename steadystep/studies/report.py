@@ -304,8 +304,7 @@ def write_report(out: Path, summary: dict) -> Path:
         f"The course is {summary['evaluation']['course_steps']} steps; these walks may take "
         f"{summary['evaluation']['extra_steps']} more to reach its end (training episodes: "
         f"{summary['evaluation']['training_extra_steps']} more), and success means reaching it and "
-        f"then standing {summary['evaluation']['goal_hold_s']:g} s without falling."
-        f"{_task_settings_sentence(summary['evaluation'].get('task_settings') or {})}",
+        f"then standing {summary['evaluation']['goal_hold_s']:g} s without falling.{_task_settings(summary)}",
         "",
         "| controller | falls (95% CI) | success | abs roll mean / p95 / max [deg] "
         "| abs pitch mean / p95 / max [deg] "
@@ -342,9 +341,10 @@ def write_report(out: Path, summary: dict) -> Path:
     return path
 
 
-def _task_settings_sentence(settings: dict) -> str:
+def _task_settings(summary: dict) -> str:
     """The report's sentence on the settings each task trained with beyond the evaluation's terrain
-    (``{task: {field: value}}``); empty when no task has any."""
+    (``summary["evaluation"]["task_settings"]``: ``{task: {field: value}}``); empty when none has any."""
+    settings = summary["evaluation"].get("task_settings") or {}
     parts = [
         f"{task}: " + ", ".join(f"{k} = {v}" for k, v in changes.items())
         for task, changes in settings.items()

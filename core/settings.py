@@ -119,11 +119,16 @@ class Settings:
     @classmethod
     def load(cls, path: str | PathLike[str]):
         """The ``[TABLE]`` table of a TOML file (defaults when the file has none)."""
+        return cls.load_with_fields(path)[0]
+
+    @classmethod
+    def load_with_fields(cls, path: str | PathLike[str]) -> tuple[Any, tuple[str, ...]]:
+        """(:meth:`load`'s settings, the fields the file's table sets): what goes over other defaults."""
         path = Path(path)
         table = read_toml(path).get(cls.TABLE, {})
         if not isinstance(table, dict):
             raise ConfigError(path, cls.TABLE, table, "must be a table")
-        return cls.from_dict(table, f"{path} [{cls.TABLE}]")
+        return cls.from_dict(table, f"{path} [{cls.TABLE}]"), tuple(table)
 
     def to_dict(self) -> dict[str, Any]:
         """``{field: value}`` with lists for tuples and dicts for nested tables: TOML-, JSON- and

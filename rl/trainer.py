@@ -180,12 +180,20 @@ class _Run:
 
     def save_round(self, weights: Mapping[str, Any]) -> None:
         """The policy a validation round walked, as ``rounds/episode_<N>.pt`` in the run directory."""
-        network = QNetwork.from_architecture(self.learner.agent.online.architecture())
-        network.load_state_dict(weights)
-        meta = {"episodes": len(self.metrics), "global_step": self.learner.global_step, "selected": "round"}
         path = self.checkpoint_path.parent / ROUNDS_DIR / f"episode_{len(self.metrics)}.pt"
         path.parent.mkdir(exist_ok=True)
-        save_policy(path, network, {**meta, "config": self.config.to_dict(), **self.policy_metadata})
+        save_policy(path, self.network_with(weights), {**self.policy_meta(), "selected": "round"})
+
+    def policy_meta(self) -> dict[str, Any]:
+        """What each of the run's policy files carries: its counters, its config, the caller's metadata."""
+        counters = {"episodes": len(self.metrics), "global_step": self.learner.global_step}
+        return {**counters, "config": self.config.to_dict(), **self.policy_metadata}
+
+    def network_with(self, weights: Mapping[str, Any]) -> QNetwork:
+        """A network of the agent's architecture holding ``weights``."""
+        network = QNetwork.from_architecture(self.learner.agent.online.architecture())
+        network.load_state_dict(weights)
+        return network
 
     def validate_baseline(self) -> None:
         """The baseline's round (the zero action held), before the first episode."""
@@ -348,19 +356,15 @@ def _new_run(
     return run
 
 
-def _save_policy(run: _Run, run_path: Path, policy_metadata: Mapping[str, Any] | None) -> Path:
+def _save_policy(run: _Run, run_path: Path) -> Path:
     """The last checkpoint and line 18: the greedy policy, with the run's counters and config. With
     validation, policy.pt is the best validated policy and last_policy.pt the last one."""
     run.save_checkpoint()
-    learner = run.learner
-    meta = {"episodes": len(run.metrics), "global_step": learner.global_step, "config": run.config.to_dict()}
-    meta.update(policy_metadata or {})
-    validator = run.validator
+    agent, meta, validator = run.learner.agent, run.policy_meta(), run.validator
     if validator is None or validator.best_weights is None:
-        return save_policy(run_path / POLICY_FILE, learner.agent, meta)
-    save_policy(run_path / LAST_POLICY_FILE, learner.agent, {**meta, "selected": "last"})
-    best = QNetwork.from_architecture(learner.agent.online.architecture())
-    best.load_state_dict(validator.best_weights)
+        return save_policy(run_path / POLICY_FILE, agent, meta)
+    save_policy(run_path / LAST_POLICY_FILE, agent, {**meta, "selected": "last"})
+    best = run.network_with(validator.best_weights)
     return save_policy(
         run_path / POLICY_FILE, best, {**meta, "selected": "best", **selection_metadata(validator)}
     )
@@ -389,7 +393,7 @@ def _open_run_dir(
     run: _Run, run_path: Path, run_files: Mapping[str, str], resumed: bool, policy_metadata: Mapping[str, Any]
 ) -> None:
     """Make the run directory: config.toml, the caller's files, the log (metrics.csv cut back to the
-    checkpoint's rows on resume); ``policy_metadata`` goes into the policy file of each validation round."""
+    checkpoint's rows on resume); ``policy_metadata`` goes into each of the run's policy files."""
     run.policy_metadata = policy_metadata
     run_path.mkdir(parents=True, exist_ok=True)
     save_config(run.config, run_path / CONFIG_FILE)
@@ -483,7 +487,7 @@ def train(
             if collector is not None:
                 collector.close(terminate=True)  # do not wait for the workers' running episodes
 
-        policy_path = _save_policy(run, run_path, policy_metadata) if run_path is not None else None  # 18
+        policy_path = _save_policy(run, run_path) if run_path is not None else None  # 18
         return TrainResult(
             agent=agent, metrics=run.metrics, episodes=len(run.metrics), global_step=run.learner.global_step,
             interrupted=interrupted, stopped_by_callback=stopped, wall_s=run.clock(), run_dir=run_path,

@@ -80,15 +80,16 @@ def _subjects(args: argparse.Namespace):
     return config, [(spec, f"constant action {args.constant_action}", None)]
 
 
-def _baseline_config(args: argparse.Namespace, config):
-    """The env the baseline walks: ``config`` with ``--baseline-env``'s changes (ConfigError names the
-    option and the field when one is unknown or out of range, or when there is no ``--baseline``)."""
+def _baseline_config(args: argparse.Namespace, config) -> tuple:
+    """(the env the baseline walks, ``--baseline-env``'s changes): ``config`` with those changes
+    (ConfigError names the option and the field when one is unknown or out of range, or when there is no
+    ``--baseline``)."""
     from steadystep.core.errors import ConfigError
 
     changes = parse_overrides(args.baseline_env, "--baseline-env", none_is_null=False)
     if changes and not args.baseline:
         raise ConfigError("--baseline-env", None, reason="needs --baseline")
-    return config.replace("--baseline-env", **changes) if changes else config
+    return (config.replace("--baseline-env", **changes) if changes else config), changes
 
 
 def run(args: argparse.Namespace) -> int:
@@ -100,7 +101,7 @@ def run(args: argparse.Namespace) -> int:
     from steadystep.sim.task.env import UnevenWalkEnv
 
     config, subjects = _subjects(args)
-    base_config = _baseline_config(args, config)
+    base_config, base_changes = _baseline_config(args, config)
     env = UnevenWalkEnv(config)  # bad terrain values and a policy that does not fit fail here, at once
     try:
         for _, _, policy in subjects:
@@ -135,7 +136,7 @@ def run(args: argparse.Namespace) -> int:
     if base_walks is not None:
         baseline = {
             "name": args.baseline,
-            "env_changes": parse_overrides(args.baseline_env, "--baseline-env", none_is_null=False),
+            "env_changes": base_changes,
             **summarise(base_walks).as_dict(),
             "per_seed": per_seed(base_walks),
         }

@@ -70,11 +70,10 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
 def file_env_fields(path: str) -> dict:
     """The fields a TOML file's ``[env]`` table sets, validated: they go over the task's own, as the
     file's ``[dqn]`` fields go over the task's DQN settings."""
-    from steadystep.core.toml_io import read_toml
     from steadystep.sim.task.env_config import EnvConfig
 
-    settings = EnvConfig.load(path)  # unknown fields and bad values fail here, naming the file
-    return {key: getattr(settings, key) for key in read_toml(Path(path)).get(EnvConfig.TABLE, {})}
+    settings, fields = EnvConfig.load_with_fields(path)  # unknown fields and bad values fail, naming the file
+    return {key: getattr(settings, key) for key in fields}
 
 
 def resolve(args: argparse.Namespace, seed: int, out: Path):

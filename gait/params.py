@@ -7,6 +7,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass
+from types import MappingProxyType
 
 from steadystep.core.errors import ConfigError, InvalidParameter
 from steadystep.core.settings import Settings, setting
@@ -107,6 +108,9 @@ class GaitParams(Settings):
         return 2 * self.step_duration
 
 
+CLEARANCE_SWING = MappingProxyType({"swing_rise": 0.3, "swing_move_delay": 0.1})
+"""The swing shape of the "clearance" preset, applied to a robot's own gait by :func:`robot_gait`."""
+
 PRESETS: dict[str, GaitParams] = {
     # Our default: the paper's step length, step height and single support, with a slower CoM transfer
     # and the single-support CoM 10 mm inside the sole centre (docs/gait.md, docs/regime.md).
@@ -114,6 +118,10 @@ PRESETS: dict[str, GaitParams] = {
     # The paper's Table 1 exactly: T = 2 s, 0.6 s single support and 0.4 s double support per step, the
     # single-support CoM over the support sole centre. Not quasi-static for this robot: falls on flat.
     "paper": GaitParams(double_support=0.4, com_lateral_ratio=1.0),
+    # Our default with a swing that clears the boxes: the sole rises over the first 30% of the swing and
+    # starts forward only after the first 10%, so its toe is above a box's top before it reaches the box
+    # (docs/regime.md, "Trips").
+    "clearance": GaitParams(**CLEARANCE_SWING),
 }
 
 
@@ -129,7 +137,8 @@ def robot_gait(robot_gait_table: Mapping | None, name: str = "default", source: 
     """The preset ``name`` for a robot whose description's ``[gait]`` table is ``robot_gait_table``
     (None or empty: the project biped's presets). A robot's "default" is its table; its "paper" is that
     gait with the paper's proportions: a double support two thirds of the single support, and the
-    single-support CoM over the sole centre. ``source``: the description file, which a ConfigError for
+    single-support CoM over the sole centre; its "clearance" is that gait with the preset's swing shape
+    (:data:`CLEARANCE_SWING`). ``source``: the description file, which a ConfigError for
     a bad value of the table names."""
     base = preset(name)
     if not robot_gait_table:
@@ -142,4 +151,6 @@ def robot_gait(robot_gait_table: Mapping | None, name: str = "default", source: 
         raise ConfigError(source, f"gait.{exc.field}", exc.value, exc.reason) from None
     if name == "paper":
         return params.replace(double_support=params.single_support * 2 / 3, com_lateral_ratio=1.0)
+    if name == "clearance":
+        return params.replace(**CLEARANCE_SWING)
     return params

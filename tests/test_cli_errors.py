@@ -226,7 +226,7 @@ CLI_CASES = [
     (["train", "--config", "@env_bad_value.toml"], "friction=50.0: must be in [0.05, 5]"),
     (
         ["train", "--config", "@env_path.toml"],
-        "gait_preset='../../etc/passwd': must be one of default, paper",
+        "gait_preset='../../etc/passwd': must be one of default, paper, clearance",
     ),
     (["train", "--observation", "camera"], "--observation: invalid choice: 'camera'"),
     # decisions inside the step

@@ -9,7 +9,7 @@ import pytest
 
 from steadystep.core.errors import GaitError, InvalidParameter
 from steadystep.gait.generator import GaitGenerator, JointTrajectory, plan_gait
-from steadystep.gait.params import PRESETS, GaitParams, preset
+from steadystep.gait.params import PRESETS, GaitParams, preset, robot_gait
 from steadystep.gait.plan import GaitPlan
 from steadystep.gait.trajectories import cubic, cycloid, swing_height, swing_progress
 from steadystep.kinematics import LegGeometry, leg_forward, legs_inverse_world
@@ -47,7 +47,29 @@ def test_defaults_keep_the_papers_step_and_the_paper_preset_its_timing():
     assert (p.step_length, p.step_height, p.single_support) == (0.030, 0.008, 0.6)
     paper = preset("paper")
     assert (paper.double_support, paper.single_support, paper.cycle) == (0.4, 0.6, 2.0)
-    assert set(PRESETS) >= {"default", "paper"}
+    assert set(PRESETS) >= {"default", "paper", "clearance"}
+
+
+def _height_when_moved(params: GaitParams, moved: float) -> float:
+    """The swing sole's planned height (m) when it has first moved ``moved`` m forward in the first step."""
+    plan = GaitPlan(params, FOOT)
+    step = plan.steps[0]
+    for t in np.linspace(step.t_lift, step.t_end, 601):
+        foot = plan.sample(t).foot(step.swing)
+        if foot[0] - step.swing_from.x >= moved:
+            return float(foot[2])
+    raise AssertionError("the sole never moved that far")
+
+
+def test_the_clearance_swing_is_above_a_boxs_top_before_its_toe_reaches_the_box():
+    # a 5 mm box 2 mm in front of the toe at lift-off: the default swing meets its face, the
+    # clearance swing passes over it (docs/regime.md, "Trips")
+    assert _height_when_moved(preset("default"), 0.002) < 0.003
+    assert _height_when_moved(preset("clearance"), 0.002) > 0.005
+    table = {"step_length": 0.1, "step_height": 0.03, "single_support": 0.8}
+    robot = robot_gait(table, "clearance")
+    assert (robot.step_height, robot.swing_rise, robot.swing_move_delay) == (0.03, 0.3, 0.1)
+    assert robot_gait(table, "default").swing_move_delay == 0.0
 
 
 def test_plan_obeys_step_length_height_and_timing(traj):

@@ -79,7 +79,8 @@ class EnvConfig(Settings):
         minimum=0, cli="--extra-steps", group="course",
     )  # fmt: skip
     gait_preset: str = setting(
-        "default", "gait parameters (gait.params.PRESETS; paper: the paper's 0.4 s double support)",
+        "default", "gait parameters (gait.params.PRESETS; paper: the paper's 0.4 s double support; "
+        "clearance: a swing that lifts before it moves)",
         choices=tuple(PRESETS), cli="--gait-preset", group="course",
     )  # fmt: skip
 

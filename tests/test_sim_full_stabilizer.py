@@ -1,6 +1,7 @@
 """The full stabilizer (stabilizer "full"): the foot force difference control and the touchdown handling,
-their laws on constructed readings, their scaling, and what they do to a robot standing on a box and to
-a sole that lands early on one."""
+their laws on constructed readings, their scaling, and what they do to a robot standing on a box, to
+a sole that lands early on one, and to a swing that trips on one (and the clearance swing that does
+not)."""
 
 from __future__ import annotations
 
@@ -10,7 +11,8 @@ import numpy as np
 import pytest
 
 from steadystep.core.errors import InvalidParameter
-from steadystep.gait.params import GaitParams
+from steadystep.gait.params import GaitParams, preset
+from steadystep.kinematics.attitude import yaw_from_quaternion_xyzw
 from steadystep.sim.control.foot_damping import FootDamping
 from steadystep.sim.control.force_difference import FootForceDifference, planned_left_share
 from steadystep.sim.control.stabilizer import STABILIZERS, sole_heights
@@ -161,12 +163,10 @@ def test_the_force_difference_law_levels_a_robot_standing_with_one_sole_on_a_box
     assert abs(math.degrees(tilted)) > 2.0
 
 
-def _land_on_box(stabilizer: str) -> dict:
-    """Three steps of a lift-then-move gait (the sole comes down vertically) whose second landing, of the
-    left sole, meets a 4 mm box under its front half: over the rest of that single support, the right
-    (support) sole's smallest share of the weight (mean over 50 ms), the trunk's rise (m) and the
-    largest trunk |roll| (rad)."""
-    gait = GaitParams(n_steps=3, swing_rise=0.3, swing_move_delay=0.25)
+def _walk_over_box(gait: GaitParams, stabilizer: str, box, steps: int):
+    """The record of ``steps`` walking steps of ``gait`` on flat ground with one obstacle ``box`` (x, y,
+    yaw, size x, size y, height; m, rad; or a callable of the session that gives it), which must not
+    fell the robot."""
     parts = sole_heights(stabilizer, 1.0, WEIGHT)
     config = EpisodeConfig(
         gait=gait, terrain=TerrainConfig(kind="flat"), extra_steps=0, stabilizer=STABILIZERS[stabilizer],
@@ -175,13 +175,23 @@ def _land_on_box(stabilizer: str) -> dict:
     s = WalkSession(config)
     try:
         s.reset(0, record=True)
-        s.world.set_obstacles(np.array([[0.085, 0.04, 0.0, 0.05, 0.05, 0.004]]))
-        for _ in range(2):
+        s.world.set_obstacles(np.array([box(s) if callable(box) else box]))
+        for _ in range(steps):
             result = s.step((0.0, 0.0))
         record = s.record()
     finally:
         s.close()
     assert not result.fell
+    return record
+
+
+def _land_on_box(stabilizer: str) -> dict:
+    """Three steps of a lift-then-move gait (the sole comes down vertically) whose second landing, of the
+    left sole, meets a 4 mm box under its front half: over the rest of that single support, the right
+    (support) sole's smallest share of the weight (mean over 50 ms), the trunk's rise (m) and the
+    largest trunk |roll| (rad)."""
+    gait = GaitParams(n_steps=3, swing_rise=0.3, swing_move_delay=0.25)
+    record = _walk_over_box(gait, stabilizer, (0.085, 0.04, 0.0, 0.05, 0.05, 0.004), 2)
     load = record.foot_loads.sum(axis=2)
     single = record.support_plan == 2
     lifted = np.flatnonzero(single & (load[:, 0] < 0.02 * WEIGHT))[0]  # the left sole is in the air...
@@ -204,6 +214,23 @@ def test_an_early_touchdown_stops_the_descent_and_the_other_sole_keeps_its_load(
     assert full["support_share"] > 0.5 and full["rise"] < 0.001
     cop = _land_on_box("cop")  # without the handling the leg drives the sole down: the body lifts
     assert cop["support_share"] < 0.4 and cop["rise"] > 0.003
+
+
+def _heading_after_a_box_at_the_toe(gait_preset: str) -> float:
+    """|heading| (deg) after three steps with the full stabilizer, with a 5 mm box whose face stands 2 mm
+    in front of the toe of the first swing sole (docs/regime.md, "Trips")."""
+
+    def at_the_toe(s: WalkSession) -> tuple:
+        start = s.plan.steps[0].swing_from
+        return (start.x + s.plan.foot_size[0] / 2 + 0.007, start.y, 0.0, 0.01, 0.01, 0.005)
+
+    record = _walk_over_box(preset(gait_preset).replace(n_steps=3), "full", at_the_toe, 3)
+    return abs(math.degrees(yaw_from_quaternion_xyzw(record.base_quat_xyzw[-1])))
+
+
+def test_the_default_swing_trips_on_a_box_at_its_toe_and_the_clearance_swing_does_not():
+    assert _heading_after_a_box_at_the_toe("default") > 15.0  # the leg pushes the robot round on its soles
+    assert _heading_after_a_box_at_the_toe("clearance") < 6.0  # over the box's face, landing on it
 
 
 def test_a_walk_with_the_full_stabilizer_restores_bit_for_bit():

@@ -21,6 +21,7 @@ COMMANDS = [
     "walk",
     "train",
     "evaluate",
+    "fall_height",
     "reproduce",
     "view",
     "bench",

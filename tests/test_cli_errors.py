@@ -212,6 +212,16 @@ CLI_CASES = [
     (["eval", "--policy", "@paper.pt", "@in_step.pt"], "trained on task 'in-step', "),
     (["eval", "--policy", "@paper.pt", "@paper_flat.pt"], "trained on another env than"),
     (["eval", "--policy", "@paper.pt", "@paper_flat.pt"], "(terrain differ): evaluate them apart"),
+    # fall-height
+    (["fall-height"], "the following arguments are required: --heights-mm"),
+    (["fall-height", "--heights-mm", "0.4"], "'0.4': give two or more heights in mm"),
+    (["fall-height", "--heights-mm", "0.4,0.2"], "'0.4,0.2': the heights must increase"),
+    (["fall-height", "--heights-mm", "0,0.2"], "'0,0.2': each height must be > 0 mm"),
+    (["fall-height", "--heights-mm", "0.2,x"], "'x' is not a number"),
+    (["fall-height", "--heights-mm", "1,60"], "60 mm is above the largest, 50 mm"),
+    (["fall-height", "--heights-mm", "1,2", "--obstacle-height-mm", "3"], "unrecognized arguments"),
+    (["fall-height", "--heights-mm", "1,2", "--robot", "atlas"], "unknown robot 'atlas'"),
+    (["fall-height", "--heights-mm", "1,2", "--policy", "missing.pt"], "missing.pt: no such policy file"),
     # train (each fails before a run directory exists; see test_failed_train_leaves_no_run_directory)
     (["train", "--config", "missing.toml"], "missing.toml: no such config file"),
     (["train", "--config", "@not_toml.toml"], "not_toml.toml: not valid TOML"),

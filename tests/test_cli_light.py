@@ -12,7 +12,8 @@ SCRIPT = """
 import contextlib, io, json, sys
 from steadystep.cli import COMMANDS, main
 loaded = {}
-for argv in [["--help"], *[[c if c != "evaluate" else "eval", "--help"] for c in COMMANDS]]:
+names = {"evaluate": "eval"}
+for argv in [["--help"], *[[names.get(c, c.replace("_", "-")), "--help"] for c in COMMANDS]]:
     with contextlib.redirect_stdout(io.StringIO()), contextlib.suppress(SystemExit):
         main(argv)
     loaded[" ".join(argv)] = sorted({m.split(".")[0] for m in sys.modules})
@@ -25,7 +26,8 @@ def test_help_imports_no_heavy_library():
         [sys.executable, "-c", SCRIPT], capture_output=True, text=True, check=True, timeout=120
     )
     loaded = json.loads(out.stdout)
-    assert len(loaded) == 10
+    assert len(loaded) == 11
+    assert "fall-height --help" in loaded
     for argv, modules in loaded.items():
         assert not set(HEAVY) & set(modules), f"steadystep {argv} imported {set(HEAVY) & set(modules)}"
 

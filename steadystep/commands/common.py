@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import itertools
 import json
 import sys
 from pathlib import Path
@@ -107,6 +108,18 @@ def mm_pair(text: str) -> tuple[float, float]:
     return values
 
 
+def increasing_mm(text: str) -> tuple[float, ...]:
+    """Two or more lengths in mm written "A,B,C" (e.g. "0.2,0.4,0.6"): finite, > 0, increasing."""
+    values = tuple(non_negative(part.strip()) for part in text.split(","))
+    if any(v <= 0.0 for v in values):
+        raise argparse.ArgumentTypeError(f"{text!r}: each height must be > 0 mm")
+    if len(values) < 2:
+        raise argparse.ArgumentTypeError(f"{text!r}: give two or more heights in mm, e.g. 0.2,0.4,0.6")
+    if any(b <= a for a, b in itertools.pairwise(values)):
+        raise argparse.ArgumentTypeError(f"{text!r}: the heights must increase")
+    return values
+
+
 def output_path(text: str, *suffixes: str) -> Path:
     """A file to write: its folder must exist and, when suffixes are given, its suffix must be one."""
     path = Path(text)
@@ -154,14 +167,16 @@ def add_robot_option(
     )
 
 
-def add_env_options(parser: argparse.ArgumentParser, groups: tuple[str, ...], base: str = "") -> None:
+def add_env_options(
+    parser: argparse.ArgumentParser, groups: tuple[str, ...], base: str = "", skip: tuple[str, ...] = ()
+) -> None:
     """The :class:`~steadystep.sim.task.env_config.EnvConfig` fields of ``groups`` as options (lengths in mm
-    where the paper gives them). ``base`` says where an option left out comes from, e.g. "the policy's".
-    The field ``robot`` is :func:`add_robot_option`'s."""
+    where the paper gives them), but those in ``skip``. ``base`` says where an option left out comes from,
+    e.g. "the policy's". The field ``robot`` is :func:`add_robot_option`'s."""
     from steadystep.core.settings import add_options, specs
     from steadystep.sim.task.env_config import EnvConfig
 
-    add_options(parser, EnvConfig, groups, base, skip=("robot",))
+    add_options(parser, EnvConfig, groups, base, skip=("robot", *skip))
     spec, _, default = specs(EnvConfig)["robot"]
     if spec.group in groups:
         add_robot_option(parser, default=f"{base}, else {default}" if base else default)

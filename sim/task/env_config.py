@@ -86,7 +86,9 @@ class EnvConfig(Settings):
 
     # --- under the policy ---------------------------------------------------------------------------------
     stabilizer: str = setting(
-        "none", "in-step feedback on the ankles: ankle (the trunk's roll), cop (that and each sole's CoP)",
+        "none",
+        "in-step feedback on the legs: ankle (the trunk's roll), cop (that and each sole's CoP), full "
+        "(cop, the soles' force difference and touchdown handling)",
         choices=tuple(STABILIZERS),
         cli="--stabilizer", group="control",
     )  # fmt: skip

@@ -9,7 +9,9 @@ walk), ``lookahead`` (the privileged reference of :mod:`steadystep.sim.walk.look
 
 from __future__ import annotations
 
+import contextlib
 import math
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 
 from steadystep.core.errors import CheckpointError
@@ -101,6 +103,21 @@ def policy_env_config(policy) -> EnvConfig:
     if not isinstance(env, dict):
         raise CheckpointError(policy.path, f"metadata 'env' is {env!r}, expected a table of env settings")
     return EnvConfig.from_dict(env, f"{policy.path} (metadata env)")
+
+
+@contextlib.contextmanager
+def fitted_env(config: EnvConfig, policies: Sequence = ()) -> Iterator[UnevenWalkEnv]:
+    """The env of ``config`` with every policy of ``policies`` (None: none) checked against it
+    (:func:`check_policy_fits`), closed on leaving the block: what a command builds first, so that bad
+    terrain values and a policy that does not fit fail at once, before any walk."""
+    env = UnevenWalkEnv(config)
+    try:
+        for policy in policies:
+            if policy is not None:
+                check_policy_fits(policy, env)
+        yield env
+    finally:
+        env.close()
 
 
 def check_policy_fits(policy, env) -> None:

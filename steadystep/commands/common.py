@@ -130,6 +130,12 @@ def output_path(text: str, *suffixes: str) -> Path:
     return path
 
 
+def terminal_progress():
+    """A writer of progress lines: stderr's when it is a terminal, else one that drops them (so that logs
+    and pipes carry only the results)."""
+    return sys.stderr.write if sys.stderr.isatty() else (lambda _: None)
+
+
 def print_json(obj) -> None:
     json.dump(obj, sys.stdout, indent=2, sort_keys=False)
     sys.stdout.write("\n")

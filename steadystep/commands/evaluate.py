@@ -4,7 +4,6 @@ baseline controller) on unseen seeds, optionally beside a baseline on the same s
 from __future__ import annotations
 
 import argparse
-import sys
 
 from steadystep.commands.common import (
     BASELINES,
@@ -15,6 +14,7 @@ from steadystep.commands.common import (
     parse_overrides,
     positive_int,
     print_json,
+    terminal_progress,
 )
 from steadystep.commands.walk import ENV_GROUPS
 from steadystep.studies.seeds import EVAL_SEED
@@ -93,24 +93,18 @@ def _baseline_config(args: argparse.Namespace, config) -> tuple:
 
 
 def run(args: argparse.Namespace) -> int:
-    from steadystep.controllers import ControllerSpec, check_policy_fits
+    from steadystep.controllers import ControllerSpec, fitted_env
     from steadystep.evaluation.aggregate import study_summary
     from steadystep.evaluation.comparison import outcome_flips, paired, pooled
     from steadystep.evaluation.summary import per_seed, summarise
     from steadystep.evaluation.walks import run_many, shared_pool
-    from steadystep.sim.task.env import UnevenWalkEnv
 
     config, subjects = _subjects(args)
     base_config, base_changes = _baseline_config(args, config)
-    env = UnevenWalkEnv(config)  # bad terrain values and a policy that does not fit fail here, at once
-    try:
-        for _, _, policy in subjects:
-            if policy is not None:
-                check_policy_fits(policy, env)
-    finally:
-        env.close()
+    with fitted_env(config, [policy for _, _, policy in subjects]):
+        pass  # bad terrain values and a policy that does not fit fail here, before any walk
     seeds = list(range(args.seed, args.seed + args.episodes))
-    say = sys.stderr.write if sys.stderr.isatty() else (lambda _: None)
+    say = terminal_progress()
     results = []
     with shared_pool(args.workers):
         base_walks = None

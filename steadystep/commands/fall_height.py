@@ -5,7 +5,6 @@ and the height at which it falls in half its walks (heights in mm for a 100 mm s
 from __future__ import annotations
 
 import argparse
-import sys
 
 from steadystep.commands.common import (
     BASELINES,
@@ -14,6 +13,7 @@ from steadystep.commands.common import (
     non_negative_int,
     positive_int,
     print_json,
+    terminal_progress,
 )
 from steadystep.commands.walk import ENV_GROUPS
 from steadystep.studies.seeds import EVAL_SEED
@@ -61,26 +61,20 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
 
 def run(args: argparse.Namespace) -> int:
     from steadystep.commands.walk import env_config_of
-    from steadystep.controllers import ControllerSpec, check_policy_fits
+    from steadystep.controllers import ControllerSpec, fitted_env
     from steadystep.evaluation.fall_height import half_fall_height
     from steadystep.evaluation.summary import summarise
     from steadystep.evaluation.walks import run_many, shared_pool
-    from steadystep.sim.task.env import UnevenWalkEnv
 
     config, policy = env_config_of(args)
     spec = ControllerSpec(args.controller)
     if policy is not None:
         spec = ControllerSpec("policy", path=args.policy)
     configs = [config.replace("--heights-mm", obstacle_height=h / 1000.0) for h in args.heights_mm]
-    env = UnevenWalkEnv(configs[-1])  # bad terrain values and a policy that does not fit fail here, at once
-    try:
-        if policy is not None:
-            check_policy_fits(policy, env)
+    with fitted_env(configs[-1], [policy]) as env:
         scale, robot = float(env.scale), config.robot
-    finally:
-        env.close()
     seeds = list(range(args.seed, args.seed + args.episodes))
-    say = sys.stderr.write if sys.stderr.isatty() else (lambda _: None)
+    say = terminal_progress()
     rows = []
     with shared_pool(args.workers):
         for h, cfg in zip(args.heights_mm, configs, strict=True):

@@ -76,6 +76,25 @@ def frozen_urdf(
     return _cached(root, root.get("name", "robot"), "physics.urdf" if feet else "kinematics.urdf")
 
 
+def sphere_contacts_urdf(urdf: Path, spheres: Mapping[str, Sequence[Sequence[float]]], radius: float) -> Path:
+    """``urdf`` with the collision geometry of each link named in ``spheres`` replaced by spheres of
+    ``radius`` (m) centred at the given points (m, in that link's frame): point contacts where a
+    description wants them (PyBullet's :mod:`~steadystep.sim.physics.sole_contacts`)."""
+    root = _parse(urdf)
+    links = {link.get("name"): link for link in root.findall("link")}
+    for name, centres in spheres.items():
+        link = links.get(name)
+        if link is None:
+            raise MalformedURDF(f"{urdf}: link {name!r}: no such link to carry sole contacts")
+        for element in link.findall("collision"):
+            link.remove(element)
+        for x, y, z in centres:
+            collision = ET.SubElement(link, "collision")
+            ET.SubElement(collision, "origin", xyz=f"{x:.9g} {y:.9g} {z:.9g}", rpy="0 0 0")
+            ET.SubElement(ET.SubElement(collision, "geometry"), "sphere", radius=f"{radius:.9g}")
+    return _cached(root, root.get("name", "robot"), "contacts.urdf")
+
+
 def _parse(urdf: Path) -> ET.Element:
     try:
         return ET.parse(urdf).getroot()

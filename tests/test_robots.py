@@ -161,6 +161,9 @@ BAD_PHYSICS = {
     "an unknown physics key": ("speed = 2", "physics.speed=2: unknown field"),
     "a position gain out of range": ("position_gain = 2.0", "physics.position_gain=2.0: must be in [0.001"),
     "an unknown solver": ('solver = "pgs"', "physics.solver='pgs': must be one of si, dantzig"),
+    "an unknown sole contact model": (
+        'sole_contacts = "mesh"', "physics.sole_contacts='mesh': must be one of geometry, corners"
+    ),
     "an unknown servo model": ('servo = "torque"', "physics.servo='torque': must be one of position, pd"),
     "an unknown feed-forward": ('feedforward = "model"', "physics.feedforward='model': must be one of none"),
     "a negative servo gain": ('servo = "pd"\n[physics.hip]\nkp = -5.0', "physics.hip.kp=-5.0: must be >= 0"),

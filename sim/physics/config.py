@@ -13,6 +13,7 @@ from steadystep.core.errors import ConfigError
 from steadystep.core.settings import Settings, setting
 from steadystep.kinematics.robot_description import RobotDescription
 from steadystep.sim.physics.servos import FEEDFORWARDS, SERVOS, PDGains
+from steadystep.sim.physics.sole_contacts import SOLE_CONTACTS
 
 SOLVERS = ("si", "dantzig")
 """PyBullet's constraint solvers: sequential impulse (its default), or the direct Dantzig LCP solver."""
@@ -40,6 +41,10 @@ class PhysicsConfig(Settings):
     global_cfm: float = setting(
         0.0, "constraint force mixing of every contact with the direct solver (0: PyBullet's default)",
         minimum=0.0, maximum=0.1,
+    )  # fmt: skip
+    sole_contacts: str = setting(
+        "geometry", "how the soles touch the ground: geometry (the URDF's collision shapes) or corners "
+        "(a 5 mm sphere at each corner of the sole rectangle)", choices=SOLE_CONTACTS,
     )  # fmt: skip
     servo: str = setting(
         "position", "joint servos: position (PyBullet's motors, normalised gains) or pd (torques, SI gains)",

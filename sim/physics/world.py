@@ -32,6 +32,7 @@ from steadystep.kinematics.robots import SIDES
 from steadystep.sim.physics.config import SOLVERS, PhysicsConfig
 from steadystep.sim.physics.sensors import corner_forces
 from steadystep.sim.physics.servos import build_servos
+from steadystep.sim.physics.sole_contacts import contacts_urdf
 
 __all__ = ["SOLVERS", "PhysicsConfig", "World"]
 
@@ -50,7 +51,8 @@ class World:
         feet = [robot.foot_links[side] for side in SIDES]
         self.merged = bool(robot.hold)
         """The held joints are fixed and merged into rigid bodies (a humanoid's upper body)."""
-        self.load_path = str(frozen_urdf(robot.urdf_path, robot.joint_names, robot.hold, feet))
+        frozen = frozen_urdf(robot.urdf_path, robot.joint_names, robot.hold, feet)
+        self.load_path = str(contacts_urdf(frozen, robot, self.config.sole_contacts))
         self.messages: list[str] = []
         """What PyBullet printed while loading the robot."""
         self.joint_names = list(joint_names)

@@ -76,6 +76,21 @@ def test_a_description_sets_its_own_gains_over_the_scaled_ones(tmp_path):
     assert stabilizer.roll_rate_gain == RobotScale.of(robot).stabilizer(AnkleStabilizer()).roll_rate_gain
 
 
+def test_a_description_sets_its_own_sole_height_gains_over_the_scaled_ones(tmp_path):
+    from steadystep.sim.control.scaling import robot_sole_heights
+    from steadystep.sim.control.stabilizer import sole_heights
+
+    _, robot = _described(tmp_path, "[control.force_difference]\nadmittance = 2e-5")
+    scaled = sole_heights("full", RobotScale.of(robot).length, robot.mass * 9.81)
+    laws = robot_sole_heights(robot, "full")
+    assert laws["force_difference"] == scaled["force_difference"].replace(admittance=2e-5)
+    assert laws["touchdown"] == scaled["touchdown"]
+    assert robot_sole_heights(robot, "cop") == {}
+    assert robot_sole_heights(describe_robot("talos"), "full") == sole_heights(
+        "full", RobotScale.of(robot).length, robot.mass * 9.81
+    )
+
+
 @pytest.mark.parametrize(
     ("control", "needle"),
     [
@@ -83,13 +98,16 @@ def test_a_description_sets_its_own_gains_over_the_scaled_ones(tmp_path):
         ("[control.foot_damping]\nleak = -1.0", "control.foot_damping.leak=-1.0: must be > 0"),
         ('[control.stabilizer]\nroll_gain = "high"', "control.stabilizer.roll_gain='high': must be a finite"),
         ("[control]\nfoot_damping = 3", "control.foot_damping=3: must be a table"),
+        ("[control.touchdown]\ncontact_ticks = 0", "control.touchdown.contact_ticks=0: must be in [1"),
+        ("[control.force_difference]\nleak = 0.0", "control.force_difference.leak=0.0: must be > 0"),
     ],
 )
 def test_a_bad_control_table_names_its_file_and_field(tmp_path, control, needle):
     from steadystep.core.errors import ConfigError
-    from steadystep.sim.control.scaling import robot_laws
+    from steadystep.sim.control.scaling import robot_laws, robot_sole_heights
 
     path, robot = _described(tmp_path, control)
     with pytest.raises(ConfigError) as info:
         robot_laws(robot)
+        robot_sole_heights(robot, "none")  # checked whichever stabilizer runs
     assert str(info.value).startswith(f"{path}: ") and needle in str(info.value), str(info.value)

@@ -25,7 +25,9 @@ table).
 A robot description's ``[control]`` table may set its own gains, over the scaled ones: its
 ``stabilizer`` table fields of :class:`~steadystep.sim.control.stabilizer.AnkleStabilizer`, its
 ``foot_damping`` table those of :class:`~steadystep.sim.control.foot_damping.FootDamping`
-(:func:`robot_laws`).
+(:func:`robot_laws`), its ``force_difference`` and ``touchdown`` tables those of the full stabilizer's
+sole-height laws (:func:`robot_sole_heights`; they scale themselves, ``FootForceDifference.scaled`` and
+``TouchdownHandling.scaled``).
 """
 
 from __future__ import annotations
@@ -42,7 +44,7 @@ from steadystep.core.settings import Settings
 from steadystep.kinematics.biped import describe_robot
 from steadystep.kinematics.robot_description import RobotDescription
 from steadystep.sim.control.foot_damping import FootDamping
-from steadystep.sim.control.stabilizer import AnkleStabilizer
+from steadystep.sim.control.stabilizer import SOLE_HEIGHTS, AnkleStabilizer, sole_heights
 
 
 @dataclass(frozen=True)
@@ -99,7 +101,7 @@ class RobotScale:
         )
 
 
-CONTROL_TABLES = ("stabilizer", "foot_damping")
+CONTROL_TABLES = ("stabilizer", "foot_damping", "force_difference", "touchdown")
 """The tables a robot description's ``[control]`` may hold."""
 
 
@@ -118,6 +120,18 @@ def robot_laws(robot: RobotDescription) -> tuple[AnkleStabilizer, FootDamping]:
     stabilizer = _over(scale.stabilizer(AnkleStabilizer()), control.get("stabilizer"), "stabilizer", source)
     damping = _over(scale.foot_damping(FootDamping()), control.get("foot_damping"), "foot_damping", source)
     return stabilizer, damping
+
+
+def robot_sole_heights(robot: RobotDescription, stabilizer: str) -> dict[str, Any]:
+    """The sole-height laws of the stabilizer named ``stabilizer`` for ``robot``
+    (:func:`~steadystep.sim.control.stabilizer.sole_heights`, scaled by its sole length and weight), with
+    its description's ``[control.force_difference]`` and ``[control.touchdown]`` tables over them: the
+    ``force_difference`` and ``touchdown`` fields of an EpisodeConfig, empty for a stabilizer without
+    them. The tables are checked whichever stabilizer runs."""
+    source = robot.source or "RobotDescription"
+    laws = sole_heights("full", RobotScale.of(robot).length, robot.mass * 9.81)
+    tuned = {key: _over(law, robot.control.get(key), key, source) for key, law in laws.items()}
+    return tuned if stabilizer in SOLE_HEIGHTS else {}
 
 
 def _over(scaled: Settings, table: Any, name: str, source: str) -> Any:

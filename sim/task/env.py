@@ -50,8 +50,8 @@ from steadystep.kinematics.biped import describe_robot
 from steadystep.kinematics.robot_description import RobotDescription
 from steadystep.sim.control.com_shifts import MAX_SHIFT, N_ACTIONS, action_to_shift
 from steadystep.sim.control.heading import HeadingHold
-from steadystep.sim.control.scaling import RobotScale, robot_laws
-from steadystep.sim.control.stabilizer import FOOT_DAMPING, STABILIZERS, check_load_cells, sole_heights
+from steadystep.sim.control.scaling import RobotScale, robot_laws, robot_sole_heights
+from steadystep.sim.control.stabilizer import FOOT_DAMPING, STABILIZERS, check_load_cells
 from steadystep.sim.physics.config import robot_physics
 from steadystep.sim.physics.terrain import TerrainConfig
 from steadystep.sim.task.action_heads import ActionHeads, TickAction
@@ -119,7 +119,7 @@ class UnevenWalkEnv(gym.Env):
                 physics=robot_physics(robot, gait.control_rate, gui=bool(gui)),
                 stabilizer=stabilizer if STABILIZERS[cfg.stabilizer] is not None else None,
                 foot_damping=foot_damping if cfg.stabilizer in FOOT_DAMPING else None,
-                **sole_heights(cfg.stabilizer, self.scale, robot.mass * 9.81),
+                **robot_sole_heights(robot, cfg.stabilizer),
                 heading_hold=HeadingHold() if cfg.heading_hold else None,
                 com_bias=cfg.com_bias,
                 extra_steps=cfg.extra_steps,

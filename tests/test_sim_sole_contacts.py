@@ -97,3 +97,25 @@ def test_the_robot_stands_on_the_four_corners(robot):
         assert np.all(forces > 0.3 * w.total_mass * 9.81)
     finally:
         session.close()
+
+
+def test_the_env_takes_the_robots_contacts_or_its_own():
+    from steadystep.sim.physics.sole_contacts import SOLE_CONTACTS
+    from steadystep.sim.task.env import UnevenWalkEnv
+    from steadystep.sim.task.env_config import SOLE_CONTACT_CHOICES
+
+    assert ("robot", *SOLE_CONTACTS) == SOLE_CONTACT_CHOICES
+    for robot, contacts, expected in [
+        ("biped", "robot", "geometry"),
+        ("biped", "corners", "corners"),
+        ("talos", "robot", "corners"),
+        ("talos", "geometry", "geometry"),
+    ]:
+        env = UnevenWalkEnv(robot=robot, terrain="flat", n_steps=1, sole_contacts=contacts)
+        try:
+            world = env.session.world
+            assert world.config.sole_contacts == expected
+            spheres = ET.parse(world.load_path).getroot().findall(".//collision/geometry/sphere")
+            assert len(spheres) == (8 if expected == "corners" else 0)
+        finally:
+            env.close()

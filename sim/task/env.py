@@ -112,11 +112,14 @@ class UnevenWalkEnv(gym.Env):
             )
         self.terrain = scaled_terrain(cfg, robot, gait, self.scale)
         stabilizer, foot_damping = robot_laws(robot)  # the biped's gains scaled, the description's over them
+        physics = robot_physics(robot, gait.control_rate, gui=bool(gui))
+        if cfg.sole_contacts != "robot":
+            physics = physics.replace(sole_contacts=cfg.sole_contacts)
         self.session = WalkSession(
             EpisodeConfig(
                 gait=gait,
                 terrain=self.terrain,
-                physics=robot_physics(robot, gait.control_rate, gui=bool(gui)),
+                physics=physics,
                 stabilizer=stabilizer if STABILIZERS[cfg.stabilizer] is not None else None,
                 foot_damping=foot_damping if cfg.stabilizer in FOOT_DAMPING else None,
                 **robot_sole_heights(robot, cfg.stabilizer),

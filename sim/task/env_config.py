@@ -18,6 +18,10 @@ from steadystep.gait.params import PRESETS, GaitParams
 from steadystep.sim.control.com_shifts import MAX_COM_BIAS
 from steadystep.sim.control.stabilizer import STABILIZERS
 
+SOLE_CONTACT_CHOICES = ("robot", "geometry", "corners")
+"""``robot``: the robot description's ``[physics] sole_contacts``; else one of
+:data:`steadystep.sim.physics.sole_contacts.SOLE_CONTACTS` over it (named here, where no physics loads)."""
+
 OBSERVATIONS = ("paper", "phase", "extended", "terrain", "course")
 """The per-step policy's state (:mod:`steadystep.sim.task.observations` has each one's entries)."""
 DECISIONS = ("step", "tick")
@@ -70,6 +74,11 @@ class EnvConfig(Settings):
     friction: float = setting(
         1.0, "Coulomb friction of ground, obstacles and soles", minimum=0.05, maximum=5.0, group="terrain",
         cli="--friction",
+    )  # fmt: skip
+    sole_contacts: str = setting(
+        "robot", "how the soles touch the ground in PyBullet: robot (its description's [physics]), "
+        "geometry (the URDF's collision shapes) or corners (a 5 mm sphere at each corner of the sole)",
+        choices=SOLE_CONTACT_CHOICES, cli="--sole-contacts", group="terrain",
     )  # fmt: skip
 
     # --- the walk ---------------------------------------------------------------------------------------

@@ -90,6 +90,7 @@ def sphere_contacts_urdf(urdf: Path, spheres: Mapping[str, Sequence[Sequence[flo
             link.remove(element)
         for x, y, z in centres:
             collision = ET.SubElement(link, "collision")
+            collision.tail = "\n"  # one line each: PyBullet's XML reader fails on lines of many elements
             ET.SubElement(collision, "origin", xyz=f"{x:.9g} {y:.9g} {z:.9g}", rpy="0 0 0")
             ET.SubElement(ET.SubElement(collision, "geometry"), "sphere", radius=f"{radius:.9g}")
     return _cached(root, root.get("name", "robot"), "contacts.urdf")

@@ -1,6 +1,7 @@
-"""Corner contacts (sim/physics/sole_contacts.py): a description's ``sole_contacts = "corners"`` replaces
-each foot's collision geometry in PyBullet by four small spheres at the corners of the sole rectangle,
-and the robot then stands on exactly those four points."""
+"""Point contacts (sim/physics/sole_contacts.py): ``sole_contacts = "corners"`` replaces each foot's
+collision geometry in PyBullet by four small spheres at the corners of the sole rectangle, on which the
+robot then stands; ``"grid"`` by spheres over the whole sole, close enough that every box of the scaled
+terrain under the sole is under one."""
 
 from __future__ import annotations
 
@@ -16,7 +17,7 @@ from steadystep.kinematics import describe_robot
 from steadystep.kinematics.prepared_urdf import sphere_contacts_urdf
 from steadystep.kinematics.robots import SIDES
 from steadystep.sim.physics.config import PhysicsConfig
-from steadystep.sim.physics.sole_contacts import CORNER_RADIUS, contacts_urdf, corner_centres
+from steadystep.sim.physics.sole_contacts import SPHERE_RADIUS, contacts_urdf, corner_centres, grid_centres
 from steadystep.sim.physics.terrain import TerrainConfig
 from steadystep.sim.walk.episode_config import EpisodeConfig
 from steadystep.sim.walk.session import WalkSession
@@ -35,7 +36,7 @@ def test_the_corner_spheres_sit_on_the_sole_corners_of_talos():
     """TALOS's sole frame is 0.110 m below its ankle link, centred under its 0.21 x 0.13 m box."""
     robot = describe_robot("talos")
     centres = np.array(corner_centres(robot, "left"))
-    expected = [[x, y, -0.110 + CORNER_RADIUS] for x in (0.105, -0.105) for y in (0.065, -0.065)]
+    expected = [[x, y, -0.110 + SPHERE_RADIUS] for x in (0.105, -0.105) for y in (0.065, -0.065)]
     assert np.allclose(centres, expected, atol=1e-9)
     right = np.array(corner_centres(robot, "right"))
     assert np.allclose(np.sort(right[:, 1]), np.sort(centres[:, 1]))  # a symmetric foot
@@ -52,13 +53,13 @@ def test_the_contacts_urdf_replaces_only_the_feet_collisions(tmp_path, monkeypat
     for side in SIDES:
         collisions = links[robot.foot_links[side]].findall("collision")
         assert len(collisions) == 4
-        assert all(float(c.find("geometry/sphere").get("radius")) == CORNER_RADIUS for c in collisions)
+        assert all(float(c.find("geometry/sphere").get("radius")) == SPHERE_RADIUS for c in collisions)
     other = "leg_left_4_link"
     assert len(links[other].findall("collision")) == len(original[other].findall("collision"))
     with pytest.raises(ValueError, match="sole_contacts='points'"):
         contacts_urdf(robot.urdf_path, robot, "points")
     with pytest.raises(MalformedURDF, match="'no_link'"):
-        sphere_contacts_urdf(robot.urdf_path, {"no_link": [(0.0, 0.0, 0.0)]}, CORNER_RADIUS)
+        sphere_contacts_urdf(robot.urdf_path, {"no_link": [(0.0, 0.0, 0.0)]}, SPHERE_RADIUS)
 
 
 @pytest.mark.parametrize("robot", ["talos", "biped"])
@@ -108,8 +109,8 @@ def test_the_env_takes_the_robots_contacts_or_its_own():
     for robot, contacts, expected in [
         ("biped", "robot", "geometry"),
         ("biped", "corners", "corners"),
-        ("talos", "robot", "corners"),
-        ("talos", "geometry", "geometry"),
+        ("talos", "robot", "geometry"),
+        ("talos", "corners", "corners"),
     ]:
         env = UnevenWalkEnv(robot=robot, terrain="flat", n_steps=1, sole_contacts=contacts)
         try:
@@ -119,3 +120,34 @@ def test_the_env_takes_the_robots_contacts_or_its_own():
             assert len(spheres) == (8 if expected == "corners" else 0)
         finally:
             env.close()
+
+
+@pytest.mark.parametrize("robot", ["biped", "talos", "g1"])
+def test_every_box_under_the_sole_is_under_a_grid_sphere(robot):
+    """Boxes of the scaled terrain (a tenth of the sole's length square) anywhere under the sole hold a
+    grid sphere's contact point; the corners alone miss most of them."""
+    described = describe_robot(robot)
+    (length, width), (cx, cy) = described.sole_size, described.sole_centre
+    position, quat = described.sole_offsets["left"]
+    rotation = np.asarray(pb.getMatrixFromQuaternion(quat)).reshape(3, 3)  # sole -> foot link
+
+    def in_sole(centres):
+        return (np.asarray(centres) - np.asarray(position)) @ rotation  # back in the sole frame
+
+    grid, corners = in_sole(grid_centres(described, "left")), in_sole(corner_centres(described, "left"))
+    assert np.allclose(grid[:, 2], SPHERE_RADIUS) and len(grid) >= 4 * 12
+    side = length / 10
+    rng = np.random.default_rng(0)
+    lows = np.column_stack(
+        [
+            rng.uniform(cx - length / 2, cx + length / 2 - side, 500),
+            rng.uniform(cy - width / 2, cy + width / 2 - side, 500),
+        ]
+    )
+
+    def felt(points):
+        inside = (points[None, :, :2] >= lows[:, None]) & (points[None, :, :2] <= lows[:, None] + side)
+        return inside.all(axis=2).any(axis=1)
+
+    assert felt(grid).all()
+    assert felt(corners).mean() < 0.2

@@ -43,8 +43,9 @@ class PhysicsConfig(Settings):
         minimum=0.0, maximum=0.1,
     )  # fmt: skip
     sole_contacts: str = setting(
-        "geometry", "how the soles touch the ground: geometry (the URDF's collision shapes) or corners "
-        "(a 5 mm sphere at each corner of the sole rectangle)", choices=SOLE_CONTACTS,
+        "geometry", "how the soles touch the ground: geometry (the URDF's collision shapes), grid (5 mm "
+        "spheres over the sole, every box felt) or corners (a sphere at each sole corner only)",
+        choices=SOLE_CONTACTS,
     )  # fmt: skip
     servo: str = setting(
         "position", "joint servos: position (PyBullet's motors, normalised gains) or pd (torques, SI gains)",

@@ -1,16 +1,17 @@
-"""How the soles touch the ground in PyBullet: the URDF's own collision geometry, or four point contacts
-at the corners of the sole rectangle.
+"""How the soles touch the ground in PyBullet: the URDF's own collision geometry, or small spheres on the
+sole rectangle.
 
-A box sole on PyBullet's rigid ground, on position-servoed legs, rests on whichever of its contact points
-the collision detection keeps. When a box under it tilts it, that can be one edge, and the whole load
-jumps between the soles (docs/robots.md measures what that costs TALOS). Four small spheres at the
-sole's corners give one contact each, always at the same place: the support polygon of the sole
-rectangle, as the gait and the load cells (:mod:`~steadystep.sim.physics.sensors`) assume it. This is
-the contact model of many humanoid controllers (a flat foot as four corner contacts).
+- ``geometry``: the URDF's collision shapes (a box sole for our biped and TALOS, four spheres for G1).
+- ``grid``: 5 mm spheres on a grid over the sole rectangle, close enough that a box of the scaled terrain
+  (a tenth of the sole's length square) anywhere under the sole lies under one: point contacts that
+  feel every box, at many contacts' cost (docs/robots.md, "Contact models: what a sole feels").
+- ``corners``: a sphere at each corner of the sole rectangle only, the flat foot of many humanoid
+  controllers. A box between the corners goes through the sole unfelt, so it walks easier ground
+  than the terrain's; it is there to show that, and for flat-ground contact studies.
 
-The corners are those of the sole rectangle the description measures (its ``sole_size`` and
-``sole_centre`` in the sole frame), so the support polygon and the terrain's scaling stay the same; each
-sphere's bottom lies on the sole frame's plane.
+The spheres span the sole rectangle the description measures (its ``sole_size`` and ``sole_centre`` in
+the sole frame), so the support polygon and the terrain's scaling stay the same; each sphere's bottom
+lies on the sole frame's plane.
 """
 
 from __future__ import annotations
@@ -24,15 +25,39 @@ from steadystep.kinematics.prepared_urdf import sphere_contacts_urdf
 from steadystep.kinematics.robot_description import RobotDescription
 from steadystep.kinematics.robots import SIDES
 
-SOLE_CONTACTS = ("geometry", "corners")
-"""geometry: the URDF's collision geometry of the feet; corners: a sphere at each corner of the sole."""
-CORNER_RADIUS = 0.005
-"""m: the radius of each corner sphere (G1's URDF uses the same for its own foot spheres)."""
+SOLE_CONTACTS = ("geometry", "corners", "grid")
+"""The contact models of the module docstring."""
+GRID_POINTS = 12
+"""Grid points along the sole's length: 11 gaps of under a tenth of the sole, the scaled terrain's box
+side, so that a box anywhere under the sole is under a sphere."""
+SPHERE_RADIUS = 0.005
+"""m: the radius of each contact sphere (G1's URDF uses the same for its own foot spheres)."""
 
 
 def corner_centres(robot: RobotDescription, side: str) -> list[tuple[float, float, float]]:
     """The four corner spheres' centres (m) of ``side``'s sole, in the frame of its foot link: the
     corners of the sole rectangle, raised by the radius so that each sphere's bottom is on the sole."""
+    return _in_foot_link(robot, side, _grid(robot, 2, 2))
+
+
+def grid_centres(robot: RobotDescription, side: str) -> list[tuple[float, float, float]]:
+    """A grid of sphere centres over ``side``'s sole rectangle, spaced no more than a twelfth of the sole
+    length apart in both directions, in the frame of its foot link."""
+    length, width = robot.sole_size
+    spacing = length / (GRID_POINTS - 1)
+    return _in_foot_link(robot, side, _grid(robot, GRID_POINTS, int(np.ceil(width / spacing - 1e-9)) + 1))
+
+
+def _grid(robot: RobotDescription, nx: int, ny: int) -> np.ndarray:
+    """(nx * ny, 3) points spanning the sole rectangle (corners included), at the radius above it."""
+    (length, width), (cx, cy) = robot.sole_size, robot.sole_centre
+    xs = cx + np.linspace(length / 2, -length / 2, nx)
+    ys = cy + np.linspace(width / 2, -width / 2, ny)
+    return np.array([[x, y, SPHERE_RADIUS] for x in xs for y in ys])
+
+
+def _in_foot_link(robot: RobotDescription, side: str, points: np.ndarray) -> list[tuple[float, float, float]]:
+    """``points`` (m, sole frame) in the frame of ``side``'s foot link."""
     position, quat = robot.sole_offsets[side]
     x, y, z, w = quat
     rotation = np.array(
@@ -42,12 +67,7 @@ def corner_centres(robot: RobotDescription, side: str) -> list[tuple[float, floa
             [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
         ]
     )  # sole frame -> foot link frame
-    length, width = robot.sole_size
-    cx, cy = robot.sole_centre
-    corners = np.array(
-        [[cx + sx * length / 2, cy + sy * width / 2, CORNER_RADIUS] for sx in (1, -1) for sy in (1, -1)]
-    )
-    return [tuple(float(v) for v in p) for p in corners @ rotation.T + np.asarray(position)]
+    return [tuple(float(v) for v in p) for p in points @ rotation.T + np.asarray(position)]
 
 
 def contacts_urdf(urdf: Path | str, robot: RobotDescription, sole_contacts: str) -> Path:
@@ -55,9 +75,10 @@ def contacts_urdf(urdf: Path | str, robot: RobotDescription, sole_contacts: str)
     for the collision geometry, else a copy with corner spheres on both foot links."""
     if sole_contacts == "geometry":
         return Path(urdf)
-    if sole_contacts != "corners":
+    centres = {"corners": corner_centres, "grid": grid_centres}.get(sole_contacts)
+    if centres is None:
         raise ValueError(f"sole_contacts={sole_contacts!r}: must be one of {', '.join(SOLE_CONTACTS)}")
     spheres: dict[str, Sequence[Sequence[float]]] = {
-        robot.foot_links[side]: corner_centres(robot, side) for side in SIDES
+        robot.foot_links[side]: centres(robot, side) for side in SIDES
     }
-    return sphere_contacts_urdf(Path(urdf), spheres, CORNER_RADIUS)
+    return sphere_contacts_urdf(Path(urdf), spheres, SPHERE_RADIUS)

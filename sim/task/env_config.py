@@ -18,7 +18,7 @@ from steadystep.gait.params import PRESETS, GaitParams
 from steadystep.sim.control.com_shifts import MAX_COM_BIAS
 from steadystep.sim.control.stabilizer import STABILIZERS
 
-SOLE_CONTACT_CHOICES = ("robot", "geometry", "corners")
+SOLE_CONTACT_CHOICES = ("robot", "geometry", "corners", "grid")
 """``robot``: the robot description's ``[physics] sole_contacts``; else one of
 :data:`steadystep.sim.physics.sole_contacts.SOLE_CONTACTS` over it (named here, where no physics loads)."""
 
@@ -77,7 +77,8 @@ class EnvConfig(Settings):
     )  # fmt: skip
     sole_contacts: str = setting(
         "robot", "how the soles touch the ground in PyBullet: robot (its description's [physics]), "
-        "geometry (the URDF's collision shapes) or corners (a 5 mm sphere at each corner of the sole)",
+        "geometry (the URDF's collision shapes), grid (5 mm spheres over the sole, every box felt) or "
+        "corners (a sphere at each sole corner only: boxes between them go unfelt)",
         choices=SOLE_CONTACT_CHOICES, cli="--sole-contacts", group="terrain",
     )  # fmt: skip
 

@@ -62,4 +62,22 @@ def yaw_from_quaternion_xyzw(q: Sequence[float] | np.ndarray) -> float:
     return math.atan2(2.0 * (x * y + w * z), w * w + x * x - y * y - z * z)
 
 
-__all__ = ["roll_pitch_from_quaternion_xyzw", "roll_pitch_from_rotation", "yaw_from_quaternion_xyzw"]
+__all__ = [
+    "roll_pitch_from_quaternion_xyzw",
+    "roll_pitch_from_rotation",
+    "rotation_matrices",
+    "yaw_from_quaternion_xyzw",
+]
+
+
+def rotation_matrices(quat_xyzw: np.ndarray) -> np.ndarray:
+    """(N, 3, 3) rotation matrices (body to world) of (N, 4) unit quaternions x, y, z, w."""
+    x, y, z, w = (np.asarray(quat_xyzw, dtype=float)[:, i] for i in range(4))
+    return np.stack(
+        [
+            np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)], axis=-1),
+            np.stack([2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)], axis=-1),
+            np.stack([2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)], axis=-1),
+        ],
+        axis=1,
+    )

@@ -21,6 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
+from steadystep.kinematics.attitude import rotation_matrices
 from steadystep.kinematics.prepared_urdf import sphere_contacts_urdf
 from steadystep.kinematics.robot_description import RobotDescription
 from steadystep.kinematics.robots import SIDES
@@ -41,8 +42,8 @@ def corner_centres(robot: RobotDescription, side: str) -> list[tuple[float, floa
 
 
 def grid_centres(robot: RobotDescription, side: str) -> list[tuple[float, float, float]]:
-    """A grid of sphere centres over ``side``'s sole rectangle, spaced no more than a twelfth of the sole
-    length apart in both directions, in the frame of its foot link."""
+    """A grid of sphere centres over ``side``'s sole rectangle, spaced no more than an eleventh of the sole
+    length apart in both directions (:data:`GRID_POINTS` along it), in the frame of its foot link."""
     length, width = robot.sole_size
     spacing = length / (GRID_POINTS - 1)
     return _in_foot_link(robot, side, _grid(robot, GRID_POINTS, int(np.ceil(width / spacing - 1e-9)) + 1))
@@ -59,20 +60,13 @@ def _grid(robot: RobotDescription, nx: int, ny: int) -> np.ndarray:
 def _in_foot_link(robot: RobotDescription, side: str, points: np.ndarray) -> list[tuple[float, float, float]]:
     """``points`` (m, sole frame) in the frame of ``side``'s foot link."""
     position, quat = robot.sole_offsets[side]
-    x, y, z, w = quat
-    rotation = np.array(
-        [
-            [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
-        ]
-    )  # sole frame -> foot link frame
+    rotation = rotation_matrices(np.asarray([quat]))[0]  # sole frame -> foot link frame
     return [tuple(float(v) for v in p) for p in points @ rotation.T + np.asarray(position)]
 
 
 def contacts_urdf(urdf: Path | str, robot: RobotDescription, sole_contacts: str) -> Path:
     """The URDF PyBullet loads for ``sole_contacts`` (one of :data:`SOLE_CONTACTS`): ``urdf`` itself
-    for the collision geometry, else a copy with corner spheres on both foot links."""
+    for the collision geometry, else a copy with the model's spheres on both foot links."""
     if sole_contacts == "geometry":
         return Path(urdf)
     centres = {"corners": corner_centres, "grid": grid_centres}.get(sole_contacts)

@@ -38,6 +38,7 @@ import numpy as np
 
 from steadystep.core.errors import RecordError
 from steadystep.core.settings import Settings, setting
+from steadystep.kinematics.attitude import rotation_matrices
 from steadystep.sim.physics.record import EpisodeRecord
 from steadystep.sim.physics.sensors import CORNER_SIGNS
 
@@ -113,19 +114,6 @@ class FallDiagnosis:
             "on_box": self.on_box,
             "chain": [list(link) for link in self.chain],
         }
-
-
-def rotation_matrices(quat_xyzw: np.ndarray) -> np.ndarray:
-    """(N, 3, 3) rotation matrices (body to world) of (N, 4) unit quaternions x, y, z, w."""
-    x, y, z, w = (np.asarray(quat_xyzw, dtype=float)[:, i] for i in range(4))
-    return np.stack(
-        [
-            np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)], axis=-1),
-            np.stack([2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)], axis=-1),
-            np.stack([2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)], axis=-1),
-        ],
-        axis=1,
-    )
 
 
 @dataclass

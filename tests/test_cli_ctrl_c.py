@@ -145,7 +145,10 @@ def test_train_stopped_before_its_first_episode_says_so(tmp_path, monkeypatch, c
     from steadystep.rl import trainer
 
     monkeypatch.setattr(trainer, "play_and_learn", ctrl_c)
-    code = main(["train", "--episodes", "3", "--workers", "1", "--out", str(tmp_path / "run")])
+    # no validation: the base's validation walks would run before the first episode, for nothing here
+    code = main(
+        ["train", "--episodes", "3", "--workers", "1", "--no-validation", "--out", str(tmp_path / "run")]
+    )
     out = capsys.readouterr().out
     assert code == EXIT_INTERRUPTED and "trained 0 episodes" in out and "no episode completed" in out, out
     assert (tmp_path / "run" / "checkpoint.pt").exists()  # the same command with --resume starts it over

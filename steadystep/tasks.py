@@ -9,8 +9,9 @@ paper      the paper's per-step DQN: one of the 64 CoM shifts at the start of ea
            the trunk's roll and pitch and the side of the coming support sole, rewarded also for
            reaching the goal line; its base is the bare gait (the zero shift)
 in-step    a lateral CoM-target shift (0, +-5, +-10, +-15 mm) every 0.1 s through a 0.2 s filter, from
-           the IMU, the soles' load cells, the gait phase and its last action, on top of the CoP ankle
-           stabilizer; its base is that stabilizer alone (the zero shift)
+           the IMU, the soles' load cells, the gait phase and its last action, on top of the full
+           stabilizer (CoP foot damping, foot force difference control, touchdown handling), the
+           strongest hand-made controller; its base is that stabilizer alone (the zero shift)
 =========  ===========================================================================================
 
 Both start at their base (the zero action is the first greedy action everywhere), give their schedules
@@ -108,18 +109,18 @@ TASKS: Mapping[str, Task] = MappingProxyType(
         ),
         "in-step": Task(
             name="in-step",
-            summary="a lateral CoM-target shift every 0.1 s over the CoP ankle stabilizer",
+            summary="a lateral CoM-target shift every 0.1 s over the full stabilizer",
             env={
                 "decision": "tick",
                 "decision_period": 0.1,
-                "stabilizer": "cop",
+                "stabilizer": "full",
                 "com_grid": "lateral7",
                 "com_response": 0.2,
             },
             dqn={**SCHEDULE, **RESIDUAL, "validation_every": 50, "validation_episodes": 16},
             episodes=150,
-            base="the CoP ankle stabilizer alone",
-            evaluation={"controller": "open-loop", "env": {"stabilizer": "cop"}},
+            base="the full stabilizer alone",
+            evaluation={"controller": "open-loop", "env": {"stabilizer": "full"}},
         ),
     }
 )

@@ -42,7 +42,7 @@ def test_reproduce_quick_writes_the_report(quick_in_one_process):
     trained_on = {task: (out / "runs" / task / "seed0" / "env.toml").read_text() for task in runs}
     assert "goal_reward = 500.0" in trained_on["paper"]  # each task trains on its own settings
     assert 'decision = "tick"' in trained_on["in-step"] and "goal_reward = 0.0" in trained_on["in-step"]
-    for task, base in (("paper", "open_loop"), ("in-step", "cop")):
+    for task, base in (("paper", "open_loop"), ("in-step", "full")):
         learner = summary["learners"][task]
         assert learner["base"] == base and learner["runs"][0]["seed"] == 0
         fell = learner["runs"][0]["paired"]["fell"]
@@ -52,9 +52,9 @@ def test_reproduce_quick_writes_the_report(quick_in_one_process):
     assert set(summary["scenarios"]) >= {"flat_open_loop", "uneven_open_loop", "uneven_dqn"}
     assert summary["scenarios"]["flat_open_loop"]["fell"] is False
     report = (out / "report.md").read_text()
-    if results["tick_dqn"].get("walks_as_its_base"):  # its walks are the CoP stabilizer's, seed for seed
-        assert "actions" not in results["tick_dqn"] and "its walks are the CoP stabilizer's" in report
-        assert results["tick_dqn"]["per_seed"] == results["cop"]["per_seed"]
+    if results["tick_dqn"].get("walks_as_its_base"):  # its walks are the full stabilizer's, seed for seed
+        assert "actions" not in results["tick_dqn"] and "its walks are the full stabilizer's" in report
+        assert results["tick_dqn"]["per_seed"] == results["full"]["per_seed"]
     else:  # the in-step DQN decides every 0.1 s: far more decisions per walk than the per-step one
         assert results["tick_dqn"]["actions"]["decisions"] > 5 * results["dqn"]["actions"]["decisions"]
         assert "The in-step DQN's greedy actions" in report

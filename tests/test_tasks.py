@@ -37,7 +37,7 @@ def test_the_tasks_differ_where_they_should():
     paper, in_step = get_task("paper").env_config(), get_task("in-step").env_config()
     assert paper.decision == "step" and paper.stabilizer == "none" and paper.goal_reward == 500.0
     assert in_step.goal_reward == 0.0
-    assert in_step.decision == "tick" and in_step.stabilizer == "cop" and in_step.com_grid == "lateral7"
+    assert in_step.decision == "tick" and in_step.stabilizer == "full" and in_step.com_grid == "lateral7"
     # a step is 1.4 s and a decision inside it 0.1 s: the same horizon is 14 times the decisions
     per_step = get_task("paper").dqn_config().in_steps(1.4)
     inside = get_task("in-step").dqn_config().in_steps(0.1)

@@ -1,6 +1,6 @@
 """The hand-made controllers with in-step feedback that the in-step learner is judged against
-(docs/regime.md): the CoP ankle stabilizer, its zero residual, the stabilizer with the per-step
-feedback law on top, and the full stabilizer (docs/regime.md, "The full stabilizer").
+(docs/regime.md): the CoP ankle stabilizer, the stabilizer with the per-step feedback law on top, and
+the full stabilizer (docs/regime.md, "The full stabilizer"), the in-step DQN's zero residual.
 """
 
 from __future__ import annotations
@@ -14,9 +14,9 @@ HAND_MADE = {
     "cop_feedback": ("feedback", {"stabilizer": "cop"}),
     "full": ("open-loop", {"stabilizer": "full"}),
 }
-"""The hand-made controllers with in-step feedback: the CoP ankle stabilizer alone (the in-step DQN's
-zero residual), with the per-step feedback law on top, and the full stabilizer (the CoP foot damping,
-the foot force difference control and the touchdown handling)."""
+"""The hand-made controllers with in-step feedback: the CoP ankle stabilizer alone, with the per-step
+feedback law on top, and the full stabilizer (the CoP foot damping, the foot force difference control
+and the touchdown handling; the in-step DQN's zero residual)."""
 
 
 def hand_made_stats(env: EnvConfig, seeds: list[int], workers: int, say) -> dict:

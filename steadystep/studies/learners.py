@@ -12,7 +12,7 @@ from steadystep.controllers import ControllerSpec, policy_env_config
 from steadystep.evaluation.walks import evaluate_spec
 from steadystep.sim.task.env_config import EnvConfig
 
-BASE_ROWS = {"paper": "open_loop", "in-step": "cop"}
+BASE_ROWS = {"paper": "open_loop", "in-step": "full"}
 """Each task's base among the hand-made rows: what its zero action walks as."""
 LEARNER_ROWS = {"paper": "dqn", "in-step": "tick_dqn"}
 """The statistics row of each task's first run (the report's table and the paper's figures)."""

@@ -160,7 +160,7 @@ IN_STEP_ROWS = (
     ("cop", "CoP ankle stabilizer (hand-made, in the step)"),
     ("cop_feedback", "CoP stabilizer + feedback law (hand-made)"),
     ("full", "full stabilizer: CoP, force difference, touchdown (hand-made)"),
-    ("tick_dqn", "in-step DQN (every 0.1 s, over the CoP stabilizer)"),
+    ("tick_dqn", "in-step DQN (every 0.1 s, over the full stabilizer)"),
     ("sb3_ppo", "Stable-Baselines3 PPO (in the step)"),
 )
 
@@ -180,7 +180,7 @@ def _actions_line(ev: dict) -> list[str]:
     if ev.get("tick_dqn", {}).get("walks_as_its_base"):
         return [
             "The in-step DQN never beat its base on validation: it ships its untrained start, whose "
-            "greedy action is the zero residual in every state, so its walks are the CoP stabilizer's.",
+            "greedy action is the zero residual in every state, so its walks are the full stabilizer's.",
             "",
         ]
     actions = ev.get("tick_dqn", {}).get("actions")

@@ -63,6 +63,8 @@ class RobotSpec:
         gait: the robot's default gait (``[gait]``: fields of GaitParams).
         control: the robot's own gains of the hand-made laws (``[control]``: ``stabilizer`` and
             ``foot_damping`` tables), as written; ``steadystep.sim.control.scaling`` checks them.
+        tasks: the robot's own env settings per named learning task (``[tasks.<task>]``: fields of the
+            env's settings over the task's), as written; ``steadystep.tasks`` checks them.
         aliases: other names of the robot.
         source: the description file (None: built in code).
         foot_load_cells: the soles carry the four corner load cells the in-step laws read (the CoP
@@ -87,6 +89,7 @@ class RobotSpec:
     physics: Mapping[str, Any] = field(default_factory=dict)
     gait: Mapping[str, Any] = field(default_factory=dict)
     control: Mapping[str, Any] = field(default_factory=dict)
+    tasks: Mapping[str, Any] = field(default_factory=dict)
     aliases: tuple[str, ...] = ()
     source: Path | None = None
     foot_load_cells: bool = True
@@ -98,7 +101,7 @@ _ROBOT_KEYS = {
     "name", "aliases", "urdf", "trunk", "imu", "standing_hip_height", "strict_inertia", "sole_size",
     "soles", "add_soles", "legs", "hold", "foot_load_cells",
 }  # fmt: skip
-_TABLES = {"robot", "physics", "gait", "control"}
+_TABLES = {"robot", "physics", "gait", "control", "tasks"}
 
 
 def load_description(path: str | os.PathLike) -> RobotSpec:
@@ -149,6 +152,7 @@ def load_description(path: str | os.PathLike) -> RobotSpec:
         physics=dict(physics),
         gait=_table(data, "gait", path) if "gait" in data else {},
         control=_table(data, "control", path) if "control" in data else {},
+        tasks=_table(data, "tasks", path) if "tasks" in data else {},
         aliases=tuple(robot.get("aliases", ())),
         source=path.resolve(),
         foot_load_cells=_flag(robot, "foot_load_cells", path),

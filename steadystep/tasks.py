@@ -14,6 +14,10 @@ in-step    a lateral CoM-target shift (0, +-5, +-10, +-15 mm) every 0.1 s throug
            strongest hand-made controller; its base is that stabilizer alone (the zero shift)
 =========  ===========================================================================================
 
+A robot description may set its own env settings for a task (``[tasks.<task>]``, over the task's and
+under a config file's and the command line's): G1's in-step task trains over its CoP stabilizer, since
+its full stabilizer falls more (docs/robots.md).
+
 Both start at their base (the zero action is the first greedy action everywhere), give their schedules
 in simulated seconds (the same numbers mean the same in both), and ship the best policy of their
 validation rounds (:mod:`steadystep.rl.validation`) on the validation seeds of
@@ -30,7 +34,8 @@ from dataclasses import dataclass, field
 from types import MappingProxyType
 from typing import Any
 
-from steadystep.core.errors import InvalidParameter
+from steadystep.core.errors import ConfigError, InvalidParameter
+from steadystep.kinematics.robots import resolve_robot
 from steadystep.rl.config import DQNConfig
 from steadystep.rl.presets import dqn_preset
 from steadystep.sim.task.env_config import EnvConfig
@@ -53,8 +58,13 @@ class Task:
     """The baseline controller of ``eval --baseline`` for this task, as (controller, env changes)."""
 
     def env_config(self, base: EnvConfig | None = None, **changes: Any) -> EnvConfig:
-        """The task's env: ``base`` (default: the defaults) with the task's settings, then ``changes``."""
+        """The task's env: ``base`` (default: the defaults) with the task's settings, then the robot's
+        own for this task (its description's ``[tasks.<task>]``; the robot of ``changes``, else of
+        ``base``), then ``changes``."""
         config = (base or EnvConfig()).replace(f"task {self.name}", **self.env)
+        own, where = robot_task_env(changes.get("robot", config.robot), self.name)
+        if own:
+            config = config.replace(where, **own)
         return config.replace(f"task {self.name}", **changes) if changes else config
 
     def dqn_config(self, preset: str | None = None, **changes: Any) -> DQNConfig:
@@ -126,6 +136,22 @@ TASKS: Mapping[str, Task] = MappingProxyType(
 )
 """The registered tasks, by name."""
 DEFAULT_TASK = "paper"
+
+
+def robot_task_env(robot: str, task: str) -> tuple[dict[str, Any], str]:
+    """(the env settings the description of ``robot`` sets for ``task``, where they are written for
+    error messages); ({}, "") for a robot without them or given as a bare URDF. A ``[tasks]`` key that
+    names no task, or a value that is not a table, is a ConfigError naming the file and the key; the
+    settings themselves are checked as the env takes them."""
+    spec = resolve_robot(robot)[1]
+    if spec is None or not spec.tasks:
+        return {}, ""
+    for key, table in spec.tasks.items():
+        if key not in TASKS:
+            raise ConfigError(spec.source, f"tasks.{key}", table, f"unknown task; valid: {', '.join(TASKS)}")
+        if not isinstance(table, dict):
+            raise ConfigError(spec.source, f"tasks.{key}", table, "must be a table of env settings")
+    return dict(spec.tasks.get(task, {})), f"{spec.source} [tasks.{task}]"
 
 
 def get_task(name: str) -> Task:

@@ -113,3 +113,54 @@ def test_a_policy_that_never_beat_its_base_walks_as_the_base(name, tmp_path):
     assert policy["per_seed"] == base["per_seed"]
     assert walks_as_its_base({"validation": {"beats_baseline": False}})
     assert not walks_as_its_base({"validation": {"beats_baseline": True}}) and not walks_as_its_base({})
+
+
+def test_a_robot_description_sets_its_own_settings_for_a_task():
+    from steadystep.sim.task.env_config import EnvConfig
+
+    # G1 trains the in-step task over its CoP stabilizer, its strongest (docs/robots.md); the biped
+    # and TALOS over the full stabilizer, and the per-step task is the same for all
+    assert get_task("in-step").env_config(robot="g1").stabilizer == "cop"
+    assert get_task("in-step").env_config(EnvConfig(robot="g1")).stabilizer == "cop"
+    assert get_task("in-step").env_config(robot="talos").stabilizer == "full"
+    assert get_task("paper").env_config(robot="g1").stabilizer == "none"
+    # what the caller asks for goes over the robot's own
+    assert get_task("in-step").env_config(robot="g1", stabilizer="full").stabilizer == "full"
+
+
+def _robot_with_tasks(tmp_path: Path, tables: str) -> Path:
+    from steadystep.kinematics.robots import BIPED_URDF, ROBOTS_DIR
+
+    text = (ROBOTS_DIR / "biped.toml").read_text().replace("../steadystep_biped.urdf", str(BIPED_URDF))
+    text = re.sub(r"^aliases = .*$", "aliases = []", text, flags=re.M)
+    path = tmp_path / "robot.toml"
+    path.write_text(text + "\n" + tables)
+    return path
+
+
+@pytest.mark.parametrize(
+    ("tables", "needle"),
+    [
+        ('[tasks.walking]\nstabilizer = "cop"\n', "tasks.walking="),
+        ("[tasks]\nin-step = 3\n", "tasks.in-step=3: must be a table"),
+        ('[tasks.in-step]\nstabilizer = "jump"\n', "[tasks.in-step]: stabilizer='jump'"),
+    ],
+)
+def test_a_bad_task_table_in_a_description_names_its_file_and_field(tmp_path, tables, needle):
+    from steadystep.core.errors import ConfigError
+
+    path = _robot_with_tasks(tmp_path, tables)
+    with pytest.raises(ConfigError) as info:
+        get_task("in-step").env_config(robot=str(path))
+    assert str(info.value).startswith(str(path.resolve())) and needle in str(info.value), str(info.value)
+
+
+def test_train_takes_the_robots_own_settings_for_its_task(tmp_path):
+    from steadystep.cli import build_parser
+    from steadystep.commands.train import resolve
+
+    path = _robot_with_tasks(tmp_path, '[tasks.in-step]\nstabilizer = "cop"\n')
+    for extra, expected in (([], "cop"), (["--stabilizer", "ankle"], "ankle")):
+        args = build_parser().parse_args(["train", "--task", "in-step", "--robot", str(path), *extra])
+        _, settings, _ = resolve(args, 0, tmp_path / "run")
+        assert settings.stabilizer == expected and settings.robot == str(path)

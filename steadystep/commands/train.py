@@ -85,10 +85,16 @@ def resolve(args: argparse.Namespace, seed: int, out: Path):
     from steadystep.tasks import get_task
 
     task = get_task(args.task)
+    changes = env_changes(args, ENV_GROUPS)
+    if args.paper_state:
+        changes["observation"] = "paper"
     if args.resume and (out / ENV_FILE).exists():
         settings = EnvConfig.load(out / ENV_FILE)
     else:
-        settings = task.env_config(None, **(file_env_fields(args.config) if args.config else {}))
+        fields = dict(file_env_fields(args.config)) if args.config else {}
+        if "robot" in changes:  # the robot's own settings for the task come under the file's
+            fields["robot"] = changes["robot"]
+        settings = task.env_config(None, **fields)
     config = task.dqn_config(args.dqn_preset)
     if args.config:
         config = load_config(args.config, base=config)
@@ -101,9 +107,6 @@ def resolve(args: argparse.Namespace, seed: int, out: Path):
     if args.no_validation:
         overrides["validation_every"] = 0
     config = with_overrides(config, overrides)
-    changes = env_changes(args, ENV_GROUPS)
-    if args.paper_state:
-        changes["observation"] = "paper"
     return config, settings.replace("the command line", **changes), out
 
 

@@ -12,8 +12,25 @@ from steadystep.controllers import ControllerSpec, policy_env_config
 from steadystep.evaluation.walks import evaluate_spec
 from steadystep.sim.task.env_config import EnvConfig
 
-BASE_ROWS = {"paper": "open_loop", "in-step": "full"}
-"""Each task's base among the hand-made rows: what its zero action walks as."""
+BASE_ROWS = {"none": "open_loop", "cop": "cop", "full": "full"}
+"""The reproduction's row each task's zero action walks as, by its env's stabilizer: the open loop for
+the per-step task, the full stabilizer for the in-step task (the CoP stabilizer on a robot whose
+description trains it over that one)."""
+
+
+def base_row(env: EnvConfig) -> str:
+    """The reproduction's row a task's zero action walks as on its training ``env``; InvalidParameter
+    for a stabilizer the reproduction walks no row of."""
+    from steadystep.core.errors import InvalidParameter
+
+    try:
+        return BASE_ROWS[env.stabilizer]
+    except KeyError:
+        raise InvalidParameter(
+            "stabilizer", env.stabilizer, f"the reproduction walks a base row only for {', '.join(BASE_ROWS)}"
+        ) from None
+
+
 LEARNER_ROWS = {"paper": "dqn", "in-step": "tick_dqn"}
 """The statistics row of each task's first run (the report's table and the paper's figures)."""
 
@@ -85,9 +102,12 @@ def policy_env(path) -> EnvConfig:
     return policy_env_config(load_policy(path)).for_evaluation()
 
 
-def learner_stats(task: str, runs: list[dict], base: dict, seeds: list[int], workers: int, say) -> dict:
-    """Each run of a task on the unseen seeds, paired with its base (``base``: its statistics with
-    per-seed outcomes on the same seeds), and the runs together."""
+def learner_stats(
+    task: str, runs: list[dict], base: tuple[str, dict], seeds: list[int], workers: int, say
+) -> dict:
+    """Each run of a task on the unseen seeds, paired with its base (``base``: its row's name and its
+    statistics with per-seed outcomes on the same seeds), and the runs together."""
+    base_name, base = base
     from steadystep.evaluation.aggregate import study_summary
     from steadystep.evaluation.comparison import paired, pooled
 
@@ -104,7 +124,7 @@ def learner_stats(task: str, runs: list[dict], base: dict, seeds: list[int], wor
         out.append(
             {"seed": run["seed"], "stats": stats, "paired": paired(stats["per_seed"], base["per_seed"])}
         )
-    result = {"base": BASE_ROWS[task], "runs": out}
+    result = {"base": base_name, "runs": out}
     if len(out) > 1:
         result["aggregate"] = study_summary([r["stats"] for r in out])
         result["pooled"] = pooled([r["paired"] for r in out])

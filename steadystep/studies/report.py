@@ -160,27 +160,37 @@ IN_STEP_ROWS = (
     ("cop", "CoP ankle stabilizer (hand-made, in the step)"),
     ("cop_feedback", "CoP stabilizer + feedback law (hand-made)"),
     ("full", "full stabilizer: CoP, force difference, touchdown (hand-made)"),
-    ("tick_dqn", "in-step DQN (every 0.1 s, over the full stabilizer)"),
+    ("tick_dqn", "in-step DQN (every 0.1 s, over {base})"),
     ("sb3_ppo", "Stable-Baselines3 PPO (in the step)"),
 )
 
 
-def _in_step_rows(ev: dict, training_tick: dict) -> list[str]:
-    """The table rows of the in-step controllers the run has."""
+BASE_NAMES = {"cop": "the CoP stabilizer", "full": "the full stabilizer"}
+"""The in-step learner's base rows by name, as the report writes them."""
+
+
+def _in_step_base(summary: dict) -> str:
+    """What the in-step learner walks over, as the report writes it."""
+    row = summary.get("learners", {}).get("in-step", {}).get("base", "full")
+    return BASE_NAMES.get(row, row)
+
+
+def _in_step_rows(ev: dict, training_tick: dict, base: str) -> list[str]:
+    """The table rows of the in-step controllers the run has (``base``: the in-step learner's)."""
     walls = {"tick_dqn": training_tick.get("wall_s"), "sb3_ppo": ev.get("sb3_ppo", {}).get("training_wall_s")}
     return [
-        _row(label, ev[key], "-" if walls.get(key) is None else str(walls[key]))
+        _row(label.format(base=base), ev[key], "-" if walls.get(key) is None else str(walls[key]))
         for key, label in IN_STEP_ROWS
         if key in ev
     ]
 
 
-def _actions_line(ev: dict) -> list[str]:
-    """How the in-step DQN's greedy actions varied, when the run has it."""
+def _actions_line(ev: dict, base: str) -> list[str]:
+    """How the in-step DQN's greedy actions varied, when the run has it (``base``: what it walks over)."""
     if ev.get("tick_dqn", {}).get("walks_as_its_base"):
         return [
             "The in-step DQN never beat its base on validation: it ships its untrained start, whose "
-            "greedy action is the zero residual in every state, so its walks are the full stabilizer's.",
+            f"greedy action is the zero residual in every state, so its walks are {base}'s.",
             "",
         ]
     actions = ev.get("tick_dqn", {}).get("actions")
@@ -314,7 +324,7 @@ def write_report(out: Path, summary: dict) -> Path:
         _row("feedback (dy = -0.3 m/rad x roll)", ev["feedback"]),
         _row("best constant action", ev["best_constant"]),
         _row("our DQN", ev["dqn"], str(tr.get("wall_s", "-"))),
-        *_in_step_rows(ev, summary.get("training_tick") or {}),
+        *_in_step_rows(ev, summary.get("training_tick") or {}, _in_step_base(summary)),
     ]
     if "sb3_dqn" in ev:
         lines.append(
@@ -329,7 +339,7 @@ def write_report(out: Path, summary: dict) -> Path:
         "Episodes until the 20-episode training fall rate drops under 5%: "
         f"{until if until else 'not reached'}.",
         "",
-        *_actions_line(ev),
+        *_actions_line(ev, _in_step_base(summary)),
         "`replay.html` replays scenario 3 in meshcat (open it in a browser, no server needed).",
         "",
         _timing_line(summary),

@@ -32,8 +32,8 @@ from steadystep.sim.walk.session import EpisodeConfig
 from steadystep.studies.constant_search import CONSTANT_SEARCH_ROUNDS, best_constant_action
 from steadystep.studies.hand_made import HAND_MADE, hand_made_stats
 from steadystep.studies.learners import (
-    BASE_ROWS,
     LEARNER_ROWS,
+    base_row,
     learner_stats,
     load_policy_task,
     policy_env,
@@ -289,9 +289,8 @@ def _evaluate(
     stats = {name: base[name] for name in ("open_loop", "feedback", "best_constant", *HAND_MADE)}
     summary["learners"] = {}
     for task, runs in learners.items():
-        summary["learners"][task] = learner_stats(
-            task, runs, base[BASE_ROWS[task]], seeds, options.workers, say
-        )
+        row = base_row(options.env_of(task))
+        summary["learners"][task] = learner_stats(task, runs, (row, base[row]), seeds, options.workers, say)
         first = runs[0]["policy"]
         key = LEARNER_ROWS[task]
         stats[key] = summary["learners"][task]["runs"][0]["stats"]

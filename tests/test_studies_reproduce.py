@@ -134,3 +134,15 @@ def test_ctrl_c_during_training_stops_the_reproduction(tmp_path, monkeypatch):
     with pytest.raises(KeyboardInterrupt):
         reproduce(ReproduceOptions(out=tmp_path / "out", workers=1), progress=lambda message: None)
     assert not (tmp_path / "out" / "summary.json").exists()
+
+
+def test_each_learner_is_paired_with_the_row_its_zero_action_walks_as():
+    from steadystep.core.errors import InvalidParameter
+    from steadystep.studies.learners import base_row
+    from steadystep.tasks import get_task
+
+    assert base_row("paper", get_task("paper").env_config(stabilizer="ankle")) == "open_loop"
+    assert base_row("in-step", get_task("in-step").env_config()) == "full"
+    assert base_row("in-step", get_task("in-step").env_config(robot="g1")) == "cop"
+    with pytest.raises(InvalidParameter, match="stabilizer='ankle'"):
+        base_row("in-step", get_task("in-step").env_config(stabilizer="ankle"))

@@ -12,22 +12,26 @@ from steadystep.controllers import ControllerSpec, policy_env_config
 from steadystep.evaluation.walks import evaluate_spec
 from steadystep.sim.task.env_config import EnvConfig
 
-BASE_ROWS = {"none": "open_loop", "cop": "cop", "full": "full"}
-"""The reproduction's row each task's zero action walks as, by its env's stabilizer: the open loop for
-the per-step task, the full stabilizer for the in-step task (the CoP stabilizer on a robot whose
-description trains it over that one)."""
+IN_STEP_BASE_ROWS = {"cop": "cop", "full": "full"}
+"""The reproduction's row the in-step task's zero action walks as, by its env's stabilizer: the full
+stabilizer (the CoP stabilizer on a robot whose description trains it over that one)."""
 
 
-def base_row(env: EnvConfig) -> str:
-    """The reproduction's row a task's zero action walks as on its training ``env``; InvalidParameter
+def base_row(task: str, env: EnvConfig) -> str:
+    """The reproduction's row a task's zero action walks as on its training ``env``: the open loop (on
+    the reproduction's env) for the per-step task, the stabilizer's row in the step; InvalidParameter
     for a stabilizer the reproduction walks no row of."""
     from steadystep.core.errors import InvalidParameter
 
+    if task == "paper":
+        return "open_loop"
     try:
-        return BASE_ROWS[env.stabilizer]
+        return IN_STEP_BASE_ROWS[env.stabilizer]
     except KeyError:
         raise InvalidParameter(
-            "stabilizer", env.stabilizer, f"the reproduction walks a base row only for {', '.join(BASE_ROWS)}"
+            "stabilizer",
+            env.stabilizer,
+            f"the reproduction walks an in-step base row only for {', '.join(IN_STEP_BASE_ROWS)}",
         ) from None
 
 

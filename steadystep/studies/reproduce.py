@@ -289,7 +289,7 @@ def _evaluate(
     stats = {name: base[name] for name in ("open_loop", "feedback", "best_constant", *HAND_MADE)}
     summary["learners"] = {}
     for task, runs in learners.items():
-        row = base_row(options.env_of(task))
+        row = base_row(task, options.env_of(task))
         summary["learners"][task] = learner_stats(task, runs, (row, base[row]), seeds, options.workers, say)
         first = runs[0]["policy"]
         key = LEARNER_ROWS[task]

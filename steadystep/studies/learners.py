@@ -111,10 +111,10 @@ def learner_stats(
 ) -> dict:
     """Each run of a task on the unseen seeds, paired with its base (``base``: its row's name and its
     statistics with per-seed outcomes on the same seeds), and the runs together."""
-    base_name, base = base
     from steadystep.evaluation.aggregate import study_summary
     from steadystep.evaluation.comparison import paired, pooled
 
+    base_name, base = base
     out = []
     for run in runs:
         if walks_as_its_base(run):

@@ -106,6 +106,10 @@ over a 13.3 s horizon). Without it a walk that stops short earns as much as one 
 learned shifts kept walks upright by slowing them (docs/regime.md, "Why the per-step policies stopped
 short")."""
 
+IN_STEP_STABILIZER = "full"
+"""The in-step task's base, the strongest hand-made controller: its env's stabilizer, and what its
+zero residual walks as (its evaluation's baseline)."""
+
 TASKS: Mapping[str, Task] = MappingProxyType(
     {
         "paper": Task(
@@ -123,14 +127,14 @@ TASKS: Mapping[str, Task] = MappingProxyType(
             env={
                 "decision": "tick",
                 "decision_period": 0.1,
-                "stabilizer": "full",
+                "stabilizer": IN_STEP_STABILIZER,
                 "com_grid": "lateral7",
                 "com_response": 0.2,
             },
             dqn={**SCHEDULE, **RESIDUAL, "validation_every": 50, "validation_episodes": 16},
             episodes=150,
             base="the full stabilizer alone",
-            evaluation={"controller": "open-loop", "env": {"stabilizer": "full"}},
+            evaluation={"controller": "open-loop", "env": {"stabilizer": IN_STEP_STABILIZER}},
         ),
     }
 )

@@ -9,29 +9,27 @@ import time
 from pathlib import Path
 
 from steadystep.controllers import ControllerSpec, policy_env_config
+from steadystep.core.errors import InvalidParameter
 from steadystep.evaluation.walks import evaluate_spec
 from steadystep.sim.task.env_config import EnvConfig
-
-IN_STEP_BASE_ROWS = {"cop": "cop", "full": "full"}
-"""The reproduction's row the in-step task's zero action walks as, by its env's stabilizer: the full
-stabilizer (the CoP stabilizer on a robot whose description trains it over that one)."""
+from steadystep.studies.hand_made import HAND_MADE
 
 
 def base_row(task: str, env: EnvConfig) -> str:
     """The reproduction's row a task's zero action walks as on its training ``env``: the open loop (on
-    the reproduction's env) for the per-step task, the stabilizer's row in the step; InvalidParameter
-    for a stabilizer the reproduction walks no row of."""
-    from steadystep.core.errors import InvalidParameter
-
+    the reproduction's env) for the per-step task, in the step the hand-made row of the open loop over
+    the env's stabilizer (:data:`~steadystep.studies.hand_made.HAND_MADE`); InvalidParameter for a
+    stabilizer the reproduction walks no row of."""
     if task == "paper":
         return "open_loop"
+    rows = {changes["stabilizer"]: name for name, (kind, changes) in HAND_MADE.items() if kind == "open-loop"}
     try:
-        return IN_STEP_BASE_ROWS[env.stabilizer]
+        return rows[env.stabilizer]
     except KeyError:
         raise InvalidParameter(
             "stabilizer",
             env.stabilizer,
-            f"the reproduction walks an in-step base row only for {', '.join(IN_STEP_BASE_ROWS)}",
+            f"the reproduction walks an in-step base row only for {', '.join(rows)}",
         ) from None
 
 

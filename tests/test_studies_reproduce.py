@@ -23,7 +23,8 @@ def _quick(out, *options):
 @pytest.fixture(scope="module")
 def quick_in_one_process(tmp_path_factory):
     out = tmp_path_factory.mktemp("quick") / "report"
-    return (out, *_quick(out, "--lookahead", "--workers", "1", "--paper-terrain-seeds", "2"))
+    options = ("--lookahead", "--all-baselines", "--workers", "1", "--paper-terrain-seeds", "2")
+    return (out, *_quick(out, *options))
 
 
 def test_reproduce_quick_writes_the_report(quick_in_one_process):
@@ -88,20 +89,37 @@ def test_reproduce_quick_writes_the_report(quick_in_one_process):
 @pytest.mark.slow
 def test_baselines_walked_in_the_background_give_the_same_figures(quick_in_one_process, tmp_path):
     """With 2 workers the baselines walk in a low-priority process beside training: same results
-    (here without the statistics at 3 mm)."""
+    (here without the statistics at 3 mm, and without ``--all-baselines``: only the rows a learner is
+    judged against, and the full stabilizer)."""
     _, _, alone = quick_in_one_process
     run, beside = _quick(tmp_path / "report", "--workers", "2", "--paper-terrain-seeds", "0")
     assert "baselines: done" in run.stderr
-    assert not {"dqn_3mm", "open_loop_3mm"} & set(beside["evaluation"]["results"])  # 0: not run
+    results = beside["evaluation"]["results"]
+    assert not {"dqn_3mm", "open_loop_3mm"} & set(results)  # 0: not run
+    assert not {"best_constant", "cop", "cop_feedback"} & set(results)
+    assert "best_constant_action" not in beside
     assert beside["training"]["beside_background_baselines"] is True
     assert beside["timing"]["baselines_done_s"] <= beside["total_wall_s"]
-    for name in ("open_loop", "feedback", "best_constant", "cop", "cop_feedback", "full"):
-        assert beside["evaluation"]["results"][name] == alone["evaluation"]["results"][name], name
-    assert beside["best_constant_action"] == alone["best_constant_action"]
+    for name in ("open_loop", "feedback", "full"):
+        assert results[name] == alone["evaluation"]["results"][name], name
     for name in ("flat_open_loop", "uneven_open_loop"):
         assert beside["scenarios"][name] == alone["scenarios"][name], name
     report = (tmp_path / "report" / "report.md").read_text()
     assert "beside the baselines' walks" in report and "DQN, over" not in report
+    assert "| best constant action" not in report and "| CoP ankle stabilizer" not in report
+    assert "walked with `--all-baselines`" in report and "| full stabilizer" in report
+
+
+def test_the_reproduction_walks_each_learners_base_and_the_full_stabilizer():
+    """Without ``--all-baselines`` the hand-made rows are the full stabilizer and each learner's base."""
+    from steadystep.sim.task.env_config import EnvConfig
+    from steadystep.studies.reproduce import ReproduceOptions, hand_made_rows
+
+    assert hand_made_rows(ReproduceOptions(env=EnvConfig())) == ("full",)
+    assert hand_made_rows(ReproduceOptions(env=EnvConfig(), episodes_tick=0)) == ("full",)
+    assert hand_made_rows(ReproduceOptions(env=EnvConfig(robot="g1"))) == ("cop", "full")  # its in-step base
+    everything = ReproduceOptions(env=EnvConfig(), all_baselines=True)
+    assert hand_made_rows(everything) == ("cop", "cop_feedback", "full")
 
 
 def test_reproduce_with_a_policy_evaluates_it_on_its_own_env(tmp_path):

@@ -38,6 +38,11 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
     p.add_argument("--workers", type=positive_int, default=2, help="processes (default 2)")
     p.add_argument("--no-sb3", action="store_true", help="skip Stable-Baselines3's DQN and PPO")
     p.add_argument(
+        "--all-baselines", action="store_true",
+        help="also the best constant action and the hand-made rows no learner is judged against "
+        "(the CoP stabilizer, alone and with the feedback law): about 4 minutes more",
+    )  # fmt: skip
+    p.add_argument(
         "--lookahead", action="store_true", help="also evaluate the privileged lookahead reference (slow)"
     )
     p.add_argument(
@@ -66,7 +71,8 @@ def options_from_args(args: argparse.Namespace):
         out=args.out, policy=args.policy, episodes_train=args.episodes_train,
         episodes_tick=args.episodes_tick, episodes_eval=args.episodes_eval,
         paper_terrain_seeds=args.paper_terrain_seeds, seeds=args.seeds or (args.seed,),
-        workers=args.workers, sb3=not args.no_sb3, lookahead=args.lookahead, dqn_preset=args.dqn_preset,
+        workers=args.workers, sb3=not args.no_sb3, all_baselines=args.all_baselines,
+        lookahead=args.lookahead, dqn_preset=args.dqn_preset,
     )  # fmt: skip
     options.env = resolved_env(options)  # a bad policy file fails here, before the output folder exists
     if args.quick:

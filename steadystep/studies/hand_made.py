@@ -19,10 +19,14 @@ feedback law on top, and the full stabilizer (the CoP foot damping, the foot for
 and the touchdown handling; the in-step DQN's zero residual)."""
 
 
-def hand_made_stats(env: EnvConfig, seeds: list[int], workers: int, say) -> dict:
-    """{name: statistics} of the :data:`HAND_MADE` controllers on ``env`` (per-step decisions)."""
+def hand_made_stats(
+    env: EnvConfig, seeds: list[int], workers: int, say, names: tuple[str, ...] = tuple(HAND_MADE)
+) -> dict:
+    """{name: statistics} of the :data:`HAND_MADE` controllers ``names`` on ``env`` (per-step
+    decisions)."""
     stats = {}
-    for name, (kind, changes) in HAND_MADE.items():
+    for name in names:
+        kind, changes = HAND_MADE[name]
         say(f"evaluating {name} on {len(seeds)} unseen seeds")
         stats[name] = evaluate_spec(ControllerSpec(kind), env.replace(**changes), seeds, workers)
     return stats

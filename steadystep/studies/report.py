@@ -269,13 +269,26 @@ def _timing_line(summary: dict) -> str:
     return "; ".join(parts) + "."
 
 
+def _constant_sentence(summary: dict) -> str:
+    """The best constant action's line of the statistics' preamble, or what the run left out."""
+    best = summary.get("best_constant_action")
+    if best is None:
+        return (
+            "The best constant action and the hand-made rows no learner is judged against are walked "
+            "with `--all-baselines`. "
+        )
+    return (
+        f"Best constant action: {best['action']} (dx, dy = {best['shift_m'][0] * 1000:+.0f}, "
+        f"{best['shift_m'][1] * 1000:+.0f} mm), searched over the 64 on training seeds. "
+    )
+
+
 def write_report(out: Path, summary: dict) -> Path:
     """report.md: the figures, the comparison with the paper and the statistics table."""
     sc = summary["scenarios"]
     ev = summary["evaluation"]["results"]
     tr = summary.get("training") or {}
     flat, no_dqn, dqn = sc["flat_open_loop"], sc["uneven_open_loop"], sc["uneven_dqn"]
-    best = summary["best_constant_action"]
     mm = f"{sc['obstacle_height_m'] * 1000:.0f}"
     lines = [
         "# steadystep: reproduction of Han, Zhao & Luo (2019)",
@@ -309,8 +322,7 @@ def write_report(out: Path, summary: dict) -> Path:
         "",
         f"Terrain: `{summary['evaluation']['terrain']}`; seeds {summary['evaluation']['seeds'][0]}-"
         f"{summary['evaluation']['seeds'][1]}. The DQN observes `{summary['dqn_observation']}`. "
-        f"Best constant action: {best['action']} (dx, dy = {best['shift_m'][0] * 1000:+.0f}, "
-        f"{best['shift_m'][1] * 1000:+.0f} mm), searched over the 64 on training seeds. "
+        f"{_constant_sentence(summary)}"
         f"The course is {summary['evaluation']['course_steps']} steps; these walks may take "
         f"{summary['evaluation']['extra_steps']} more to reach its end (training episodes: "
         f"{summary['evaluation']['training_extra_steps']} more), and success means reaching it and "
@@ -322,7 +334,7 @@ def write_report(out: Path, summary: dict) -> Path:
         "|---|---|---|---|---|---|---|",
         _row("open loop", ev["open_loop"]),
         _row("feedback (dy = -0.3 m/rad x roll)", ev["feedback"]),
-        _row("best constant action", ev["best_constant"]),
+        *([_row("best constant action", ev["best_constant"])] if "best_constant" in ev else []),
         _row("our DQN", ev["dqn"], str(tr.get("wall_s", "-"))),
         *_in_step_rows(ev, summary.get("training_tick") or {}, _in_step_base(summary)),
     ]

@@ -78,6 +78,10 @@ class ReproduceOptions:
     """DQN fields changed in both tasks (``--quick``'s tiny budget)."""
     sb3: bool = True
     """Also train Stable-Baselines3's DQN (per step) and PPO (in the step) when it is installed."""
+    all_baselines: bool = False
+    """Also walk the baselines no learner is judged against: the best constant action (and its search),
+    and the hand-made rows beyond the learners' bases and the full stabilizer
+    (:func:`~steadystep.studies.hand_made.hand_made_rows`). Off, the run keeps to about 10 minutes."""
     lookahead: bool = False
     """Also evaluate the privileged lookahead reference (:mod:`steadystep.sim.walk.lookahead`), the
     ceiling of a per-step CoM shift; about 15 times the cost of another controller's evaluation."""
@@ -180,13 +184,13 @@ def reproduce(options: ReproduceOptions, progress: Callable[[str], None] | None 
 
 def baseline_walks(options: ReproduceOptions, t0: float | None = None, verbose: bool = True) -> dict:
     """Everything that does not depend on the DQN: scenarios 1 and 2 (open loop, flat and 3 mm, on the
-    scenario course), the best constant action's search on training seeds and the statistics of the
-    open loop, the feedback law, the hand-made in-step controllers
-    (:data:`~steadystep.studies.hand_made.HAND_MADE`) and that constant on the unseen seeds (and the
-    open loop's at 3 mm).
+    scenario course) and the statistics on the unseen seeds of the open loop, the feedback law and the
+    hand-made in-step controllers of :func:`hand_made_rows` (and the open loop's at 3 mm); with
+    ``options.all_baselines`` also the best constant action's search on training seeds and that
+    constant's statistics.
 
     Runs in its own pool of ``options.workers`` processes; ``t0`` and ``verbose`` are for its progress
-    lines. Returns {"scenarios": {name: episode}, "best_constant_action": {...}, "stats": {...},
+    lines. Returns {"scenarios": {name: episode}, "best_constant_action": {...} or None, "stats": {...},
     "done_s": seconds since t0}.
     """
     say = Progress(verbose, t0, prefix="baselines: ")
@@ -208,28 +212,47 @@ def baseline_walks(options: ReproduceOptions, t0: float | None = None, verbose: 
             if on:
                 say(f"evaluating {label} on {len(on)} unseen seeds")
                 stats[label] = evaluate_spec(spec, kwargs, on, options.workers)
-        stats.update(hand_made_stats(env, seeds, options.workers, say))
-        say(f"searching the best constant action on training seeds (rounds {options.constant_search_rounds})")
-        first = episode_seed(options.seed, 0)
-        train_seeds = list(range(first, first + max(options.constant_search_rounds)))
-        best, table = best_constant_action(
-            env, train_seeds, options.workers, options.constant_search_rounds,
-            candidates=options.constant_candidates,
-        )  # fmt: skip
-        shift = action_to_shift(best)
-        if shift == (0.0, 0.0):  # +0 or -0 mm on both axes: the open loop's walks, bit for bit
-            stats["best_constant"] = dict(stats["open_loop"])
-        else:
-            say(f"evaluating best_constant on {len(seeds)} unseen seeds")
-            constant = ControllerSpec("constant", best)
-            stats["best_constant"] = evaluate_spec(constant, env, seeds, options.workers)
+        stats.update(hand_made_stats(env, seeds, options.workers, say, hand_made_rows(options)))
+        constant = _best_constant(options, env, seeds, stats, say) if options.all_baselines else None
     say("done")
     return {
         "scenarios": scenarios,
-        "best_constant_action": {"action": best, "shift_m": shift, "search": table},
+        "best_constant_action": constant,
         "stats": stats,
         "done_s": round(time.perf_counter() - say.t0, 1),
     }
+
+
+def hand_made_rows(options: ReproduceOptions) -> tuple[str, ...]:
+    """The :data:`~steadystep.studies.hand_made.HAND_MADE` rows a reproduction walks: every one with
+    ``options.all_baselines``, else the full stabilizer (the strongest) and each learner's base."""
+    if options.all_baselines:
+        return tuple(HAND_MADE)
+    if options.policy is not None:
+        tasks = [load_policy_task(options.policy)]
+    else:
+        tasks = ["paper", "in-step"] if options.episodes_tick else ["paper"]
+    wanted = {"full", *(base_row(task, options.env_of(task)) for task in tasks)}
+    return tuple(name for name in HAND_MADE if name in wanted)
+
+
+def _best_constant(options: ReproduceOptions, env: EnvConfig, seeds: list[int], stats: dict, say) -> dict:
+    """Search the best constant action on training seeds and put its statistics on ``seeds`` in
+    ``stats["best_constant"]``; returns {"action", "shift_m", "search"}."""
+    say(f"searching the best constant action on training seeds (rounds {options.constant_search_rounds})")
+    first = episode_seed(options.seed, 0)
+    train_seeds = list(range(first, first + max(options.constant_search_rounds)))
+    best, table = best_constant_action(
+        env, train_seeds, options.workers, options.constant_search_rounds,
+        candidates=options.constant_candidates,
+    )  # fmt: skip
+    shift = action_to_shift(best)
+    if shift == (0.0, 0.0):  # +0 or -0 mm on both axes: the open loop's walks, bit for bit
+        stats["best_constant"] = dict(stats["open_loop"])
+    else:
+        say(f"evaluating best_constant on {len(seeds)} unseen seeds")
+        stats["best_constant"] = evaluate_spec(ControllerSpec("constant", best), env, seeds, options.workers)
+    return {"action": best, "shift_m": shift, "search": table}
 
 
 def evaluation_seeds(options: ReproduceOptions) -> list[int]:
@@ -285,8 +308,10 @@ def _evaluate(
     summary["scenarios"] = {name: _episode_summary(ep) for name, ep in scenarios.items()}
     summary["scenarios"]["course_seed"] = course
     summary["scenarios"]["obstacle_height_m"] = PAPER_OBSTACLE_HEIGHT
-    summary["best_constant_action"] = walked["best_constant_action"]
-    stats = {name: base[name] for name in ("open_loop", "feedback", "best_constant", *HAND_MADE)}
+    if walked["best_constant_action"] is not None:
+        summary["best_constant_action"] = walked["best_constant_action"]
+    rows = ("open_loop", "feedback", "best_constant", *HAND_MADE)
+    stats = {name: base[name] for name in rows if name in base}
     summary["learners"] = {}
     for task, runs in learners.items():
         row = base_row(task, options.env_of(task))

@@ -30,7 +30,7 @@ a learner's (rl), and neither room may import the other.
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from types import MappingProxyType
 from typing import Any
 
@@ -52,10 +52,6 @@ class Task:
     dqn: Mapping[str, Any]
     episodes: int
     dqn_preset: str = "tuned"
-    base: str = ""
-    """What the policy's zero action walks as (what its validation and evaluation compare with)."""
-    evaluation: Mapping[str, Any] = field(default_factory=dict)
-    """The baseline controller of ``eval --baseline`` for this task, as (controller, env changes)."""
 
     def env_config(self, base: EnvConfig | None = None, **changes: Any) -> EnvConfig:
         """The task's env: ``base`` (default: the defaults) with the task's settings, then the robot's
@@ -107,8 +103,18 @@ learned shifts kept walks upright by slowing them (docs/regime.md, "Why the per-
 short")."""
 
 IN_STEP_STABILIZER = "full"
-"""The in-step task's base, the strongest hand-made controller: its env's stabilizer, and what its
-zero residual walks as (its evaluation's baseline)."""
+"""The in-step task's stabilizer, the strongest hand-made controller: what its zero residual walks
+over (:func:`zero_action_walk`)."""
+
+
+def zero_action_walk(env: EnvConfig) -> tuple[str, EnvConfig]:
+    """What a policy trained on ``env`` walks as when it plays its zero action at every decision, its
+    base: (the controller, its env). The zero shift leaves the env's hand-made parts as they are, so it
+    is the env's base controller (the open loop when it has none) over the env's stabilizer, deciding
+    per step; ``eval --policy P --baseline open-loop`` walks the same on a policy's env."""
+    controller = "open-loop" if env.base_controller == "none" else env.base_controller
+    return controller, env.replace(decision="step")
+
 
 TASKS: Mapping[str, Task] = MappingProxyType(
     {
@@ -118,8 +124,6 @@ TASKS: Mapping[str, Task] = MappingProxyType(
             env={"goal_reward": GOAL_REWARD},
             dqn={**SCHEDULE, **RESIDUAL, "validation_every": 60, "validation_episodes": 13},
             episodes=360,
-            base="the bare gait (open loop)",
-            evaluation={"controller": "open-loop", "env": {}},
         ),
         "in-step": Task(
             name="in-step",
@@ -133,8 +137,6 @@ TASKS: Mapping[str, Task] = MappingProxyType(
             },
             dqn={**SCHEDULE, **RESIDUAL, "validation_every": 50, "validation_episodes": 16},
             episodes=150,
-            base="the full stabilizer alone",
-            evaluation={"controller": "open-loop", "env": {"stabilizer": IN_STEP_STABILIZER}},
         ),
     }
 )

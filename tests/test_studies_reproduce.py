@@ -96,17 +96,18 @@ def test_baselines_walked_in_the_background_give_the_same_figures(quick_in_one_p
     assert "baselines: done" in run.stderr
     results = beside["evaluation"]["results"]
     assert not {"dqn_3mm", "open_loop_3mm"} & set(results)  # 0: not run
-    assert not {"best_constant", "cop", "cop_feedback"} & set(results)
+    assert not {"feedback", "best_constant", "cop", "cop_feedback"} & set(results)
     assert "best_constant_action" not in beside
     assert beside["training"]["beside_background_baselines"] is True
     assert beside["timing"]["baselines_done_s"] <= beside["total_wall_s"]
-    for name in ("open_loop", "feedback", "full"):
+    for name in ("open_loop", "full"):
         assert results[name] == alone["evaluation"]["results"][name], name
     for name in ("flat_open_loop", "uneven_open_loop"):
         assert beside["scenarios"][name] == alone["scenarios"][name], name
     report = (tmp_path / "report" / "report.md").read_text()
     assert "beside the baselines' walks" in report and "DQN, over" not in report
     assert "| best constant action" not in report and "| CoP ankle stabilizer" not in report
+    assert "| feedback (dy" not in report
     assert "walked with `--all-baselines`" in report and "| full stabilizer" in report
 
 

@@ -13,7 +13,7 @@ from steadystep.cli import main
 from steadystep.core.errors import InvalidParameter
 from steadystep.rl.policy import load_policy
 from steadystep.sim.task.env import UnevenWalkEnv
-from steadystep.tasks import SCHEDULE, TASKS, get_task
+from steadystep.tasks import SCHEDULE, TASKS, get_task, zero_action_walk
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -108,8 +108,8 @@ def test_a_policy_that_never_beat_its_base_walks_as_the_base(name, tmp_path):
     env.close()
     path = save_policy(tmp_path / "start.pt", agent, {"env": env_config.to_dict(), "task": name})
     policy = evaluate_spec(ControllerSpec("policy", path=str(path)), env_config, [0, 1], workers=1)
-    base_env = env_config.replace(**task.evaluation["env"], decision="step")
-    base = evaluate_spec(ControllerSpec(task.evaluation["controller"]), base_env, [0, 1], workers=1)
+    controller, base_env = zero_action_walk(env_config)
+    base = evaluate_spec(ControllerSpec(controller), base_env, [0, 1], workers=1)
     assert policy["per_seed"] == base["per_seed"]
     assert walks_as_its_base({"validation": {"beats_baseline": False}})
     assert not walks_as_its_base({"validation": {"beats_baseline": True}}) and not walks_as_its_base({})

@@ -39,8 +39,8 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
     p.add_argument("--no-sb3", action="store_true", help="skip Stable-Baselines3's DQN and PPO")
     p.add_argument(
         "--all-baselines", action="store_true",
-        help="also the best constant action and the hand-made rows no learner is judged against "
-        "(the CoP stabilizer, alone and with the feedback law): about 4 minutes more",
+        help="also the baselines no learner is judged against: the feedback law, the best constant "
+        "action, the CoP stabilizer alone and with the feedback law (about 5 minutes more)",
     )  # fmt: skip
     p.add_argument(
         "--lookahead", action="store_true", help="also evaluate the privileged lookahead reference (slow)"

@@ -274,8 +274,8 @@ def _constant_sentence(summary: dict) -> str:
     best = summary.get("best_constant_action")
     if best is None:
         return (
-            "The best constant action and the hand-made rows no learner is judged against are walked "
-            "with `--all-baselines`. "
+            "The baselines no learner is judged against (the feedback law, the best constant action, "
+            "the CoP stabilizer alone and with the feedback law) are walked with `--all-baselines`. "
         )
     return (
         f"Best constant action: {best['action']} (dx, dy = {best['shift_m'][0] * 1000:+.0f}, "
@@ -333,7 +333,7 @@ def write_report(out: Path, summary: dict) -> Path:
         "| distance [mm] | training wall [s] |",
         "|---|---|---|---|---|---|---|",
         _row("open loop", ev["open_loop"]),
-        _row("feedback (dy = -0.3 m/rad x roll)", ev["feedback"]),
+        *([_row("feedback (dy = -0.3 m/rad x roll)", ev["feedback"])] if "feedback" in ev else []),
         *([_row("best constant action", ev["best_constant"])] if "best_constant" in ev else []),
         _row("our DQN", ev["dqn"], str(tr.get("wall_s", "-"))),
         *_in_step_rows(ev, summary.get("training_tick") or {}, _in_step_base(summary)),

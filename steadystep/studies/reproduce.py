@@ -79,9 +79,9 @@ class ReproduceOptions:
     sb3: bool = True
     """Also train Stable-Baselines3's DQN (per step) and PPO (in the step) when it is installed."""
     all_baselines: bool = False
-    """Also walk the baselines no learner is judged against: the best constant action (and its search),
-    and the hand-made rows beyond the learners' bases and the full stabilizer
-    (:func:`~steadystep.studies.hand_made.hand_made_rows`). Off, the run keeps to about 10 minutes."""
+    """Also walk the baselines no learner is judged against: the per-step feedback law, the best
+    constant action (and its search), and the hand-made rows beyond the learners' bases and the full
+    stabilizer (:func:`hand_made_rows`). Off, the run keeps to about 10 minutes."""
     lookahead: bool = False
     """Also evaluate the privileged lookahead reference (:mod:`steadystep.sim.walk.lookahead`), the
     ceiling of a per-step CoM shift; about 15 times the cost of another controller's evaluation."""
@@ -184,10 +184,10 @@ def reproduce(options: ReproduceOptions, progress: Callable[[str], None] | None 
 
 def baseline_walks(options: ReproduceOptions, t0: float | None = None, verbose: bool = True) -> dict:
     """Everything that does not depend on the DQN: scenarios 1 and 2 (open loop, flat and 3 mm, on the
-    scenario course) and the statistics on the unseen seeds of the open loop, the feedback law and the
-    hand-made in-step controllers of :func:`hand_made_rows` (and the open loop's at 3 mm); with
-    ``options.all_baselines`` also the best constant action's search on training seeds and that
-    constant's statistics.
+    scenario course) and the statistics on the unseen seeds of the open loop and the hand-made in-step
+    controllers of :func:`hand_made_rows` (and the open loop's at 3 mm); with ``options.all_baselines``
+    also the feedback law's, the best constant action's search on training seeds and that constant's
+    statistics.
 
     Runs in its own pool of ``options.workers`` processes; ``t0`` and ``verbose`` are for its progress
     lines. Returns {"scenarios": {name: episode}, "best_constant_action": {...} or None, "stats": {...},
@@ -206,7 +206,7 @@ def baseline_walks(options: ReproduceOptions, t0: float | None = None, verbose: 
         stats = {}
         for label, spec, kwargs, on in (
             ("open_loop", ControllerSpec("open-loop"), env, seeds),
-            ("feedback", ControllerSpec("feedback"), env, seeds),
+            ("feedback", ControllerSpec("feedback"), env, seeds if options.all_baselines else []),
             ("open_loop_3mm", ControllerSpec("open-loop"), uneven3, paper_terrain_seeds(options)),
         ):
             if on:

@@ -21,6 +21,9 @@ did worse than the base on the validation seeds. A later round replaces it only 
 better on enough of them: an exact one-sided sign test (a binomial test at one half of the seeds where
 it scored higher, out of those where the two differ) with p at most ``DQNConfig.validation_alpha``.
 Both guard against the luck of the best of several noisy rounds; the run then *beats its baseline*.
+When the base's walks leave no room for that (:attr:`Validator.decided`: even a round that succeeds on
+every seed would miss the margin or the test, as when the base succeeds on all of them), the base is
+what the run ships whatever it learns, and no round is walked.
 """
 
 from __future__ import annotations
@@ -189,8 +192,22 @@ class Validator:
         """Wall-clock seconds spent validating in this process's run (not carried over a resume)."""
 
     def due(self, episodes_done: int) -> bool:
-        """Whether a validation follows the ``episodes_done``-th training episode."""
-        return episodes_done > 0 and episodes_done % self.every == 0
+        """Whether a validation follows the ``episodes_done``-th training episode: every ``every``
+        episodes, unless the baseline has :attr:`decided` the run."""
+        return episodes_done > 0 and episodes_done % self.every == 0 and not self.decided
+
+    @property
+    def decided(self) -> bool:
+        """Whether no round can replace the baseline: not even one that succeeds on every seed would
+        score ``margin`` above it and pass the sign test (False without a baseline)."""
+        if self.baseline is None:
+            return False
+        perfect = tuple(
+            {"seed": o.get("seed"), "success": True, "fell": False} for o in self.baseline.outcomes
+        )
+        best = replace(self.baseline, success_rate=1.0, fall_rate=0.0, outcomes=perfect)
+        best = replace(best, p_vs_baseline=paired_sign_test(perfect, self.baseline.outcomes)[2])
+        return not self._clearly_better(best)
 
     def set_baseline(self, outcomes: Sequence[dict], initial_weights: Mapping[str, torch.Tensor]) -> None:
         """The baseline's round, which is also the first candidate (the untrained network's walks)."""
@@ -275,6 +292,7 @@ def validation_summary(validator: Validator | None) -> dict[str, Any] | None:
         "best": validator.best.summary() if validator.best is not None else None,
         "rounds": [r.summary() for r in validator.history],
         "beats_baseline": validator.beats_baseline,
+        "decided": validator.decided,
         "seeds": [validator.seeds[0], validator.seeds[-1]],
         "wall_s": round(validator.wall_s, 2),
     }
@@ -290,6 +308,12 @@ def validation_line(summary: Mapping[str, Any] | None) -> str:
     curve = "; falls by round " + ", ".join(f"{r['fall_rate']:.0%}" for r in rounds)
     if base is None:
         return f"best on {seeds} after {best['episode']} episodes: {format_round(best)}{curve}"
+    if summary.get("decided"):
+        return (
+            f"its base left no room to beat it on {seeds} ({format_round(base)}): not even a policy that "
+            "succeeds on every one would pass the test, so no round was walked; policy.pt walks as the "
+            "base does (more validation seeds, or harder ones, give a round a chance)"
+        )
     if not summary["beats_baseline"]:
         return (
             f"never beat its base on {seeds} ({format_round(base)}): policy.pt walks as the base does{curve}"

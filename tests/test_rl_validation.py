@@ -285,3 +285,30 @@ def test_a_round_that_scores_higher_by_luck_does_not_replace_the_base():
     many.set_baseline(_walks("FFFsSSSSFS"), weights)
     assert many.record(ValidationRound.of(5, 50, all_succeed), {"w": torch.ones(1)})  # five better: p 1/32
     assert many.best.p_vs_baseline == 1 / 32 and "p 0.031" in validation_line(validation_summary(many))
+
+
+def test_a_base_that_leaves_no_room_decides_the_run_and_no_round_is_walked(tmp_path):
+    weights = {"w": torch.zeros(1)}
+
+    def decided(codes: str, margin: float = 0.1, alpha: float = 0.1) -> bool:
+        v = Validator(range(len(codes)), 4, baseline_action=0, margin=margin, alpha=alpha)
+        v.set_baseline(_walks(codes), weights)
+        return v.decided and not v.due(4)
+
+    # a round that succeeds everywhere is better on the seeds the base did not succeed on, worse on none
+    assert decided("S" * 16)  # no seed to gain on
+    assert decided("SSSSSSSSSSSSSFFs")  # three to gain on: p = 1/8 > 0.1
+    assert not decided("SSSSSSSSSSSSFFFs")  # four: p = 1/16
+    assert decided("SSSSSSSSSSSSFFFs", alpha=0.05)
+    assert decided("SSSSSSSSSSSSSSSs", alpha=1.0)  # a score 1/16 higher at most, under the margin
+    assert not Validator(range(4), 4, baseline_action=None).decided  # no base: every round is walked
+    # in a run: the base succeeds on its one (odd) seed, so no round is walked and policy.pt is the base
+    config = CONFIG.replace(validation_episodes=1, validation_margin=0.1)
+    res = train(Gate, config, episodes=8, run_dir=tmp_path, callbacks=[_pick(2)], progress=False,
+                validation_seed=101)  # fmt: skip
+    v = res.validation
+    assert v["baseline"]["success_rate"] == 1.0 and v["decided"] is True and v["rounds"] == []
+    assert v["beats_baseline"] is False
+    assert "left no room to beat it on 1 validation seeds" in validation_line(v)
+    assert not (tmp_path / "rounds").exists()
+    assert load_policy(tmp_path / "policy.pt").act(np.array([0.0, 0.0])) == 0

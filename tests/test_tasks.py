@@ -60,8 +60,11 @@ def test_the_readme_tables_the_tasks_as_they_are():
 
 def test_train_runs_a_task_and_says_how_it_validated(tmp_path, capsys):
     out = tmp_path / "run"
+    # no margin and no test: a round may replace a base that walks both seeds (which the task's own
+    # margin would rule out, and no round would be walked)
     argv = ["train", "--task", "in-step", "--episodes", "2", "--steps", "1", "--validation-every", "1",
-            "--set", "validation_episodes=2", "--workers", "1", "--out", str(out)]  # fmt: skip
+            "--set", "validation_episodes=2", "--set", "validation_margin=0", "--set", "validation_alpha=1",
+            "--workers", "1", "--out", str(out)]  # fmt: skip
     assert main(argv) == 0
     printed = capsys.readouterr().out
     assert (

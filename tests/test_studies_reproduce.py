@@ -55,6 +55,8 @@ def test_reproduce_quick_writes_the_report(quick_in_one_process):
     report = (out / "report.md").read_text()
     if results["tick_dqn"].get("walks_as_its_base"):  # its walks are the full stabilizer's, seed for seed
         assert "actions" not in results["tick_dqn"] and "its walks are the full stabilizer's" in report
+        decided = summary["training"]["runs"]["in-step"][0]["validation"]["decided"]
+        assert ("no round was walked" in report) is decided
         assert results["tick_dqn"]["per_seed"] == results["full"]["per_seed"]
     else:  # the in-step DQN decides every 0.1 s: far more decisions per walk than the per-step one
         assert results["tick_dqn"]["actions"]["decisions"] > 5 * results["dqn"]["actions"]["decisions"]
@@ -165,3 +167,15 @@ def test_each_learner_is_paired_with_the_row_its_zero_action_walks_as():
     assert base_row("in-step", get_task("in-step").env_config(robot="g1")) == "cop"
     with pytest.raises(InvalidParameter, match="stabilizer='ankle'"):
         base_row("in-step", get_task("in-step").env_config(stabilizer="ankle"))
+
+
+def test_the_report_says_why_the_in_step_learner_walks_as_its_base():
+    from steadystep.studies.report import _actions_line, _in_step_decided
+
+    ev = {"tick_dqn": {"walks_as_its_base": True}}
+    decided = _actions_line(ev, "the full stabilizer", True)[0]
+    assert "left no room to beat it on the validation seeds, so no round was walked" in decided
+    assert "never beat its base on validation" in _actions_line(ev, "the full stabilizer", False)[0]
+    runs = {"runs": {"in-step": [{"validation": {"decided": True}}, {"validation": {"decided": False}}]}}
+    assert not _in_step_decided(runs) and not _in_step_decided({})
+    assert _in_step_decided({"runs": {"in-step": [{"validation": {"decided": True}}]}})

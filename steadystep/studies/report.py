@@ -175,6 +175,12 @@ def _in_step_base(summary: dict) -> str:
     return BASE_NAMES.get(row, row)
 
 
+def _in_step_decided(training: dict) -> bool:
+    """Whether the in-step runs' bases left their validation rounds no chance (none walked)."""
+    runs = training.get("runs", {}).get("in-step", [])
+    return bool(runs) and all((r.get("validation") or {}).get("decided") for r in runs)
+
+
 def _in_step_rows(ev: dict, training_tick: dict, base: str) -> list[str]:
     """The table rows of the in-step controllers the run has (``base``: the in-step learner's)."""
     walls = {"tick_dqn": training_tick.get("wall_s"), "sb3_ppo": ev.get("sb3_ppo", {}).get("training_wall_s")}
@@ -185,12 +191,18 @@ def _in_step_rows(ev: dict, training_tick: dict, base: str) -> list[str]:
     ]
 
 
-def _actions_line(ev: dict, base: str) -> list[str]:
-    """How the in-step DQN's greedy actions varied, when the run has it (``base``: what it walks over)."""
+def _actions_line(ev: dict, base: str, decided: bool = False) -> list[str]:
+    """How the in-step DQN's greedy actions varied, when the run has it (``base``: what it walks over;
+    ``decided``: its base left no validation round a chance, ``Validator.decided``)."""
     if ev.get("tick_dqn", {}).get("walks_as_its_base"):
+        why = (
+            "its base left no room to beat it on the validation seeds, so no round was walked"
+            if decided
+            else "it never beat its base on validation"
+        )
         return [
-            "The in-step DQN never beat its base on validation: it ships its untrained start, whose "
-            f"greedy action is the zero residual in every state, so its walks are {base}'s.",
+            f"The in-step DQN ships its untrained start ({why}): its greedy action is the zero residual "
+            f"in every state, so its walks are {base}'s.",
             "",
         ]
     actions = ev.get("tick_dqn", {}).get("actions")
@@ -351,7 +363,7 @@ def write_report(out: Path, summary: dict) -> Path:
         "Episodes until the 20-episode training fall rate drops under 5%: "
         f"{until if until else 'not reached'}.",
         "",
-        *_actions_line(ev, _in_step_base(summary)),
+        *_actions_line(ev, _in_step_base(summary), _in_step_decided(tr)),
         "`replay.html` replays scenario 3 in meshcat (open it in a browser, no server needed).",
         "",
         _timing_line(summary),

@@ -84,7 +84,8 @@ def test_reproduce_quick_writes_the_report(quick_in_one_process):
     assert (out / "replay.html").stat().st_size > 100_000
     stages = re.findall(r"^\[\s*\d+\.\d s\] (\w[^\n]*)$", run.stderr, flags=re.M)  # one line per stage
     assert stages[0].startswith("training paper") and stages[-1].startswith("done in"), run.stderr
-    walked = ("evaluating paper run seed 0 on 2 unseen seeds", "paper run seed 0 never beat its base")
+    walked = ("evaluating paper run seed 0 on 2 unseen seeds", "paper run seed 0 never beat its base",
+              "paper run seed 0 its base left no room")  # fmt: skip
     assert any(s.startswith(walked) for s in stages), stages
 
 

@@ -116,7 +116,9 @@ def learner_stats(
     out = []
     for run in runs:
         if walks_as_its_base(run):
-            say(f"{task} run seed {run['seed']} never beat its base on validation: it walks as the base does")
+            decided = run["validation"].get("decided")
+            why = "its base left no room to beat it" if decided else "never beat its base"
+            say(f"{task} run seed {run['seed']} {why} on validation: it walks as the base does")
             # the base's greedy actions are not the policy's decisions (the base may walk per step)
             stats = {**{k: v for k, v in base.items() if k != "actions"}, "walks_as_its_base": True}
         else:

@@ -111,7 +111,8 @@ def zero_action_walk(env: EnvConfig) -> tuple[str, EnvConfig]:
     """What a policy trained on ``env`` walks as when it plays its zero action at every decision, its
     base: (the controller, its env). The zero shift leaves the env's hand-made parts as they are, so it
     is the env's base controller (the open loop when it has none) over the env's stabilizer, deciding
-    per step; ``eval --policy P --baseline open-loop`` walks the same on a policy's env."""
+    per step. For a policy without a base controller, ``eval --policy P --baseline open-loop`` walks the
+    same on the policy's env."""
     controller = "open-loop" if env.base_controller == "none" else env.base_controller
     return controller, env.replace(decision="step")
 

@@ -166,6 +166,8 @@ def test_each_learner_is_paired_with_the_row_its_zero_action_walks_as():
     assert base_row("paper", get_task("paper").env_config(stabilizer="ankle")) == "open_loop"
     assert base_row("in-step", get_task("in-step").env_config()) == "full"
     assert base_row("in-step", get_task("in-step").env_config(robot="g1")) == "cop"
+    over_feedback = get_task("in-step").env_config(stabilizer="cop", base_controller="feedback")
+    assert base_row("in-step", over_feedback) == "cop_feedback"  # its zero action walks the law too
     with pytest.raises(InvalidParameter, match="stabilizer='ankle'"):
         base_row("in-step", get_task("in-step").env_config(stabilizer="ankle"))
 

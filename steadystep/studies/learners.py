@@ -13,23 +13,26 @@ from steadystep.core.errors import InvalidParameter
 from steadystep.evaluation.walks import evaluate_spec
 from steadystep.sim.task.env_config import EnvConfig
 from steadystep.studies.hand_made import HAND_MADE
+from steadystep.tasks import zero_action_walk
 
 
 def base_row(task: str, env: EnvConfig) -> str:
     """The reproduction's row a task's zero action walks as on its training ``env``: the open loop (on
-    the reproduction's env) for the per-step task, in the step the hand-made row of the open loop over
-    the env's stabilizer (:data:`~steadystep.studies.hand_made.HAND_MADE`); InvalidParameter for a
-    stabilizer the reproduction walks no row of."""
+    the reproduction's env) for the per-step task, in the step the hand-made row
+    (:data:`~steadystep.studies.hand_made.HAND_MADE`) of what :func:`~steadystep.tasks.zero_action_walk`
+    says it walks as; InvalidParameter for a base the reproduction walks no row of."""
     if task == "paper":
         return "open_loop"
-    rows = {changes["stabilizer"]: name for name, (kind, changes) in HAND_MADE.items() if kind == "open-loop"}
+    rows = {(kind, changes["stabilizer"]): name for name, (kind, changes) in HAND_MADE.items()}
+    controller, walked = zero_action_walk(env)
     try:
-        return rows[env.stabilizer]
+        return rows[(controller, walked.stabilizer)]
     except KeyError:
+        known = sorted({stabilizer for _, stabilizer in rows})
         raise InvalidParameter(
             "stabilizer",
             env.stabilizer,
-            f"the reproduction walks an in-step base row only for {', '.join(rows)}",
+            f"the reproduction walks an in-step base row only for {', '.join(known)}",
         ) from None
 
 
@@ -45,11 +48,8 @@ def train_learners(
     raises KeyboardInterrupt after the checkpoint is saved: the same command resumes."""
     from steadystep.studies.training import RunPlan, run_directory, train_study
 
-    budgets = {"paper": options.episodes_train, "in-step": options.episodes_tick}
     learners = {}
-    for name, episodes in budgets.items():
-        if not episodes:
-            continue
+    for name, episodes in options.budgets().items():
         dqn, env = options.dqn_of(name), options.env_of(name)
         plans = [
             RunPlan(name, env, dqn.replace(seed=s, workers=options.workers), episodes,

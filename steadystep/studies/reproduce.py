@@ -91,6 +91,12 @@ class ReproduceOptions:
         """The first training seed: the scenario course's and the constant search's."""
         return self.seeds[0]
 
+    def budgets(self) -> dict[str, int]:
+        """{task: training episodes} of the tasks this reproduction trains (the in-step task unless
+        ``episodes_tick`` is 0)."""
+        budgets = {"paper": self.episodes_train, "in-step": self.episodes_tick}
+        return {task: episodes for task, episodes in budgets.items() if episodes}
+
     def env_of(self, task: str) -> EnvConfig:
         """A task's training env in this reproduction: ``env`` with the task's own settings."""
         return get_task(task).env_config(self.env)
@@ -228,10 +234,7 @@ def hand_made_rows(options: ReproduceOptions) -> tuple[str, ...]:
     ``options.all_baselines``, else the full stabilizer (the strongest) and each learner's base."""
     if options.all_baselines:
         return tuple(HAND_MADE)
-    if options.policy is not None:
-        tasks = [load_policy_task(options.policy)]
-    else:
-        tasks = ["paper", "in-step"] if options.episodes_tick else ["paper"]
+    tasks = [load_policy_task(options.policy)] if options.policy is not None else list(options.budgets())
     wanted = {"full", *(base_row(task, options.env_of(task)) for task in tasks)}
     return tuple(name for name in HAND_MADE if name in wanted)
 

@@ -40,7 +40,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
     p.add_argument(
         "--all-baselines", action="store_true",
         help="also the baselines no learner is judged against: the feedback law, the best constant "
-        "action, the CoP stabilizer alone and with the feedback law (about 5 minutes more)",
+        "action, the CoP stabilizer alone and with the feedback law (about half again the walking)",
     )  # fmt: skip
     p.add_argument(
         "--lookahead", action="store_true", help="also evaluate the privileged lookahead reference (slow)"

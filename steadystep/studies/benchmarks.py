@@ -16,7 +16,7 @@ import numpy as np
 from steadystep.gait.params import GaitParams
 from steadystep.kinematics import LegGeometry, leg_forward, leg_inverse, load_biped
 from steadystep.kinematics.biped import describe_robot
-from steadystep.rl.cartpole_speed import collection_rate, update_cost
+from steadystep.rl.cartpole_speed import collection_rates, update_cost
 from steadystep.rl.config import DQNConfig
 from steadystep.rl.q_network import QNetwork
 from steadystep.sim.physics.world import PhysicsConfig
@@ -144,16 +144,17 @@ def training_rates(episodes: int = 6, n_steps: int = 3) -> tuple[float, float | 
     return ours, sb3
 
 
-def workers_speedup(episodes: int = 4, n_steps: int = 3) -> float:
-    """Episode collection on the walking env with 2 worker processes vs 1 (steps/s ratio)."""
+def workers_speedup(episodes: int = 16, n_steps: int = 3, repeats: int = 3) -> float:
+    """Episode collection on the walking env with 2 worker processes vs 1 (steps/s ratio): the same
+    ``episodes`` walks of ``n_steps`` steps, both pools open, timed in alternation, medians of
+    ``repeats`` rounds."""
     env_fn = functools.partial(UnevenWalkEnv, n_steps=n_steps)
     probe = env_fn()  # the network takes the env's own state (the default one is not the paper's 2)
     try:
         net = QNetwork(probe.observation_space.shape[0], int(probe.action_space.n), (64, 64))
     finally:
         probe.close()
-    one = collection_rate(env_fn, net, 1, 0.01, episodes=episodes * 2)
-    two = collection_rate(env_fn, net, 2, 0.01, episodes=episodes * 2)
+    one, two = collection_rates(env_fn, net, 2, 0.01, episodes=episodes, rounds=repeats)
     return two / one
 
 
@@ -202,5 +203,5 @@ def run_benchmarks(repeats: int = 3, say: Callable[[str], None] = lambda m: None
     sb3 = out["sb3_env_steps_per_s"]
     out["train_vs_sb3"] = out["train_env_steps_per_s"] / sb3 if sb3 else None
     say("episode collection: 2 workers vs. 1")
-    out["workers_speedup"] = workers_speedup()
+    out["workers_speedup"] = workers_speedup(repeats=repeats)
     return {k: (round(v, 3) if isinstance(v, float) else v) for k, v in out.items()}

@@ -91,6 +91,21 @@ def test_a_description_sets_its_own_sole_height_gains_over_the_scaled_ones(tmp_p
     )
 
 
+def test_g1_walks_its_own_force_difference_gain():
+    """G1's description lowers the scaled admittance, which made its full stabilizer fall in nearly every
+    walk (docs/robots.md); the env's full stabilizer walks at that gain, its other laws scaled."""
+    from steadystep.sim.control.stabilizer import sole_heights
+
+    env = UnevenWalkEnv(robot="g1", terrain="flat", n_steps=1, stabilizer="full")
+    try:
+        robot, config = env.robot, env.session.config
+        scaled = sole_heights("full", RobotScale.of(robot).length, robot.mass * 9.81)
+        assert config.force_difference == scaled["force_difference"].replace(admittance=2e-5)
+        assert config.touchdown == scaled["touchdown"]
+    finally:
+        env.close()
+
+
 @pytest.mark.parametrize(
     ("control", "needle"),
     [

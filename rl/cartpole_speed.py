@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import argparse
 import functools
-import statistics
 import time
 
 import gymnasium as gym
@@ -83,27 +82,30 @@ def update_cost(rounds: int = 8, n: int = 200) -> tuple[float, float]:
 
 def collection_rates(
     env_fn, net, workers: int, epsilon: float, episodes: int = 64, rounds: int = 1
-) -> tuple[float, float]:
-    """(1 process, ``workers`` processes): env steps per second collecting episodes 0 … ``episodes``-1.
+) -> list[tuple[float, float]]:
+    """Per round, (1 process, ``workers`` processes): env steps per second collecting episodes
+    0 … ``episodes``-1.
 
     Both collectors stay open and warmed (every worker has made its env before the clock starts), and
-    the two are timed in alternation ``rounds`` times; each figure is the median of its rounds, so a
-    change of the machine's speed during the run reaches both alike.
+    each round times the one and then the other, so that the two figures of a round are seconds apart
+    and a change of the machine's speed between rounds reaches both alike.
     """
     warm = range(2 * workers)  # more tasks than workers: each one has started before the first round
     with (
         EpisodeCollector(env_fn, net.architecture(), workers=1) as one,
         EpisodeCollector(env_fn, net.architecture(), workers=workers) as many,
     ):
-        rates: tuple[list[float], list[float]] = ([], [])
         for collector in (one, many):
             collector.collect(net.state_dict(), warm, seed=0, epsilon=epsilon)
+        pairs = []
         for _ in range(rounds):
-            for collector, out in zip((one, many), rates, strict=True):
+            rates = []
+            for collector in (one, many):
                 t = time.perf_counter()
                 played = collector.collect(net.state_dict(), range(episodes), seed=0, epsilon=epsilon)
-                out.append(sum(d.steps for d in played) / (time.perf_counter() - t))
-        return statistics.median(rates[0]), statistics.median(rates[1])
+                rates.append(sum(d.steps for d in played) / (time.perf_counter() - t))
+            pairs.append((rates[0], rates[1]))
+        return pairs
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -119,7 +121,7 @@ def main(argv: list[str] | None = None) -> None:
     net = train(cartpole, CARTPOLE, total_steps=6000, progress=False).agent.online
     busy = functools.partial(BusyCartPole, 1e-3)
     for name, env_fn, eps in (("long", cartpole, 0.0), ("short", cartpole, 1.0), ("busy 1ms", busy, 0.0)):
-        one, many = collection_rates(env_fn, net, k, eps)
+        one, many = collection_rates(env_fn, net, k, eps)[0]
         print(
             f"collect {name:8s} episodes: {one:9,.0f} steps/s (1) vs {many:9,.0f} (K={k}): x{many / one:.2f}"
         )

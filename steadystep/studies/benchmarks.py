@@ -146,16 +146,16 @@ def training_rates(episodes: int = 6, n_steps: int = 3) -> tuple[float, float | 
 
 def workers_speedup(episodes: int = 16, n_steps: int = 3, repeats: int = 3) -> float:
     """Episode collection on the walking env with 2 worker processes vs 1 (steps/s ratio): the same
-    ``episodes`` walks of ``n_steps`` steps, both pools open, timed in alternation, medians of
-    ``repeats`` rounds."""
+    ``episodes`` walks of ``n_steps`` steps, both pools open, timed one after the other in each of
+    ``repeats`` rounds; the median of the rounds' ratios."""
     env_fn = functools.partial(UnevenWalkEnv, n_steps=n_steps)
     probe = env_fn()  # the network takes the env's own state (the default one is not the paper's 2)
     try:
         net = QNetwork(probe.observation_space.shape[0], int(probe.action_space.n), (64, 64))
     finally:
         probe.close()
-    one, two = collection_rates(env_fn, net, 2, 0.01, episodes=episodes, rounds=repeats)
-    return two / one
+    pairs = collection_rates(env_fn, net, 2, 0.01, episodes=episodes, rounds=repeats)
+    return statistics.median(two / one for one, two in pairs)
 
 
 def robot_physics(robots: list[str], repeats: int = 3, say: Callable[[str], None] = lambda m: None) -> dict:

@@ -72,11 +72,14 @@ def screenshot_html(
     timeout: float = 90.0,
     chromium: str | None = None,
     at: float | None = None,
+    attempts: int = 2,
 ) -> Path:
     """Load ``html_path`` (a file) in headless Chromium with a fresh profile and save a ``size``
     screenshot to ``png_path`` after ``budget_ms`` of virtual time; with ``at``, of the replay paused
-    at ``at`` seconds (the page's ``#t=`` option). ViewerError if Chromium is missing, fails or writes
-    no image."""
+    at ``at`` seconds (the page's ``#t=`` option). A Chromium that writes nothing within ``timeout``
+    seconds is stopped and started again, up to ``attempts`` runs in all: headless Chromium now and then
+    hangs without writing anything, and the next run goes through. ViewerError if Chromium is missing,
+    fails or writes no image."""
     chromium = chromium or find_chromium()
     if chromium is None:
         raise ViewerError(f"no Chromium found on PATH (looked for {', '.join(CHROMIUM_NAMES)})")
@@ -85,10 +88,30 @@ def screenshot_html(
         raise ViewerError(f"{html}: no such file")
     png = Path(png_path).resolve()
     png.parent.mkdir(parents=True, exist_ok=True)
-    with contextlib.suppress(FileNotFoundError):
-        png.unlink()
+    url = html.as_uri() + (f"#t={at:.3f}" if at is not None else "")
+    runs = 0
+    while True:
+        runs += 1
+        with contextlib.suppress(FileNotFoundError):
+            png.unlink()
+        returncode, output, hung = _run_chromium(chromium, url, png, size, budget_ms, timeout)
+        if png.is_file() and png.stat().st_size > 0:
+            return png
+        if not hung or runs >= attempts:
+            break
+    tail = output.decode("utf-8", "replace").strip().splitlines()[-3:]
+    detail = " | ".join(tail) if tail else f"no output within {timeout:g} s"
+    raise ViewerError(
+        f"Chromium wrote no screenshot of {html} (exit {returncode}, run {runs} of {attempts}): {detail}"
+    )
+
+
+def _run_chromium(
+    chromium: str, url: str, png: Path, size: tuple[int, int], budget_ms: int, timeout: float
+) -> tuple[int, bytes, bool]:
+    """One headless run with a fresh profile: (its exit code, its output, whether it hung past
+    ``timeout`` seconds and was stopped)."""
     with tempfile.TemporaryDirectory(prefix="steadystep-chromium-") as profile:
-        url = html.as_uri() + (f"#t={at:.3f}" if at is not None else "")
         cmd = chromium_command(chromium, url, png, Path(profile), size, budget_ms)
         proc = subprocess.Popen(
             cmd,
@@ -97,20 +120,17 @@ def screenshot_html(
             stderr=subprocess.STDOUT,
             start_new_session=True,
         )
+        hung = False
         try:
             output, _ = proc.communicate(timeout=timeout)
         except subprocess.TimeoutExpired:
-            output = b""
+            output, hung = b"", True
         finally:
             # Chromium's helper processes share its new process group: stop them all with it.
             with contextlib.suppress(ProcessLookupError):
                 os.killpg(proc.pid, signal.SIGKILL)
             proc.wait()
-    if not png.is_file() or png.stat().st_size == 0:
-        tail = output.decode("utf-8", "replace").strip().splitlines()[-3:]
-        detail = " | ".join(tail)
-        raise ViewerError(f"Chromium wrote no screenshot of {html} (exit {proc.returncode}): {detail}")
-    return png
+    return proc.returncode, output, hung
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -283,6 +283,12 @@ def selection_metadata(validator: Validator) -> dict[str, Any]:
     return {"selected_episode": validator.best.episode, "validation": validation_summary(validator)}
 
 
+def base_ships_because(decided: bool) -> str:
+    """Why a run ships its base, for the lines that say so: its base left no round a chance
+    (:attr:`Validator.decided`), or no round beat it."""
+    return "its base left no room to beat it" if decided else "never beat its base"
+
+
 def validation_summary(validator: Validator | None) -> dict[str, Any] | None:
     """:attr:`TrainResult.validation` of a run's validator."""
     if validator is None:
@@ -310,13 +316,14 @@ def validation_line(summary: Mapping[str, Any] | None) -> str:
         return f"best on {seeds} after {best['episode']} episodes: {format_round(best)}{curve}"
     if summary.get("decided"):
         return (
-            f"its base left no room to beat it on {seeds} ({format_round(base)}): not even a policy that "
+            f"{base_ships_because(True)} on {seeds} ({format_round(base)}): not even a policy that "
             "succeeds on every one would pass the test, so no round was walked; policy.pt walks as the "
             "base does (more validation seeds, or harder ones, give a round a chance)"
         )
     if not summary["beats_baseline"]:
         return (
-            f"never beat its base on {seeds} ({format_round(base)}): policy.pt walks as the base does{curve}"
+            f"{base_ships_because(False)} on {seeds} ({format_round(base)}): "
+            f"policy.pt walks as the base does{curve}"
         )
     found = f"best on {seeds} after {best['episode']} episodes: {format_round(best)}"
     if best.get("p_vs_baseline") is not None:

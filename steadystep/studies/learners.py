@@ -11,6 +11,7 @@ from pathlib import Path
 from steadystep.controllers import ControllerSpec, policy_env_config
 from steadystep.core.errors import InvalidParameter
 from steadystep.evaluation.walks import evaluate_spec
+from steadystep.rl.validation import base_ships_because
 from steadystep.sim.task.env_config import EnvConfig
 from steadystep.studies.hand_made import HAND_MADE
 from steadystep.tasks import zero_action_walk
@@ -117,7 +118,7 @@ def learner_stats(
     for run in runs:
         if walks_as_its_base(run):
             decided = run["validation"].get("decided")
-            why = "its base left no room to beat it" if decided else "never beat its base"
+            why = base_ships_because(bool(decided))
             say(f"{task} run seed {run['seed']} {why} on validation: it walks as the base does")
             # the base's greedy actions are not the policy's decisions (the base may walk per step)
             stats = {**{k: v for k, v in base.items() if k != "actions"}, "walks_as_its_base": True}

@@ -12,6 +12,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from steadystep.core.files import atomic_path
+from steadystep.rl.validation import base_ships_because
 
 LABELS = {
     "flat_open_loop": "flat ground, open loop",
@@ -196,9 +197,9 @@ def _actions_line(ev: dict, base: str, decided: bool = False) -> list[str]:
     ``decided``: its base left no validation round a chance, ``Validator.decided``)."""
     if ev.get("tick_dqn", {}).get("walks_as_its_base"):
         why = (
-            "its base left no room to beat it on the validation seeds, so no round was walked"
+            f"{base_ships_because(True)} on the validation seeds, so no round was walked"
             if decided
-            else "it never beat its base on validation"
+            else f"it {base_ships_because(False)} on validation"
         )
         return [
             f"The in-step DQN ships its untrained start ({why}): its greedy action is the zero residual "

@@ -1,7 +1,8 @@
 """Soak: many short episodes in one process must not grow its resident memory.
 
-Every ``reset`` rebuilds the PyBullet world (``resetSimulation`` then ``loadURDF``,
-:meth:`steadystep.sim.physics.world.World.rebuild`), a known source of leaks. One episode here is a reset and
+Every ``reset`` restores the PyBullet world as built (:meth:`steadystep.sim.physics.world.World.restart`)
+and rebuilds it (``resetSimulation`` then ``loadURDF``) once its obstacle shapes reach the budget; both
+are known sources of leaks. One episode here is a reset and
 one walking step of ``UnevenWalkEnv(n_steps=1, extra_steps=0)``, about 0.25 s.
 
 - ``make test-slow`` (and CI) runs the short soak: 400 episodes, about 2 minutes. It asserts the bound

@@ -9,9 +9,12 @@ mapped by name (PyBullet's joint indices count fixed joints too); the robot desc
 (:class:`~steadystep.kinematics.robot_description.RobotDescription`) names the sole frames and the links
 that carry the soles' collision geometry.
 
-One connection lives for many episodes; each episode :meth:`World.rebuild` empties the simulation with
-``resetSimulation`` and loads ground and robot anew, so that an episode repeats bit for bit whatever ran
-before it (contact caches and solver warm starts survive a mere teleport).
+One connection lives for many episodes. Each episode starts from the world as first built, so that it
+repeats bit for bit whatever ran before it (contact caches and solver warm starts survive a mere
+teleport): :meth:`World.restart` removes the obstacles and restores the state saved right after the
+build, and every :data:`SHAPE_BUDGET` obstacle shapes :meth:`World.rebuild` empties the simulation with
+``resetSimulation`` and loads ground and robot anew (tests/test_sim_world_restart.py holds the two to
+the same walks).
 """
 
 from __future__ import annotations
@@ -34,7 +37,12 @@ from steadystep.sim.physics.sensors import corner_forces
 from steadystep.sim.physics.servos import build_servos
 from steadystep.sim.physics.sole_contacts import contacts_urdf
 
-__all__ = ["SOLVERS", "PhysicsConfig", "World"]
+__all__ = ["SHAPE_BUDGET", "SOLVERS", "PhysicsConfig", "World"]
+
+SHAPE_BUDGET = 1024
+"""Obstacle collision shapes a world creates before :meth:`World.restart` builds it anew. PyBullet frees
+a collision shape only with the whole simulation (``removeCollisionShape`` keeps its memory, about
+3.4 kB a box), and each box of random size has its own."""
 
 
 class World:
@@ -58,15 +66,42 @@ class World:
         self.joint_names = list(joint_names)
         self.dt = 1.0 / self.config.physics_rate
         self.friction = 1.0
+        self.shape_budget = SHAPE_BUDGET
+        """Obstacle shapes made before :meth:`restart` rebuilds (0: every restart rebuilds)."""
+        self.builds = 0
+        """How many times :meth:`rebuild` built the world."""
         self.rebuild()
+
+    def restart(self) -> None:
+        """The world as first built -- ground and robot, no obstacles, no saved states -- for a new
+        episode, at a fraction of :meth:`rebuild`'s cost: the obstacles are removed and the state saved
+        right after the build restored. Once :attr:`shape_budget` obstacle shapes were made, it rebuilds.
+        """
+        if len(self._box_shapes) >= self.shape_budget:
+            self.rebuild()
+            return
+        c = self.client
+        self.set_obstacles(np.zeros((0, 6)))  # the state to restore has none
+        for state in self._states:
+            pb.removeState(state, physicsClientId=c)
+        self._states.clear()
+        pb.restoreState(stateId=self._built, physicsClientId=c)
+        # forget the last episode's contact points (the restored robot hangs in the air): a rebuilt world
+        # has none until its first step
+        pb.performCollisionDetection(physicsClientId=c)
+        self._release_motors()
+        self.set_friction(self.friction)
+        self.servos = build_servos(self)
 
     def rebuild(self) -> None:
         """Empty the simulation and build ground and robot anew (no obstacles).
 
         PyBullet keeps contact caches and solver warm starts across a teleport, so an episode after a
-        reset would not repeat bit for bit; rebuilding makes ``reset(seed)`` exactly reproducible.
+        reset would not repeat bit for bit; rebuilding (or :meth:`restart`) makes ``reset(seed)``
+        exactly reproducible.
         """
         c = self.client
+        self.builds += 1
         pb.resetSimulation(physicsClientId=c)
         pb.setGravity(0, 0, -9.81, physicsClientId=c)
         extra = {}
@@ -123,20 +158,27 @@ class World:
             [pb.getDynamicsInfo(self.robot, i, physicsClientId=c)[0] for i in [-1, *self.all_links]]
         )
         self.total_mass = float(self.masses.sum())
-        # free the joints from PyBullet's default velocity motors before position control takes over
-        pb.setJointMotorControlArray(
-            self.robot,
-            self.joint_ids,
-            pb.VELOCITY_CONTROL,
-            forces=[0.0] * len(self.joint_ids),
-            physicsClientId=c,
-        )
+        self._release_motors()
         self.obstacle_ids: list[int] = []
         self.obstacles = np.zeros((0, 6))
         self._box_shapes: dict[tuple[float, float, float], int] = {}
         self.set_friction(self.friction)
         self.servos = build_servos(self)
         """The joint servos of the configured model (:mod:`steadystep.sim.physics.servos`)."""
+        self._built = pb.saveState(physicsClientId=c)
+        """The state just built, which :meth:`restart` restores."""
+        self._states: set[int] = set()
+        """The states :meth:`save_state` saved and :meth:`remove_state` did not remove."""
+
+    def _release_motors(self) -> None:
+        """Free the joints from PyBullet's default velocity motors before the servos take over."""
+        pb.setJointMotorControlArray(
+            self.robot,
+            self.joint_ids,
+            pb.VELOCITY_CONTROL,
+            forces=[0.0] * len(self.joint_ids),
+            physicsClientId=self.client,
+        )
 
     # --- scene ---------------------------------------------------------------------------------------
     def set_friction(self, mu: float) -> None:
@@ -194,14 +236,18 @@ class World:
     # --- snapshots ------------------------------------------------------------------------------------
     def save_state(self) -> int:
         """Keep the bodies' positions, velocities and contacts in memory; returns the state's id."""
-        return pb.saveState(physicsClientId=self.client)
+        state = pb.saveState(physicsClientId=self.client)
+        self._states.add(state)
+        return state
 
     def restore_state(self, state_id: int) -> None:
-        """Go back to a state from :meth:`save_state` (of the current world: :meth:`rebuild` drops them)."""
+        """Go back to a state from :meth:`save_state` (of this episode: :meth:`restart` and
+        :meth:`rebuild` drop them)."""
         pb.restoreState(stateId=state_id, physicsClientId=self.client)
 
     def remove_state(self, state_id: int) -> None:
         pb.removeState(state_id, physicsClientId=self.client)
+        self._states.discard(state_id)
 
     # --- sensors -------------------------------------------------------------------------------------
     def base_state(self) -> tuple[tuple[float, ...], ...]:

@@ -120,7 +120,7 @@ class WalkSession:
         boxes = generate_obstacles(ground, self.course_length + 0.05, rng)
         bias = self.config.com_bias if com_bias is None else com_bias
         self.com_bias = np.asarray(bias, dtype=float)
-        self.world.rebuild()
+        self.world.restart()
         self.world.set_friction(self.config.terrain.friction if friction is None else friction)
         self.world.set_obstacles(boxes)
         gen = self.generator
@@ -187,7 +187,7 @@ class WalkSession:
     def restore(self, snap: SessionSnapshot) -> None:
         """Go back to ``snap``: the walk continues exactly as it would have from that point."""
         if snap.episode != self.episode:
-            raise RuntimeError("this snapshot belongs to an earlier episode: reset() rebuilt the world")
+            raise RuntimeError("this snapshot belongs to an earlier episode: reset() started the world again")
         self.world.restore_state(snap.physics_state)
         self.generator.restore(snap.generator)
         for name, value in snap.values.items():

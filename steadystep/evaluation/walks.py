@@ -1,7 +1,7 @@
 """Walk a controller over many seeds in parallel processes.
 
 Each task builds its env once and walks a chunk of seeds; the episodes do not depend on the split
-(``reset(seed)`` rebuilds the world), so results come back in seed order whatever the workers did.
+(``reset(seed)`` starts from the world as built), so results come back in seed order whatever the workers did.
 Workers are spawned processes that ignore Ctrl-C (:mod:`steadystep.core.signals`).
 """
 

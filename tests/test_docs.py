@@ -1,5 +1,6 @@
 """The docs say what the code does: the README's library examples run as printed, the env's settings
-table in docs/architecture.md is the one the code declares, and a built wheel holds one package."""
+table in docs/architecture.md is the one the code declares, the test files the docs name exist, and a
+built wheel holds one package."""
 
 from __future__ import annotations
 
@@ -29,6 +30,16 @@ def test_the_readme_library_examples_run_as_printed(tmp_path):
             [sys.executable, "-c", code], cwd=tmp_path, capture_output=True, text=True, timeout=300
         )
         assert run.returncode == 0, f"README python block {i + 1} failed:\n{code}\n{run.stderr}"
+
+
+def test_the_test_files_the_docs_name_exist():
+    named = {}
+    for doc in [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]:
+        for path in re.findall(r"tests/test_\w+\.py", doc.read_text(encoding="utf-8")):
+            named.setdefault(path, doc.name)
+    assert len(named) >= 10
+    missing = {path: doc for path, doc in named.items() if not (ROOT / path).is_file()}
+    assert not missing, f"docs name test files that do not exist: {missing}"
 
 
 TABLE_START = "| field | default | unit | option | meaning |"

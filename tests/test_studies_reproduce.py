@@ -52,7 +52,14 @@ def test_reproduce_quick_writes_the_report(quick_in_one_process):
         assert {"episodes", "fall_rate", "fall_rate_ci95", "success_rate", "roll_deg", "pitch_deg"} <= set(r)
     assert set(summary["scenarios"]) >= {"flat_open_loop", "uneven_open_loop", "uneven_dqn"}
     assert summary["scenarios"]["flat_open_loop"]["fell"] is False
+    timing = summary["timing"]  # the bare physics rate around the run, and the wall time it scales to
+    before, after = timing["physics_steps_per_s"]
+    assert 500 < before < 1e6 and 500 < after < 1e6
+    scaled = summary["total_wall_s"] * (before + after) / 2 / timing["reference_rate"]
+    assert timing["wall_s_at_reference_rate"] == pytest.approx(scaled, abs=0.2)
+    assert f"{after:,} after: {timing['wall_s_at_reference_rate']:.0f} s at 9,500" in run.stderr
     report = (out / "report.md").read_text()
+    assert f"bare physics {before:,} steps/s before" in report
     if results["tick_dqn"].get("walks_as_its_base"):  # its walks are the full stabilizer's, seed for seed
         assert "actions" not in results["tick_dqn"] and "its walks are the full stabilizer's" in report
         decided = summary["training"]["runs"]["in-step"][0]["validation"]["decided"]

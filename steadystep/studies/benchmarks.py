@@ -60,13 +60,9 @@ def physics_and_loop(repeats: int = 3, n_steps: int = 4, robot: str = "biped") -
     env = UnevenWalkEnv(robot=robot, terrain="flat", n_steps=n_steps, extra_steps=0)
     session = env.session
     net = QNetwork(env.observation_space.shape[0], int(env.action_space.n), (64, 64))
-    n_bare = session.generator.n_ticks * session.substeps
 
     def bare() -> float:
-        env.reset(seed=0)
-        t = time.perf_counter()
-        session.world.step(n_bare)
-        return n_bare / (time.perf_counter() - t)
+        return _bare_rate(env)
 
     def loop() -> float:
         import torch
@@ -86,6 +82,30 @@ def physics_and_loop(repeats: int = 3, n_steps: int = 4, robot: str = "biped") -
         return _median_pair(bare, loop, repeats)
     finally:
         env.close()
+
+
+REFERENCE_RATE = 9500.0
+"""Bare physics steps/s of a normal-speed hour on the 2-core machines: wall times are quoted scaled to it."""
+
+
+def physics_rate(repeats: int = 3) -> float:
+    """:func:`physics_and_loop`'s bare physics rate alone (steps/s, the median of ``repeats``): our biped
+    standing on flat ground, for as long as the bench walk's plan."""
+    env = UnevenWalkEnv(robot="biped", terrain="flat", n_steps=4, extra_steps=0)
+    try:
+        return statistics.median([_bare_rate(env) for _ in range(repeats)])
+    finally:
+        env.close()
+
+
+def _bare_rate(env: UnevenWalkEnv) -> float:
+    """Physics steps/s of ``env``'s world stepped bare from its reset, for as long as its plan."""
+    session = env.session
+    n_bare = session.generator.n_ticks * session.substeps
+    env.reset(seed=0)
+    t = time.perf_counter()
+    session.world.step(n_bare)
+    return n_bare / (time.perf_counter() - t)
 
 
 def ik_costs(n: int = 2000, repeats: int = 3) -> tuple[float, float]:

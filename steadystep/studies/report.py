@@ -279,7 +279,17 @@ def _timing_line(summary: dict) -> str:
         parts.append(f"training took {sum(walls):.0f} s{beside} ({len(walls)} run(s))")
     if "baselines_done_s" in timing:
         parts.append(f"the baselines' walks were done {timing['baselines_done_s']:.0f} s after the start")
+    if "physics_steps_per_s" in timing:  # `bench`'s bare physics rate, measured around the run
+        parts.append(rate_words(timing))
     return "; ".join(parts) + "."
+
+
+def rate_words(timing: dict) -> str:
+    """The bare physics rates around a run and its wall time scaled by them, in words (the run's
+    ``timing`` of its summary)."""
+    before, after = timing["physics_steps_per_s"]
+    scaled, reference = timing["wall_s_at_reference_rate"], timing["reference_rate"]
+    return f"bare physics {before:,} steps/s before and {after:,} after: {scaled:.0f} s at {reference:,.0f}"
 
 
 def _constant_sentence(summary: dict) -> str:

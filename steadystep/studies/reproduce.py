@@ -146,14 +146,20 @@ def reproduce(options: ReproduceOptions, progress: Callable[[str], None] | None 
 
     ``progress`` takes one line per stage (default: :class:`Progress` on stderr). The background
     process cannot call it: its lines go to stderr unless ``progress`` is a disabled :class:`Progress`.
+
+    The bare physics rate (``bench``'s ``physics_steps_per_s``) is measured just before and just after
+    the run, outside its wall time, and the summary's ``timing`` gives the wall time scaled to
+    :data:`~steadystep.studies.benchmarks.REFERENCE_RATE` by their mean.
     """
     from steadystep.studies.background import LowPriorityJob
-    from steadystep.studies.report import write_report
+    from steadystep.studies.benchmarks import REFERENCE_RATE, physics_rate
+    from steadystep.studies.report import rate_words, write_report
 
     say = progress or Progress()
     out = Path(options.out)
     options = dataclasses.replace(options, env=resolved_env(options))  # a bad policy fails before out/
     out.mkdir(parents=True, exist_ok=True)
+    rate_before = physics_rate()
     t_start = time.perf_counter()
     summary: dict = {"options": _jsonable(options), "paper": PAPER_RESULTS}
     timing: dict = {}
@@ -181,10 +187,14 @@ def reproduce(options: ReproduceOptions, progress: Callable[[str], None] | None 
         with shared_pool(options.workers):
             _evaluate(options, summary, metrics, learners, say, baselines, timing, t_start)
     summary["total_wall_s"] = round(time.perf_counter() - t_start, 1)
+    rates = (rate_before, physics_rate())
+    timing["physics_steps_per_s"] = [round(r) for r in rates]
+    timing["reference_rate"] = REFERENCE_RATE
+    timing["wall_s_at_reference_rate"] = round(summary["total_wall_s"] * sum(rates) / 2 / REFERENCE_RATE, 1)
     summary["timing"] = timing
     _write_json(out / "summary.json", summary)
     write_report(out, summary)
-    say(f"done in {summary['total_wall_s']:.0f} s: {out / 'report.md'}")
+    say(f"done in {summary['total_wall_s']:.0f} s ({rate_words(timing)}): {out / 'report.md'}")
     return summary
 
 

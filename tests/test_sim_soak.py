@@ -2,8 +2,8 @@
 
 Every ``reset`` restores the PyBullet world as built (:meth:`steadystep.sim.physics.world.World.restart`)
 and rebuilds it (``resetSimulation`` then ``loadURDF``) once its obstacle shapes reach the budget; both
-are known sources of leaks. One episode here is a reset and
-one walking step of ``UnevenWalkEnv(n_steps=1, extra_steps=0)``, about 0.25 s.
+are known sources of leaks. One episode here is a reset and one walking step of
+``UnevenWalkEnv(n_steps=1, extra_steps=0)``, about 0.25 s.
 
 - ``make test-slow`` (and CI) runs the short soak: 400 episodes, about 2 minutes. It asserts the bound
   on the growth it saw and on the growth a straight-line fit of its resident memory predicts for 2000.

@@ -39,11 +39,10 @@ def _env_walks(env: UnevenWalkEnv, lookahead: bool = False) -> list[tuple]:
     return out
 
 
-def _compare_env(rebuilds: list[int], **settings) -> tuple[list[tuple], list[tuple]]:
-    """(walks of a world restarted at every reset, walks of one rebuilt at every reset); ``rebuilds``
-    gets how many rebuilds the restarted world made."""
-    lookahead = settings.pop("lookahead", False)
-    walks = []
+def _compare_env(lookahead: bool = False, **settings) -> tuple[list[tuple], list[tuple], int]:
+    """(walks of a world restarted at every reset, walks of one rebuilt at every reset, how many
+    rebuilds the restarted world made)."""
+    walks, rebuilds = [], []
     for budget in (None, 0):
         env = UnevenWalkEnv(**settings)
         world = env.session.world
@@ -51,10 +50,9 @@ def _compare_env(rebuilds: list[int], **settings) -> tuple[list[tuple], list[tup
             world.shape_budget = budget
         builds = world.builds
         walks.append(_env_walks(env, lookahead))
-        if budget is None:
-            rebuilds.append(world.builds - builds)
+        rebuilds.append(world.builds - builds)
         env.close()
-    return walks[0], walks[1]
+    return walks[0], walks[1], rebuilds[0]
 
 
 CASES = {
@@ -73,16 +71,15 @@ CASES = {
 
 @pytest.mark.parametrize("case", list(CASES))
 def test_a_restarted_world_walks_as_a_rebuilt_one(case):
-    rebuilds: list[int] = []
-    restarted, rebuilt = _compare_env(rebuilds, **CASES[case])
-    assert rebuilds == [0]  # every reset restarted
+    restarted, rebuilt, rebuilds = _compare_env(**CASES[case])
+    assert rebuilds == 0  # every reset restarted
     assert restarted == rebuilt
     assert restarted[0] != restarted[1]
     assert restarted[0] == restarted[2]  # the same seed after another walk
 
 
 def test_a_restarted_humanoid_walks_as_a_rebuilt_one():
-    restarted, rebuilt = _compare_env([], robot="g1", n_steps=3, stabilizer="cop")
+    restarted, rebuilt, _ = _compare_env(robot="g1", n_steps=3, stabilizer="cop")
     assert restarted == rebuilt and restarted[0] == restarted[2]
 
 

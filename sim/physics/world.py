@@ -41,8 +41,8 @@ __all__ = ["SHAPE_BUDGET", "SOLVERS", "PhysicsConfig", "World"]
 
 SHAPE_BUDGET = 1024
 """Obstacle collision shapes a world creates before :meth:`World.restart` builds it anew. PyBullet frees
-a collision shape only with the whole simulation (``removeCollisionShape`` keeps its memory, about
-3.4 kB a box), and each box of random size has its own."""
+a collision shape only with the whole simulation (``removeCollisionShape`` keeps its memory:
+docs/performance.md), and each box of a new size has its own."""
 
 
 class World:

@@ -57,7 +57,7 @@ def physics_and_loop(repeats: int = 3, n_steps: int = 4, robot: str = "biped") -
     phase and the goal hold included) over the walk's wall time, its reset included. The bare rate
     steps the same world, at the same rate and solver settings, for as long as the plan.
     """
-    env = UnevenWalkEnv(robot=robot, terrain="flat", n_steps=n_steps, extra_steps=0)
+    env = _bench_env(robot, n_steps)
     session = env.session
     net = QNetwork(env.observation_space.shape[0], int(env.action_space.n), (64, 64))
 
@@ -91,11 +91,16 @@ REFERENCE_RATE = 9500.0
 def physics_rate(repeats: int = 3) -> float:
     """:func:`physics_and_loop`'s bare physics rate alone (steps/s, the median of ``repeats``): our biped
     standing on flat ground, for as long as the bench walk's plan."""
-    env = UnevenWalkEnv(robot="biped", terrain="flat", n_steps=4, extra_steps=0)
+    env = _bench_env()
     try:
         return statistics.median([_bare_rate(env) for _ in range(repeats)])
     finally:
         env.close()
+
+
+def _bench_env(robot: str = "biped", n_steps: int = 4) -> UnevenWalkEnv:
+    """The bench walk's env: ``robot`` on flat ground, ``n_steps`` steps and no extra ones."""
+    return UnevenWalkEnv(robot=robot, terrain="flat", n_steps=n_steps, extra_steps=0)
 
 
 def _bare_rate(env: UnevenWalkEnv) -> float:
